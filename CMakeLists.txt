@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.22)
+project(isopoint VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(ISOPOINT_BUILD_TESTS "Build the test suite" ON)
+
+# --- dependencies (Debian 12 packages; see README "Dependencies") -----------------------------
+find_package(glm REQUIRED)
+find_package(TBB CONFIG REQUIRED)            # must precede OpenVDB's find-module
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# OpenImageIO through pkg-config: Debian's CMake config insists on the command-line tools
+# (openimageio-tools) and names /usr/include/opencv4, neither of which isopoint needs.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(EGL IMPORTED_TARGET egl)
+find_package(Threads REQUIRED)
+
+# --- GL loader generated at build time from Debian's python3-glad (glad 2) ------------------
+find_program(GLAD_EXECUTABLE glad REQUIRED)
+set(GLAD_DIR ${CMAKE_BINARY_DIR}/glad)
+add_custom_command(
+  OUTPUT ${GLAD_DIR}/src/gl.c ${GLAD_DIR}/include/glad/gl.h
+  COMMAND ${GLAD_EXECUTABLE} --quiet --api gl:core=4.5 --extensions GL_ARB_pipeline_statistics_query
+          --out-path ${GLAD_DIR} --reproducible c
+  COMMENT "Generating the GL 4.5 core loader with glad")
+add_library(isopoint_glad STATIC ${GLAD_DIR}/src/gl.c)
+target_include_directories(isopoint_glad PUBLIC ${GLAD_DIR}/include)
+set_target_properties(isopoint_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+set(ISOPOINT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# --- core: math and algorithms, no GL, no files ----------------------------------------------
+add_library(isopoint_core
+  core/grid.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
+  core/occupancy.cpp core/pss.cpp core/ray_extract.cpp core/metrics.cpp)
+target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
+target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
+
+# --- volumes: file formats and synthetic specs -----------------------------------------------
+add_library(isopoint_volumes
+  volumes/load.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/vdb.cpp volumes/synthetic.cpp
+  volumes/gzip.cpp)
+target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB)
+target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
+
+# --- gpu: the GL backend ---------------------------------------------------------------------
+add_library(isopoint_gpu
+  gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
+  gpu/pss_slice_method.cpp gpu/shading.cpp gpu/renderer.cpp)
+target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
+if(EGL_FOUND)
+  target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)
+  target_compile_definitions(isopoint_gpu PRIVATE ISOPOINT_HAVE_EGL=1)
+endif()
+target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURCE_DIR}/share")
+target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
+
+# --- app: the isopoint executable ------------------------------------------------------------
+add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/options.cpp)
+target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
+target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})
+add_executable(isopoint app/main.cpp)
+target_link_libraries(isopoint PRIVATE isopoint_app_lib)
+
+if(ISOPOINT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,52 @@
+// An orbit camera around a volume: the same rays for the CPU reference, the GPU slices and the
+// error metrics.
+#pragma once
+
+#include <glm/glm.hpp>
+
+namespace isopoint {
+
+/// What the user sets: angles in degrees, distance in bounding-sphere radii.
+struct CameraSpec {
+  double azimuthDeg = 30.0;    ///< about +z; 0 looks from -y (the phantom's face) towards +y
+  double elevationDeg = 20.0;  ///< above the xy plane
+  double distance = 3.0;       ///< eye distance from the centre, in bounding-sphere radii
+  double fovDeg = 30.0;        ///< vertical field of view (perspective)
+  bool ortho = false;          ///< orthographic: same framing as perspective at this distance
+};
+
+/// A world-space ray.
+struct Ray {
+  glm::dvec3 origin;
+  glm::dvec3 dir;  ///< unit length
+};
+
+/// A camera framed on a box, with an image size.
+class Camera {
+ public:
+  Camera(const CameraSpec& spec, const glm::dvec3& boxMin, const glm::dvec3& boxMax, int width, int height);
+  /// Ray through the centre of pixel (x, y); y = 0 is the top row.
+  [[nodiscard]] Ray ray(double x, double y) const;
+  /// Eye-space depth of a world point along the view direction.
+  [[nodiscard]] double depth(const glm::dvec3& p) const { return glm::dot(p - eye_, forward_); }
+  [[nodiscard]] glm::dmat4 view() const;
+  /// Projection with near and far planes that enclose the box.
+  [[nodiscard]] glm::dmat4 projection() const;
+  [[nodiscard]] glm::dvec3 eye() const { return eye_; }
+  [[nodiscard]] glm::dvec3 forward() const { return forward_; }
+  [[nodiscard]] glm::dvec3 up() const { return up_; }
+  [[nodiscard]] glm::dvec3 right() const { return right_; }
+  [[nodiscard]] bool ortho() const { return ortho_; }
+  [[nodiscard]] int width() const { return width_; }
+  [[nodiscard]] int height() const { return height_; }
+  [[nodiscard]] double nearPlane() const { return near_; }
+  [[nodiscard]] double farPlane() const { return far_; }
+
+ private:
+  glm::dvec3 eye_, forward_, right_, up_;
+  double tanHalf_, halfHeight_, near_, far_;
+  bool ortho_;
+  int width_, height_;
+};
+
+}  // namespace isopoint

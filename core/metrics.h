@@ -1,0 +1,32 @@
+// Error of an extracted image against the analytic truth of a synthetic volume.
+#pragma once
+
+#include <cstddef>
+
+#include "core/camera.h"
+#include "core/grid.h"
+#include "core/ray_extract.h"
+#include "core/shapes.h"
+
+namespace isopoint {
+
+/// Accuracy of one image; distances in voxels of the smallest spacing.
+struct ImageError {
+  double rmsVox = 0, p95Vox = 0, maxVox = 0;
+  double normalMeanDeg = 0;
+  double coverage = 0;      ///< pixels whose ray meets the true surface in the box that also have a hit
+  double falseHitRate = 0;  ///< hits more than one voxel from the true surface, or on a ray that misses it
+  std::size_t truthPixels = 0, hitPixels = 0, falseHits = 0;
+};
+
+/// Compares every hit with the truth: distance to the surface, angle between normals (unsigned),
+/// and per-pixel coverage from the true ray-surface crossing inside the volume box.
+[[nodiscard]] ImageError measureError(const HitImage& image, const Camera& camera, const Grid& grid, const Shape& truth);
+
+/// Count of pixels with a non-finite value in any channel of the hit image.
+[[nodiscard]] std::size_t countNonFinite(const HitImage& image);
+
+/// Ray parameters where a ray enters and leaves a box; false when it misses.
+[[nodiscard]] bool rayBox(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi, double& t0, double& t1);
+
+}  // namespace isopoint

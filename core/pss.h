@@ -1,0 +1,113 @@
+// The point-set-surface projection of paper 001 (section 4 and 5.1) in double precision: the CPU
+// reference and oracle for the GPU shader share/shaders/pss.glsl, which mirrors these functions
+// by name, argument order and constants.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/fields.h"
+#include "core/grid.h"
+#include "core/solvers.h"
+
+namespace isopoint {
+
+/// Which projection runs per fragment.
+enum class PssMethod { Predictor, PredictorCorrector };
+
+/// Parameters of the projection; lengths are in voxels of the smallest spacing, kappa and tau
+/// are fractions of the grid's nominal value range (README "Parameters" gives the defaults).
+struct PssParams {
+  PssMethod method = PssMethod::PredictorCorrector;
+  int correctorIterations = 1;   ///< outer corrector passes
+  double h = 1.0;                ///< smoothing length of g3 (voxels)
+  double k = 0.75;               ///< slice spacing b = k h
+  double epsilon = 0.05;         ///< acceptance ||q - r|| <= epsilon (voxels)
+  double kappa = 0.03;           ///< g1 = exp(-(v - f)^2 / (kappa range^2))
+  double tau = 0.35;             ///< iso threshold |v - f| <= tau range
+  double a1 = 0.7;               ///< corrector weight Q = a1 g + (1 - a1) g3
+  int radius = 2;                ///< neighbourhood (2 radius + 1)^3 voxels around q
+  int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
+  int correctorInnerIterations = 4;
+  int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
+  double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
+};
+
+/// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.
+struct PssVolume {
+  const Grid& grid;
+  const std::vector<glm::vec3>& gradient;
+  double maxGradient;
+  SurfaceSpec surface;
+};
+
+/// Absolute (mm, value-unit) constants derived once from PssParams and the grid.
+struct PssConstants {
+  double h, b, epsilon, kappa, guard, a1, a2;
+  double tolT;
+  int radius;
+  int predictorIterations, correctorInnerIterations;
+};
+[[nodiscard]] PssConstants pssConstants(const PssParams& params, const Grid& grid);
+
+/// Local frame and polynomial z = A x^2 + B y^2 + C x y + D over H(n, q) (paper 001, section 5.1).
+struct LocalPolynomial {
+  glm::dvec3 q{0.0}, u{1, 0, 0}, w{0, 1, 0}, n{0, 0, 1};
+  double A = 0, B = 0, C = 0, D = 0;
+  /// World point of the projection of q onto the polynomial: q + g(0,0) n.
+  [[nodiscard]] glm::dvec3 projection() const { return q + D * n; }
+  /// Unit normal of the polynomial surface above the local point (x, y).
+  [[nodiscard]] glm::dvec3 normalAt(double x, double y) const;
+};
+
+/// Why a projection or a ray step ended.
+enum class PssStatus : std::uint8_t {
+  Hit,
+  ZeroGradient,   ///< no initial normal: |grad f(r)| vanished
+  NoWeight,       ///< all neighbour weights underflowed
+  LeftBall,       ///< the ray-polynomial intersection left the ball of radius b
+  NoIntersection, ///< the ray missed the local polynomial
+  GuardRejected,  ///< accepted by epsilon but failed the consistency test (not in the paper)
+  Exhausted,      ///< the bound on restarts ran out
+};
+
+/// Result of projecting one point r.
+struct Projection {
+  PssStatus status = PssStatus::NoWeight;
+  LocalPolynomial poly;
+  glm::dvec3 point{0.0};  ///< P(r): the projected point
+};
+
+/// Predictor (WLS): t minimising eq. 3 with weights g_j about r, normal by covariance analysis
+/// about q = r + t n, iterated; then the polynomial fit with weights g_j (paper 001, section 5.1).
+[[nodiscard]] Projection predictorProject(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r);
+
+/// Corrector (MLS): t minimising eq. 4 with Q = a1 g_j + a2 g3 by Brent with derivatives, normal
+/// from the Q-weighted covariance about P(r), iterated; final polynomial with weights Q.
+[[nodiscard]] Projection correctorProject(const PssVolume& vol, const PssConstants& c, const Projection& predicted);
+
+/// Full projection of r by the chosen method.
+[[nodiscard]] Projection pssProject(const PssVolume& vol, const PssParams& params, const PssConstants& c,
+                                    const glm::dvec3& r);
+
+/// Per-candidate outcome of the ray logic (acceptance, re-intersection, guard).
+struct RayStep {
+  PssStatus status = PssStatus::Exhausted;
+  glm::dvec3 hit{0.0};
+  glm::dvec3 normal{0.0};
+  int projections = 0;  ///< projections that completed (restarts included)
+};
+
+/// The per-fragment ray logic of paper 001, section 5.1, at a candidate r on the ray with unit
+/// direction dir: accept r when ||P(r) - r|| <= epsilon, else restart from the ray-polynomial
+/// intersection while it stays inside the ball of radius b around r (bounded), then the guard.
+[[nodiscard]] RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConstants& c,
+                                 const glm::dvec3& r, const glm::dvec3& dir);
+
+/// Parameter s of the ray r + s dir nearest to 0 where it meets the polynomial; false if none.
+[[nodiscard]] bool intersectRayPolynomial(const LocalPolynomial& poly, const glm::dvec3& r, const glm::dvec3& dir,
+                                          double& s);
+
+}  // namespace isopoint

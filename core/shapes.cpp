@@ -1,0 +1,111 @@
+#include "core/shapes.h"
+
+#include <cmath>
+
+namespace isopoint {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+double ctProfile(double signedDistance, double blur) {
+  // Phi(-sd/blur) with Phi the standard normal CDF.
+  return 0.5 * std::erfc(signedDistance / (blur * std::sqrt(2.0)));
+}
+
+glm::dvec3 Shape::normal(const glm::dvec3& p) const {
+  const double e = 1e-4;
+  glm::dvec3 g(signedField(p + glm::dvec3(e, 0, 0)) - signedField(p - glm::dvec3(e, 0, 0)),
+               signedField(p + glm::dvec3(0, e, 0)) - signedField(p - glm::dvec3(0, e, 0)),
+               signedField(p + glm::dvec3(0, 0, e)) - signedField(p - glm::dvec3(0, 0, e)));
+  double len = glm::length(g);
+  return len > 0 ? g / len : glm::dvec3(0, 0, 1);
+}
+
+Sphere::Sphere(const glm::dvec3& centre, double radius, double blur)
+    : centre_(centre), radius_(radius), blur_(blur) {}
+double Sphere::signedField(const glm::dvec3& p) const { return glm::length(p - centre_) - radius_; }
+double Sphere::value(const glm::dvec3& p) const { return ctProfile(signedField(p), blur_); }
+double Sphere::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
+glm::dvec3 Sphere::normal(const glm::dvec3& p) const {
+  glm::dvec3 d = p - centre_;
+  double len = glm::length(d);
+  return len > 0 ? d / len : glm::dvec3(0, 0, 1);
+}
+
+Torus::Torus(const glm::dvec3& centre, double majorRadius, double minorRadius, double blur)
+    : centre_(centre), major_(majorRadius), minor_(minorRadius), blur_(blur) {}
+double Torus::signedField(const glm::dvec3& p) const {
+  glm::dvec3 d = p - centre_;
+  double q = std::hypot(d.x, d.y) - major_;
+  return std::hypot(q, d.z) - minor_;
+}
+double Torus::value(const glm::dvec3& p) const { return ctProfile(signedField(p), blur_); }
+double Torus::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
+
+MarschnerLobb::MarschnerLobb(const glm::dvec3& centre, double halfExtent, double alpha, double fM)
+    : centre_(centre), half_(halfExtent), alpha_(alpha), fM_(fM) {}
+
+double MarschnerLobb::value(const glm::dvec3& p) const {
+  glm::dvec3 x = (p - centre_) / half_;
+  double r = std::hypot(x.x, x.y);
+  double rhoR = std::cos(2 * kPi * fM_ * std::cos(kPi * r / 2));
+  return (1 - std::sin(kPi * x.z / 2) + alpha_ * (1 + rhoR)) / (2 * (1 + alpha_));
+}
+
+glm::dvec3 MarschnerLobb::gradient(const glm::dvec3& p) const {
+  const double e = 1e-4;
+  return glm::dvec3(value(p + glm::dvec3(e, 0, 0)) - value(p - glm::dvec3(e, 0, 0)),
+                    value(p + glm::dvec3(0, e, 0)) - value(p - glm::dvec3(0, e, 0)),
+                    value(p + glm::dvec3(0, 0, e)) - value(p - glm::dvec3(0, 0, e))) /
+         (2 * e);
+}
+
+double MarschnerLobb::signedField(const glm::dvec3& p) const {
+  // Inside is where rho > 0.5; first-order distance estimate (rho - 0.5) / |grad rho|.
+  glm::dvec3 g = gradient(p);
+  double len = std::max(glm::length(g), 1e-9);
+  return (0.5 - value(p)) / len;
+}
+
+double MarschnerLobb::distance(const glm::dvec3& p) const {
+  glm::dvec3 x = p;
+  for (int it = 0; it < 8; ++it) {
+    glm::dvec3 g = gradient(x);
+    double g2 = glm::dot(g, g);
+    if (g2 < 1e-18) break;
+    glm::dvec3 step = (value(x) - 0.5) * g / g2;
+    x -= step;
+    if (glm::length(step) < 1e-7) break;
+  }
+  return glm::length(x - p);
+}
+
+std::optional<double> firstSurfaceCrossing(const Shape& shape, const glm::dvec3& origin, const glm::dvec3& dir,
+                                           double tMin, double tMax, double step) {
+  double t0 = tMin;
+  double s0 = shape.signedField(origin + t0 * dir);
+  while (t0 < tMax) {
+    double t1 = std::min(t0 + step, tMax);
+    double s1 = shape.signedField(origin + t1 * dir);
+    if ((s0 > 0) != (s1 > 0)) {
+      double a = t0, b = t1, sa = s0;
+      for (int it = 0; it < 50; ++it) {
+        double m = 0.5 * (a + b);
+        double sm = shape.signedField(origin + m * dir);
+        if ((sm > 0) == (sa > 0)) {
+          a = m;
+          sa = sm;
+        } else {
+          b = m;
+        }
+      }
+      return 0.5 * (a + b);
+    }
+    t0 = t1;
+    s0 = s1;
+  }
+  return std::nullopt;
+}
+
+}  // namespace isopoint
