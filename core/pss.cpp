@@ -7,11 +7,12 @@ namespace isopoint {
 
 namespace {
 
-constexpr int kMaxNeighbours = 9 * 9 * 9;  // radius <= 4
+constexpr int kMaxNeighbours = 10 * 10 * 10;  // radius <= 4: (2 radius + 2)^3 with the smooth window
 
 struct Neighbour {
   glm::dvec3 d;  // voxel position relative to the gather origin
-  double g;      // feature weight g_j(p_i)
+  double g;      // feature weight g_j(p_i) times the window w
+  double w;      // spatial window weight (1 for the paper's box)
 };
 
 struct Neighbourhood {
@@ -39,20 +40,57 @@ double featureWeight(const PssVolume& vol, const PssConstants& c, std::size_t vo
   return vol.maxGradient > 0 ? double(glm::dot(g, g)) / (vol.maxGradient * vol.maxGradient) : 0.0;
 }
 
-// The voxels of the (2 radius + 1)^3 block around the voxel nearest to `centre` (no spatial
-// search, paper 001, section 5.1); voxels outside the grid are left out.
+// Where a voxel enters the fits: its centre (paper 001), or, for iso-surfaces with projected
+// voxels (not in the paper, the default), its first-order projection onto the iso-surface
+// p - (f(p) - v) grad f / |grad f|^2, shifted at most one voxel: voxel centres lie in a band
+// around the surface and the lattice shows through the fits as terraces; their projections lie on it.
+glm::dvec3 fitPoint(const PssVolume& vol, const PssConstants& c, const glm::dvec3& p, std::size_t id) {
+  if (!c.projectVoxels || vol.surface.kind != SurfaceKind::Iso) return p;
+  glm::dvec3 g(vol.gradient[id]);
+  double g2 = glm::dot(g, g);
+  if (!(g2 > 0)) return p;
+  glm::dvec3 shift = (double(vol.grid.values[id]) - vol.surface.iso) / g2 * g;
+  double len = glm::length(shift);
+  if (len > c.maxShift) shift *= c.maxShift / len;
+  return p - shift;
+}
+
+// The neighbours of `centre` (no spatial search, paper 001, section 5.1). The paper's box is the
+// (2 radius + 1)^3 voxels around the voxel nearest to the centre; it jumps as the centre crosses a
+// voxel boundary, and so do the fits (visible as contour rings in the shading). The smooth window
+// (not in the paper, the default) takes every voxel within rho = (radius + 1/2) voxels of the
+// centre, measured in voxel indices like the box (so anisotropic grids keep the same count per
+// axis), with weight w = (1 - d^2/rho^2)^2, which vanishes where voxels enter or leave.
 void gatherNeighbours(const PssVolume& vol, const PssConstants& c, const glm::dvec3& centre, const glm::dvec3& relativeTo,
                       Neighbourhood& nb) {
   const Grid& grid = vol.grid;
-  glm::ivec3 ci = glm::ivec3(glm::floor(grid.toIndex(centre) + 0.5));
+  glm::dvec3 idx = grid.toIndex(centre);
+  glm::ivec3 lo, hi;
+  if (c.windowRadius > 0) {
+    lo = glm::ivec3(glm::ceil(idx - c.windowRadius));
+    hi = glm::ivec3(glm::floor(idx + c.windowRadius));
+  } else {
+    glm::ivec3 ci = glm::ivec3(glm::floor(idx + 0.5));
+    lo = ci - c.radius;
+    hi = ci + c.radius;
+  }
+  lo = glm::max(lo, glm::ivec3(0));
+  hi = glm::min(hi, grid.dims - 1);
+  const double invRho2 = c.windowRadius > 0 ? 1.0 / (c.windowRadius * c.windowRadius) : 0.0;
   nb.count = 0;
-  for (int dz = -c.radius; dz <= c.radius; ++dz)
-    for (int dy = -c.radius; dy <= c.radius; ++dy)
-      for (int dx = -c.radius; dx <= c.radius; ++dx) {
-        glm::ivec3 v = ci + glm::ivec3(dx, dy, dz);
-        if (v.x < 0 || v.y < 0 || v.z < 0 || v.x >= grid.dims.x || v.y >= grid.dims.y || v.z >= grid.dims.z) continue;
-        std::size_t id = grid.index(v.x, v.y, v.z);
-        nb.items[nb.count++] = {grid.world(glm::dvec3(v)) - relativeTo, featureWeight(vol, c, id)};
+  for (int z = lo.z; z <= hi.z; ++z)
+    for (int y = lo.y; y <= hi.y; ++y)
+      for (int x = lo.x; x <= hi.x; ++x) {
+        glm::dvec3 p = grid.world(glm::dvec3(x, y, z));
+        double w = 1.0;
+        if (invRho2 > 0) {
+          glm::dvec3 di = glm::dvec3(x, y, z) - idx;
+          double u = 1.0 - glm::dot(di, di) * invRho2;
+          if (u <= 0) continue;
+          w = u * u;
+        }
+        std::size_t id = grid.index(x, y, z);
+        nb.items[nb.count++] = {fitPoint(vol, c, p, id) - relativeTo, w * featureWeight(vol, c, id), w};
       }
 }
 
@@ -114,6 +152,9 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.a2 = 1.0 - p.a1;
   c.tolT = 1e-3 * c.h;
   c.radius = std::clamp(p.radius, 1, 4);
+  c.projectVoxels = p.fitPoints == FitPoints::Projected;
+  c.maxShift = unit;
+  c.windowRadius = p.window == NeighbourWindow::Smooth ? c.radius + 0.5 : 0.0;
   c.predictorIterations = std::max(p.predictorIterations, 1);
   c.correctorInnerIterations = std::max(p.correctorInnerIterations, 1);
   return c;
@@ -190,8 +231,8 @@ Projection correctorProject(const PssVolume& vol, const PssConstants& c, const P
       double delta = glm::dot(n, nb.items[i].d);
       double e = delta - t;
       double g3 = std::exp(-(sqLen[i] - 2 * t * delta + t * t) * invH2);
-      double Q = c.a1 * nb.items[i].g + c.a2 * g3;
-      double dQ = c.a2 * g3 * 2.0 * e * invH2;
+      double Q = c.a1 * nb.items[i].g + c.a2 * nb.items[i].w * g3;
+      double dQ = c.a2 * nb.items[i].w * g3 * 2.0 * e * invH2;
       E += Q * e * e;
       dE += dQ * e * e - 2.0 * Q * e;
     }
@@ -205,7 +246,7 @@ Projection correctorProject(const PssVolume& vol, const PssConstants& c, const P
     double W = 0.0;
     for (int i = 0; i < nb.count; ++i) {
       double delta = glm::dot(n, nb.items[i].d);
-      double Q = c.a1 * nb.items[i].g + c.a2 * std::exp(-(sqLen[i] - 2 * tNew * delta + tNew * tNew) * invH2);
+      double Q = c.a1 * nb.items[i].g + c.a2 * nb.items[i].w * std::exp(-(sqLen[i] - 2 * tNew * delta + tNew * tNew) * invH2);
       cov += Q * outer(nb.items[i].d, nb.items[i].d);  // covariance about P(r), as Amenta & Kil
       W += Q;
     }
@@ -224,7 +265,7 @@ Projection correctorProject(const PssVolume& vol, const PssConstants& c, const P
   double weights[kMaxNeighbours];
   for (int i = 0; i < nb.count; ++i) {
     glm::dvec3 dq = nb.items[i].d - t * n;
-    weights[i] = c.a1 * nb.items[i].g + c.a2 * std::exp(-glm::dot(dq, dq) * invH2);
+    weights[i] = c.a1 * nb.items[i].g + c.a2 * nb.items[i].w * std::exp(-glm::dot(dq, dq) * invH2);
   }
   out.poly = fitPolynomial(q, n, nb, t * n, weights, c.h);
   out.point = out.poly.projection();
@@ -285,6 +326,18 @@ RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConst
       if (!consistent) {
         out.status = PssStatus::GuardRejected;
         return out;
+      }
+      // Polish (not in paper 001): the accepted r lies on a slice, and a fit depends a little on
+      // where its start point was, so hits and normals taken at r follow the slice phase (contour
+      // rings in the shading). Move r onto the ray-polynomial intersection and fit once more there.
+      double sPolish;
+      if (params.polish && intersectRayPolynomial(p.poly, r, dir, sPolish) && std::abs(sPolish) <= c.epsilon) {
+        Projection again = pssProject(vol, params, c, r + sPolish * dir);
+        if (again.status == PssStatus::Hit) {
+          ++out.projections;
+          r += sPolish * dir;
+          p = again;
+        }
       }
       glm::dvec3 o = r - p.poly.q;
       glm::dvec3 nrm = p.poly.normalAt(glm::dot(o, p.poly.u), glm::dot(o, p.poly.w));

@@ -17,6 +17,14 @@ namespace isopoint {
 /// Which projection runs per fragment.
 enum class PssMethod { Predictor, PredictorCorrector };
 
+/// Which voxels a fit sees: the paper's (2 radius + 1)^3 box around the nearest voxel, or a
+/// smooth spherical window of radius (radius + 1/2) voxels (not in the paper; README).
+enum class NeighbourWindow { Box, Smooth };
+
+/// What the fits see of a voxel: its centre (paper 001), or its first-order projection onto the
+/// iso-surface (not in the paper; README).
+enum class FitPoints { Centres, Projected };
+
 /// Parameters of the projection; lengths are in voxels of the smallest spacing, kappa and tau
 /// are fractions of the grid's nominal value range (README "Parameters" gives the defaults).
 struct PssParams {
@@ -29,9 +37,12 @@ struct PssParams {
   double tau = 0.35;             ///< iso threshold |v - f| <= tau range
   double a1 = 0.7;               ///< corrector weight Q = a1 g + (1 - a1) g3
   int radius = 2;                ///< neighbourhood (2 radius + 1)^3 voxels around q
+  NeighbourWindow window = NeighbourWindow::Smooth;
+  FitPoints fitPoints = FitPoints::Projected;
   int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
+  bool polish = false;           ///< after acceptance, move to the ray-polynomial hit and fit again (not in the paper)
   double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
 };
 
@@ -48,6 +59,9 @@ struct PssConstants {
   double h, b, epsilon, kappa, guard, a1, a2;
   double tolT;
   int radius;
+  double windowRadius;  ///< voxel indices; 0 for the box
+  bool projectVoxels;
+  double maxShift;      ///< mm, bound on a projected voxel's shift
   int predictorIterations, correctorInnerIterations;
 };
 [[nodiscard]] PssConstants pssConstants(const PssParams& params, const Grid& grid);

@@ -56,7 +56,7 @@ FitStatus solveSymmetric(const double (&aIn)[N][N], const double (&b)[N], double
   for (int j = 0; j < N; ++j) {
     double s = a[j][j];
     for (int k = 0; k < j; ++k) s -= l[j][k] * l[j][k] * d[k];
-    if (s < 1e-3 * shift) status = FitStatus::Singular;
+    if (s - shift < 1e-8 * diag) status = FitStatus::Singular;  // pivot lost to cancellation
     d[j] = std::max(s, shift);
     for (int i = j + 1; i < N; ++i) {
       double t = a[i][j];

@@ -6,7 +6,7 @@ set(ISOPOINT_TEST_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
 
 function(isopoint_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE isopoint_app_lib GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE isopoint_app_lib GTest::gtest GTest::gtest_main ZLIB::ZLIB PkgConfig::OIIO)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ISOPOINT_TEST_DATA="${ISOPOINT_TEST_DATA}"
                                              ISOPOINT_EXE="$<TARGET_FILE:isopoint>")

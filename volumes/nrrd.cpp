@@ -138,7 +138,7 @@ Grid readNrrd(const std::string& path) {
     throw VolumeError(path, "unsupported NRRD: " + std::to_string(sizes.size()) + " axes (a scalar 3D volume is needed)");
   for (double s : sizes)
     if (!(s >= 1) || s != std::floor(s) || s > 65536) throw VolumeError(path, "malformed NRRD header: bad size in 'sizes'");
-  glm::ivec3 dims(int(sizes[0]), int(sizes[1]), sizes.size() == 3 ? int(sizes[2]) : 1);
+  glm::ivec3 dims{static_cast<int>(sizes[0]), static_cast<int>(sizes[1]), sizes.size() == 3 ? static_cast<int>(sizes[2]) : 1};
 
   std::string encoding = lower(fields.count("encoding") ? fields["encoding"] : std::string("raw"));
   bool gzipped = encoding == "gzip" || encoding == "gz";

@@ -56,7 +56,7 @@ std::vector<std::uint8_t> readFileBytes(const std::string& path) {
   std::streamoff size = in.tellg();
   if (size < 0) throw VolumeError(path, "cannot read file (is it a directory?)");
   in.seekg(0);
-  std::vector<std::uint8_t> data(std::size_t(size));
+  std::vector<std::uint8_t> data(static_cast<std::size_t>(size));
   if (size > 0 && !in.read(reinterpret_cast<char*>(data.data()), size)) throw VolumeError(path, "cannot read file");
   return data;
 }

@@ -1,5 +1,6 @@
 // `synthetic:NAME[,key=value...]`: analytic shapes sampled onto a grid, carrying their truth.
 #include <cmath>
+#include <functional>
 #include <map>
 #include <random>
 #include <set>
@@ -101,7 +102,9 @@ Grid makeSynthetic(const std::string& specText) {
   } else {  // phantom, in normalised [-1,1]^3 coordinates
     double blurNorm = blur / halfExtent * g.minSpacing();
     sample = [centre, halfExtent, blurNorm](const glm::dvec3& p) { return headPhantomHU((p - centre) / halfExtent, blurNorm); };
-    g.nominalMin = -1000.0;
+    // Contrast of the surface it is made for: soft tissue (0 HU) to bone (1000 HU); kappa and tau
+    // are fractions of it (air at -1000 HU lies far outside either).
+    g.nominalMin = 0.0;
     g.nominalMax = 1000.0;
     g.suggestedIso = kPhantomBoneIso;
     noiseScale = 2000.0;

@@ -1,0 +1,107 @@
+#include "app/image_output.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include <OpenImageIO/imageio.h>
+
+namespace isopoint {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lowerExtension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+fs::path temporarySibling(const fs::path& target) {
+  std::random_device rd;
+  fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  return dir / ("." + target.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + target.extension().string());
+}
+
+void commit(const fs::path& tmp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error(path + ": cannot write file (" + ec.message() + ")");
+  }
+}
+
+}  // namespace
+
+bool isSupportedImagePath(const std::string& path) {
+  std::string ext = lowerExtension(path);
+  return ext == ".png" || ext == ".exr";
+}
+
+void writeFileAtomically(const std::string& path, const std::string& bytes) {
+  fs::path tmp = temporarySibling(path);
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out || !out.write(bytes.data(), std::streamsize(bytes.size()))) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error(path + ": cannot write file");
+    }
+  }
+  commit(tmp, path);
+}
+
+void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, const HitImage& hits, const Camera& camera) {
+  const std::string ext = lowerExtension(path);
+  if (ext != ".png" && ext != ".exr") throw std::runtime_error(path + ": unsupported image type (use .png or .exr)");
+  const int w = hits.width, h = hits.height;
+  fs::path tmp = temporarySibling(path);
+  auto out = OIIO::ImageOutput::create(tmp.string());
+  if (!out) throw std::runtime_error(path + ": cannot create image writer (" + OIIO::geterror() + ")");
+  bool ok;
+  if (ext == ".png") {
+    std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
+    for (std::size_t i = 0; i < std::size_t(w) * h; ++i)
+      for (int c = 0; c < 3; ++c) rgb[3 * i + c] = rgba[4 * i + c];
+    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
+    ok = out->open(tmp.string(), spec) && out->write_image(OIIO::TypeDesc::UINT8, rgb.data());
+  } else {
+    const int nc = 11;
+    std::vector<float> px(std::size_t(w) * h * nc, 0.0f);
+    for (std::size_t i = 0; i < std::size_t(w) * h; ++i) {
+      float* p = &px[i * nc];
+      bool hit = hits.position[i].w > 0.5f;
+      for (int c = 0; c < 3; ++c) p[c] = rgba[4 * i + c] / 255.0f;
+      p[3] = hit ? 1.0f : 0.0f;
+      glm::dvec3 pos(hits.position[i]);
+      p[4] = hit ? float(camera.depth(pos)) : 0.0f;
+      for (int c = 0; c < 3; ++c) {
+        p[5 + c] = hit ? hits.normal[i][c] : 0.0f;
+        p[8 + c] = hit ? hits.position[i][c] : 0.0f;
+      }
+    }
+    OIIO::ImageSpec spec(w, h, nc, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"R", "G", "B", "A", "Z", "N.x", "N.y", "N.z", "P.x", "P.y", "P.z"};
+    spec.alpha_channel = 3;
+    spec.z_channel = 4;
+    spec.attribute("compression", "zip");
+    ok = out->open(tmp.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data());
+  }
+  std::string err = ok ? std::string() : out->geterror();
+  ok = out->close() && ok;
+  out.reset();
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error(path + ": cannot write image (" + err + ")");
+  }
+  commit(tmp, path);
+}
+
+}  // namespace isopoint

@@ -1,0 +1,24 @@
+// Writing results: PNG (shaded RGB) and EXR (RGBA + Z + N + P), always atomically (a temporary
+// file in the same folder, then a rename), so a failed run leaves no partial output.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/ray_extract.h"
+
+namespace isopoint {
+
+/// Writes `bytes` to `path` atomically; throws std::runtime_error naming the path.
+void writeFileAtomically(const std::string& path, const std::string& bytes);
+
+/// Writes the shaded image (.png: RGB) or all channels (.exr: R,G,B,A,Z,N.x..z,P.x..z with Z the
+/// eye-space depth in mm and P the world position in mm); throws std::runtime_error naming the path.
+void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, const HitImage& hits, const Camera& camera);
+
+/// True when the path ends in .png or .exr (case-insensitive).
+[[nodiscard]] bool isSupportedImagePath(const std::string& path);
+
+}  // namespace isopoint

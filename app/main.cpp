@@ -1,0 +1,101 @@
+// The isopoint executable: subcommands over the library in app/, core/, volumes/ and gpu/.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app/options.h"
+#include "app/render_command.h"
+
+using namespace isopoint;
+
+namespace {
+
+void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::string& spacing, std::string& size,
+                      std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints) {
+  cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
+  auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
+  auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
+  iso->excludes(grad);
+  cmd.add_option("--method", method, "predictor | pss (predictor + corrector)")->check(CLI::IsMember({"predictor", "pss"}));
+  cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
+  cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
+  cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
+  cmd.add_option("--size", size, "image size WxH (default 512x512)");
+  cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii); default 30,20,3");
+  cmd.add_option("--fov", s.camera.fovDeg, "vertical field of view in degrees (default 30)")->check(CLI::Range(1.0, 170.0));
+  cmd.add_flag("--ortho", s.camera.ortho, "orthographic projection");
+  cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
+  cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
+  cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber);
+  cmd.add_option("--k", s.pss.k, "slice spacing b = k h, 0.5 < k < 1 (default 0.75)")->check(CLI::Range(0.05, 2.0));
+  cmd.add_option("--epsilon", s.pss.epsilon, "acceptance distance in voxels (default 0.05)")->check(CLI::PositiveNumber);
+  cmd.add_option("--kappa", s.pss.kappa, "iso weight width, fraction of range^2 (default 0.03)")->check(CLI::PositiveNumber);
+  cmd.add_option("--tau", s.pss.tau, "iso threshold |v-f| <= tau range (default 0.35)")->check(CLI::PositiveNumber);
+  cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--radius", s.pss.radius, "neighbourhood radius in voxels, 1..4 (default 2: 5x5x5)")->check(CLI::Range(1, 4));
+  cmd.add_option("--window", window, "neighbour weights: smooth (default) | box (the paper's)")->check(CLI::IsMember({"smooth", "box"}));
+  cmd.add_option("--fit-points", fitPoints, "what fits see of a voxel: projected (default) | centres (the paper's)")
+      ->check(CLI::IsMember({"projected", "centres"}));
+  cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
+  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
+  cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
+  cmd.add_option("--dims", dims, "raw input: X,Y,Z");
+  cmd.add_option("--type", s.load.type, "raw input: u8 | u16 | i16 | f32");
+  cmd.add_option("--endian", s.load.endian, "raw input: little | big (default little)");
+  cmd.add_option("--spacing", spacing, "voxel spacing a,b,c in mm (raw; overrides a file's)");
+  cmd.add_option("--grid", s.load.gridName, "vdb input: grid name (default: the first float grid)");
+  cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"isopoint: point set surfaces from volumes (predictor-corrector PSS on the GPU)"};
+  app.require_subcommand(1);
+  RenderSettings s;
+  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "smooth", fitPoints = "projected";
+  CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
+  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (!dims.empty()) s.load.dims = parseDims(dims);
+    if (!spacing.empty()) s.load.spacing = parseSpacing(spacing);
+    if (!size.empty()) {
+      glm::ivec2 wh = parseSize(size);
+      s.width = wh.x;
+      s.height = wh.y;
+    }
+    if (!camera.empty()) parseCamera(camera, s.camera);
+    s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
+    s.precision = gpu::parsePrecision(precision);
+    s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
+    s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;
+    s.gl = gl == "egl" ? gpu::ContextKind::Egl : gpu::ContextKind::OSMesa;
+    s.progress = isatty(STDERR_FILENO);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "isopoint render: %s\n", e.what());
+    return 2;
+  }
+  try {
+    RenderRun run = runRender(s);
+    for (const std::string& n : run.notes) std::fprintf(stderr, "isopoint: %s\n", n.c_str());
+    std::printf("%s %s %dx%d: %zu hit pixels, extract %.1f ms, total %.1f ms%s%s\n", methodName(s.pss), s.backend.c_str(),
+                s.width, s.height, run.hitPixels, run.timingsMs["extract"], run.timingsMs["total"],
+                s.output.empty() ? "" : " -> ", s.output.c_str());
+    if (run.error)
+      std::printf("error vs truth: rms %.4f vox, p95 %.4f, max %.4f, normal %.2f deg, coverage %.4f, false hits %.4f\n",
+                  run.error->rmsVox, run.error->p95Vox, run.error->maxVox, run.error->normalMeanDeg, run.error->coverage,
+                  run.error->falseHitRate);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "isopoint render: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

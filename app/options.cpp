@@ -1,0 +1,80 @@
+#include "app/options.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace isopoint {
+
+namespace {
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, sep)) out.push_back(item);
+  if (!text.empty() && text.back() == sep) out.emplace_back();
+  return out;
+}
+
+double number(const std::string& s, const std::string& what) {
+  char* end = nullptr;
+  double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !std::isfinite(v)) throw std::invalid_argument(what + ": '" + s + "' is not a number");
+  return v;
+}
+
+}  // namespace
+
+glm::ivec3 parseDims(const std::string& text) {
+  auto parts = split(text, ',');
+  if (parts.size() != 3) throw std::invalid_argument("--dims expects X,Y,Z, got '" + text + "'");
+  glm::ivec3 d;
+  for (int a = 0; a < 3; ++a) {
+    double v = number(parts[a], "--dims");
+    if (v < 1 || v != std::floor(v) || v > 65536) throw std::invalid_argument("--dims: '" + parts[a] + "' is not a positive integer");
+    d[a] = int(v);
+  }
+  return d;
+}
+
+glm::dvec3 parseSpacing(const std::string& text) {
+  auto parts = split(text, ',');
+  if (parts.size() != 3) throw std::invalid_argument("--spacing expects a,b,c, got '" + text + "'");
+  glm::dvec3 s;
+  for (int a = 0; a < 3; ++a) {
+    s[a] = number(parts[a], "--spacing");
+    if (!(s[a] > 0)) throw std::invalid_argument("--spacing: '" + parts[a] + "' must be positive");
+  }
+  return s;
+}
+
+glm::ivec2 parseSize(const std::string& text) {
+  auto parts = split(text, 'x');
+  if (parts.size() != 2) throw std::invalid_argument("--size expects WxH, got '" + text + "'");
+  glm::ivec2 s;
+  for (int a = 0; a < 2; ++a) {
+    double v = number(parts[a], "--size");
+    if (v < 1 || v > 16384 || v != std::floor(v)) throw std::invalid_argument("--size: '" + parts[a] + "' must be an integer in [1, 16384]");
+    s[a] = int(v);
+  }
+  return s;
+}
+
+void parseCamera(const std::string& text, CameraSpec& camera) {
+  for (const std::string& item : split(text, ',')) {
+    auto eq = item.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument("--camera expects key=value items, got '" + item + "'");
+    std::string key = item.substr(0, eq);
+    double v = number(item.substr(eq + 1), "--camera " + key);
+    if (key == "azimuth") camera.azimuthDeg = v;
+    else if (key == "elevation") camera.elevationDeg = v;
+    else if (key == "distance") {
+      if (!(v > 0)) throw std::invalid_argument("--camera distance must be positive");
+      camera.distance = v;
+    } else throw std::invalid_argument("--camera: unknown key '" + key + "' (azimuth, elevation, distance)");
+  }
+}
+
+}  // namespace isopoint

@@ -1,0 +1,21 @@
+// Parsers for the CLI's compound option values; each throws std::invalid_argument with the text.
+#pragma once
+
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "core/camera.h"
+
+namespace isopoint {
+
+/// "X,Y,Z" of positive integers.
+[[nodiscard]] glm::ivec3 parseDims(const std::string& text);
+/// "a,b,c" of positive numbers.
+[[nodiscard]] glm::dvec3 parseSpacing(const std::string& text);
+/// "WxH" of positive integers up to 16384.
+[[nodiscard]] glm::ivec2 parseSize(const std::string& text);
+/// "azimuth=DEG,elevation=DEG,distance=F" (any subset, any order) applied over `camera`.
+void parseCamera(const std::string& text, CameraSpec& camera);
+
+}  // namespace isopoint

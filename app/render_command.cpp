@@ -1,0 +1,171 @@
+#include "app/render_command.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "app/image_output.h"
+#include "core/occupancy.h"
+#include "core/shading.h"
+#include "gpu/pss_slice_method.h"
+#include "gpu/renderer.h"
+
+namespace isopoint {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Prints "extract 40%" on stderr, but only once the stage has run for a second.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+  ~ProgressPrinter() {
+    if (printed_) std::fprintf(stderr, "\n");
+  }
+  ProgressFn callback(const char* stage) {
+    if (!enabled_) return {};
+    return [this, stage](double f) {
+      if (msSince(start_) < 1000.0) return;
+      printed_ = true;
+      std::fprintf(stderr, "\r%s %3d%%", stage, int(std::lround(100 * f)));
+      std::fflush(stderr);
+    };
+  }
+
+ private:
+  bool enabled_, printed_ = false;
+  Clock::time_point start_;
+};
+
+}  // namespace
+
+const char* methodName(const PssParams& params) {
+  return params.method == PssMethod::Predictor ? "predictor" : "pss";
+}
+
+double defaultIso(const Grid& grid) {
+  if (grid.suggestedIso) return *grid.suggestedIso;
+  auto [lo, hi] = finiteRange(grid.values);
+  if (!(hi > lo)) return lo;
+  const int bins = 256;
+  std::vector<double> hist(bins, 0.0);
+  for (float v : grid.values)
+    if (std::isfinite(v)) hist[std::min(bins - 1, int((v - lo) / (hi - lo) * bins))] += 1;
+  double total = 0, sumAll = 0;
+  for (int i = 0; i < bins; ++i) {
+    total += hist[i];
+    sumAll += i * hist[i];
+  }
+  double wB = 0, sumB = 0, best = -1;
+  int bestBin = bins / 2;
+  for (int i = 0; i < bins; ++i) {
+    wB += hist[i];
+    if (wB == 0) continue;
+    double wF = total - wB;
+    if (wF == 0) break;
+    sumB += i * hist[i];
+    double mB = sumB / wB, mF = (sumAll - sumB) / wF;
+    double between = wB * wF * (mB - mF) * (mB - mF);
+    if (between > best) {
+      best = between;
+      bestBin = i;
+    }
+  }
+  return lo + (bestBin + 1.0) / bins * (hi - lo);
+}
+
+RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedContext) {
+  RenderRun run;
+  auto tTotal = Clock::now();
+  run.nonFiniteVoxels = sanitizeNonFinite(grid);
+  if (run.nonFiniteVoxels)
+    run.notes.push_back(std::to_string(run.nonFiniteVoxels) + " NaN/Inf voxels were replaced by the nearest finite bound");
+  run.dims = grid.dims;
+  run.spacing = grid.spacing;
+  const double range = grid.nominalRange() > 0 ? grid.nominalRange() : 1.0;
+  auto [vmin, vmax] = finiteRange(grid.values);
+  if (s.gradientThreshold) {
+    run.surface.kind = SurfaceKind::Gradient;
+    run.surface.threshold = *s.gradientThreshold;
+  } else {
+    run.surface.kind = SurfaceKind::Iso;
+    run.surface.iso = s.iso ? *s.iso : defaultIso(grid);
+    run.surface.threshold = s.pss.tau * range;
+    if (run.surface.iso < vmin || run.surface.iso > vmax) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "iso %g lies outside the value range [%g, %g]: the image is empty", run.surface.iso,
+                    vmin, vmax);
+      run.notes.emplace_back(buf);
+    }
+  }
+
+  auto t0 = Clock::now();
+  std::vector<glm::vec3> gradient = sobelGradient(grid);
+  double maxGradient = maxGradientNorm(gradient);
+  BrickOccupancy occupancy(grid, gradient, run.surface, maxGradient);
+  run.timingsMs["fields"] = msSince(t0);
+  run.bricks = occupancy.brickCount();
+  run.occupiedBricks = occupancy.occupiedCount();
+
+  Camera camera(s.camera, grid.boxMin(), grid.boxMax(), s.width, s.height);
+  run.camera = camera;
+  PssVolume vol{grid, gradient, maxGradient, run.surface};
+  const PssConstants constants = pssConstants(s.pss, grid);
+  SlicePlan plan = makeSlicePlan(camera, grid, constants.b);
+  run.slices = plan.count;
+  ProgressPrinter printer(s.progress);
+
+  if (s.backend == "cpu") {
+    run.renderer = "cpu";
+    run.timingsMs["upload"] = 0.0;
+    auto t1 = Clock::now();
+    run.hits = extractCpu(vol, s.pss, camera, occupancy, plan, run.stats, printer.callback("extract"));
+    run.timingsMs["extract"] = msSince(t1);
+    auto t2 = Clock::now();
+    run.rgba = shadeCpu(run.hits, camera);
+    run.timingsMs["shade"] = msSince(t2);
+  } else if (s.backend == "gpu") {
+    std::unique_ptr<gpu::Context> own;
+    if (!sharedContext) own = gpu::createHeadlessContext(s.gl);
+    gpu::Context& ctx = sharedContext ? *sharedContext : *own;
+    run.renderer = ctx.renderer();
+    auto t1 = Clock::now();
+    gpu::PssSliceMethod method(ctx, vol, occupancy, s.pss, s.precision);
+    glFinish();
+    run.timingsMs["upload"] = msSince(t1);
+    gpu::Renderer renderer(ctx, s.width, s.height);
+    gpu::FrameResult frame = renderer.render(method, camera, s.countFragments, printer.callback("extract"));
+    run.timingsMs["compile"] = frame.compileMs;
+    run.timingsMs["extract"] = frame.extractMs;
+    run.timingsMs["shade"] = frame.shadeMs;
+    run.hits = std::move(frame.hits);
+    run.rgba = std::move(frame.rgba);
+    run.stats = frame.stats;
+  } else {
+    throw std::invalid_argument("unknown backend '" + s.backend + "' (expected gpu or cpu)");
+  }
+  run.timingsMs["total"] = msSince(tTotal);
+  run.hitPixels = run.hits.hitCount();
+  run.nanPixels = countNonFinite(run.hits);
+  if (grid.truth) run.error = measureError(run.hits, camera, grid, *grid.truth);
+  return run;
+}
+
+RenderRun runRender(const RenderSettings& s) {
+  if (!s.output.empty() && !isSupportedImagePath(s.output))
+    throw std::invalid_argument(s.output + ": unsupported image type (use .png or .exr)");
+  auto t0 = Clock::now();
+  Grid grid = loadVolume(s.input, s.load);
+  double loadMs = msSince(t0);
+  RenderRun run = renderGrid(std::move(grid), s);
+  run.timingsMs["load"] = loadMs;
+  run.timingsMs["total"] += loadMs;
+  if (!s.output.empty()) writeImage(s.output, run.rgba, run.hits, *run.camera);
+  if (!s.report.empty()) writeFileAtomically(s.report, renderReportJson(s, run));
+  return run;
+}
+
+}  // namespace isopoint

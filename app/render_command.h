@@ -1,0 +1,75 @@
+// `isopoint render`: volume -> fields -> upload -> slice passes -> shading -> image and report.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/fields.h"
+#include "core/metrics.h"
+#include "core/pss.h"
+#include "core/ray_extract.h"
+#include "gpu/context.h"
+#include "gpu/volume_textures.h"
+#include "volumes/load.h"
+
+namespace isopoint {
+
+/// The embedded demo input.
+inline constexpr const char* kDemoInput = "synthetic:phantom";
+
+/// Everything `isopoint render` is told.
+struct RenderSettings {
+  std::string input = kDemoInput;
+  LoadOptions load;
+  std::optional<double> iso;                ///< --iso V (absolute units)
+  std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
+  PssParams pss;
+  std::string backend = "gpu";  ///< gpu | cpu
+  gpu::ContextKind gl = gpu::ContextKind::OSMesa;
+  gpu::TexturePrecision precision = gpu::TexturePrecision::F32;
+  int width = 512, height = 512;
+  CameraSpec camera;
+  std::string output;        ///< .png or .exr; empty: no image
+  std::string report;        ///< .json; empty: no report
+  bool countFragments = true;
+  bool progress = false;     ///< progress on stderr after one second (the CLI sets it when stderr is a terminal)
+};
+
+/// What one render produced and measured.
+struct RenderRun {
+  HitImage hits;
+  std::vector<std::uint8_t> rgba;
+  ExtractStats stats;
+  std::map<std::string, double> timingsMs;  ///< load, fields, upload, extract, shade, total
+  SurfaceSpec surface;
+  std::optional<ImageError> error;          ///< for inputs with analytic truth
+  std::size_t nanPixels = 0, hitPixels = 0, nonFiniteVoxels = 0;
+  std::size_t bricks = 0, occupiedBricks = 0;
+  int slices = 0;
+  glm::ivec3 dims{0};
+  glm::dvec3 spacing{1.0};
+  std::string renderer;                     ///< GL_RENDERER or "cpu"
+  std::vector<std::string> notes;           ///< messages for the user (e.g. iso outside the range)
+  std::optional<Camera> camera;
+};
+
+/// The iso-value used when none is given: the grid's suggestion, else Otsu's threshold of its
+/// 256-bin histogram (separates air from tissue on CT).
+[[nodiscard]] double defaultIso(const Grid& grid);
+
+/// Renders an already loaded grid (the load time is the caller's). Throws on GL or shader errors.
+[[nodiscard]] RenderRun renderGrid(Grid grid, const RenderSettings& settings, gpu::Context* context = nullptr);
+
+/// Loads settings.input, renders, writes settings.output and settings.report. Throws
+/// VolumeError / std::runtime_error with the file and the reason.
+RenderRun runRender(const RenderSettings& settings);
+
+/// The report as JSON text.
+[[nodiscard]] std::string renderReportJson(const RenderSettings& settings, const RenderRun& run);
+
+[[nodiscard]] const char* methodName(const PssParams& params);
+
+}  // namespace isopoint

@@ -1,0 +1,74 @@
+#include "app/json.h"
+#include "app/render_command.h"
+
+namespace isopoint {
+
+std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
+  JsonWriter j;
+  j.beginObject();
+  j.value("input", s.input);
+  j.value("method", methodName(s.pss));
+  j.value("backend", s.backend);
+  j.value("gl_renderer", run.renderer);
+  j.value("precision", gpu::precisionName(s.precision));
+  j.value("width", s.width).value("height", s.height);
+  j.beginArray("dims");
+  for (int a = 0; a < 3; ++a) j.value("", run.dims[a]);
+  j.endArray();
+  j.beginArray("spacing");
+  for (int a = 0; a < 3; ++a) j.value("", run.spacing[a]);
+  j.endArray();
+  j.beginObject("surface");
+  j.value("kind", run.surface.kind == SurfaceKind::Iso ? "iso" : "gradient");
+  if (run.surface.kind == SurfaceKind::Iso) j.value("iso", run.surface.iso);
+  j.value("threshold", run.surface.threshold);
+  j.endObject();
+  j.beginObject("parameters");
+  j.value("h", s.pss.h).value("k", s.pss.k).value("epsilon", s.pss.epsilon).value("kappa", s.pss.kappa);
+  j.value("tau", s.pss.tau).value("a1", s.pss.a1).value("radius", s.pss.radius);
+  j.value("corrector_iterations", s.pss.method == PssMethod::Predictor ? 0 : s.pss.correctorIterations);
+  j.value("guard", s.pss.guard);
+  j.value("fit_points", s.pss.fitPoints == FitPoints::Projected ? "projected" : "centres");
+  j.value("polish", s.pss.polish);
+  j.value("window", s.pss.window == NeighbourWindow::Smooth ? "smooth" : "box");
+  j.endObject();
+  j.beginObject("camera");
+  j.value("azimuth", s.camera.azimuthDeg).value("elevation", s.camera.elevationDeg).value("distance", s.camera.distance);
+  j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
+  j.endObject();
+  j.beginObject("timings_ms");
+  for (const char* k : {"load", "fields", "upload", "compile", "extract", "shade", "total"}) {
+    auto it = run.timingsMs.find(k);
+    j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
+  }
+  j.endObject();
+  j.beginObject("fragments");
+  j.value("counted", s.backend == "cpu" || s.countFragments);
+  j.value("generated", run.stats.fragments).value("candidates", run.stats.candidates);
+  j.value("projected", run.stats.projected).value("projections", run.stats.projections);
+  j.value("hits", run.stats.hits).value("guard_rejected", run.stats.guardRejected);
+  j.endObject();
+  j.value("projected_per_hit_pixel", run.hitPixels ? double(run.stats.projected) / double(run.hitPixels) : 0.0);
+  j.value("slices", run.slices);
+  j.beginObject("bricks");
+  j.value("total", std::uint64_t(run.bricks)).value("occupied", std::uint64_t(run.occupiedBricks));
+  j.endObject();
+  j.value("hit_pixels", std::uint64_t(run.hitPixels));
+  j.value("nan_pixels", std::uint64_t(run.nanPixels));
+  j.value("non_finite_voxels", std::uint64_t(run.nonFiniteVoxels));
+  if (run.error) {
+    const ImageError& e = *run.error;
+    j.beginObject("error");
+    j.value("rms_vox", e.rmsVox).value("p95_vox", e.p95Vox).value("max_vox", e.maxVox);
+    j.value("normal_mean_deg", e.normalMeanDeg).value("coverage", e.coverage).value("false_hit_rate", e.falseHitRate);
+    j.value("truth_pixels", std::uint64_t(e.truthPixels)).value("false_hits", std::uint64_t(e.falseHits));
+    j.endObject();
+  }
+  j.beginArray("notes");
+  for (const std::string& n : run.notes) j.value("", n);
+  j.endArray();
+  j.endObject();
+  return j.str();
+}
+
+}  // namespace isopoint

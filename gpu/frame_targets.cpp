@@ -1,0 +1,85 @@
+#include "gpu/frame_targets.h"
+
+#include <stdexcept>
+
+namespace isopoint::gpu {
+
+namespace {
+Texture makeTarget(GLenum internal, int w, int h) {
+  Texture t = Texture::create(GL_TEXTURE_2D);
+  glTextureStorage2D(t.id(), 1, internal, w, h);
+  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  return t;
+}
+
+template <class T>
+void flipRows(std::vector<T>& data, int width, int height, int perPixel) {
+  std::size_t row = std::size_t(width) * perPixel;
+  for (int y = 0; y < height / 2; ++y)
+    std::swap_ranges(data.begin() + long(y * row), data.begin() + long((y + 1) * row), data.begin() + long((height - 1 - y) * row));
+}
+}  // namespace
+
+FrameTargets::FrameTargets(int width, int height)
+    : width_(width),
+      height_(height),
+      position_(makeTarget(GL_RGBA32F, width, height)),
+      normal_(makeTarget(GL_RGBA32F, width, height)),
+      depth_(makeTarget(GL_DEPTH_COMPONENT32F, width, height)),
+      colour_(makeTarget(GL_RGBA8, width, height)),
+      extract_(Framebuffer::create()),
+      shade_(Framebuffer::create()) {
+  glNamedFramebufferTexture(extract_.id(), GL_COLOR_ATTACHMENT0, position_.id(), 0);
+  glNamedFramebufferTexture(extract_.id(), GL_COLOR_ATTACHMENT1, normal_.id(), 0);
+  glNamedFramebufferTexture(extract_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+  const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+  glNamedFramebufferDrawBuffers(extract_.id(), 2, bufs);
+  glNamedFramebufferTexture(shade_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
+  glNamedFramebufferDrawBuffer(shade_.id(), GL_COLOR_ATTACHMENT0);
+  for (GLuint fb : {extract_.id(), shade_.id()})
+    if (glCheckNamedFramebufferStatus(fb, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("render targets are incomplete (framebuffer status check failed)");
+  checkGlError("render targets");
+}
+
+void FrameTargets::beginExtraction() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, extract_.id());
+  glViewport(0, 0, width_, height_);
+  const float zero[4] = {0, 0, 0, 0};
+  glClearNamedFramebufferfv(extract_.id(), GL_COLOR, 0, zero);
+  glClearNamedFramebufferfv(extract_.id(), GL_COLOR, 1, zero);
+  const float one = 1.0f;
+  glClearNamedFramebufferfv(extract_.id(), GL_DEPTH, 0, &one);
+}
+
+void FrameTargets::beginShading() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, shade_.id());
+  glViewport(0, 0, width_, height_);
+}
+
+HitImage FrameTargets::readHits() const {
+  HitImage img;
+  img.width = width_;
+  img.height = height_;
+  img.position.resize(std::size_t(width_) * height_);
+  img.normal.resize(img.position.size());
+  GLsizei bytes = GLsizei(img.position.size() * sizeof(glm::vec4));
+  glGetTextureImage(position_.id(), 0, GL_RGBA, GL_FLOAT, bytes, img.position.data());
+  glGetTextureImage(normal_.id(), 0, GL_RGBA, GL_FLOAT, bytes, img.normal.data());
+  flipRows(img.position, width_, height_, 1);
+  flipRows(img.normal, width_, height_, 1);
+  checkGlError("reading hit targets");
+  return img;
+}
+
+std::vector<std::uint8_t> FrameTargets::readColour() const {
+  std::vector<std::uint8_t> rgba(std::size_t(width_) * height_ * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glGetTextureImage(colour_.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+  flipRows(rgba, width_, height_, 4);
+  checkGlError("reading colour target");
+  return rgba;
+}
+
+}  // namespace isopoint::gpu

@@ -1,0 +1,155 @@
+#include "gpu/pss_slice_method.h"
+
+namespace isopoint::gpu {
+
+namespace {
+
+std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& p, const SurfaceSpec& s, bool counting) {
+  return {{"NB_RADIUS", std::to_string(std::clamp(p.radius, 1, 4))},
+          {"SURFACE_GRADIENT", s.kind == SurfaceKind::Gradient ? "1" : "0"},
+          {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"},
+          {"COUNT_FRAGMENTS", counting ? "1" : "0"}};
+}
+
+const std::vector<std::string> kUniforms = {
+    "uViewProj", "uEye", "uForward", "uOrtho", "uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale",
+    "uGradScale", "uGradBias", "uMaxGradient", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard",
+    "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift", "uPolish"};
+
+const std::vector<ShaderStage> kStages = {{GL_VERTEX_SHADER, {"slice.vert"}},
+                                          {GL_FRAGMENT_SHADER, {"pss.glsl", "pss_slice.frag"}}};
+
+enum Counter { kFragments, kCandidates, kProjected, kProjections, kHits, kGuardRejected, kCounterCount };
+
+}  // namespace
+
+PssSliceMethod::PssSliceMethod(Context&, const PssVolume& volume, const BrickOccupancy& occupancy,
+                               const PssParams& params, TexturePrecision precision)
+    : grid_(volume.grid),
+      occupancy_(occupancy),
+      params_(params),
+      constants_(pssConstants(params, volume.grid)),
+      surface_(volume.surface),
+      volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+      program_(kStages, shaderDefines(params, volume.surface, false), kUniforms),
+      vao_(VertexArray::create()),
+      vertices_(Buffer::create()),
+      counters_(Buffer::create()) {
+  setStaticUniforms(program_);
+  glNamedBufferData(counters_.id(), kCounterCount * sizeof(GLuint), nullptr, GL_DYNAMIC_READ);
+  glEnableVertexArrayAttrib(vao_.id(), 0);
+  glVertexArrayAttribFormat(vao_.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(vao_.id(), 0, 0);
+  checkGlError("PSS slice method set-up");
+}
+
+const char* PssSliceMethod::name() const { return params_.method == PssMethod::Predictor ? "predictor" : "pss"; }
+
+void PssSliceMethod::setStaticUniforms(Program& program) const {
+  const VolumeEncoding& e = volume_.encoding();
+  program.set("uDims", grid_.dims);
+  program.set("uOrigin", glm::vec3(grid_.origin));
+  program.set("uSpacing", glm::vec3(grid_.spacing));
+  program.set("uValueMin", e.valueMin);
+  program.set("uValueScale", e.valueScale);
+  program.set("uGradScale", e.gradScale);
+  program.set("uGradBias", e.gradBias);
+  program.set("uMaxGradient", e.maxGradient);
+  program.set("uIso", float(surface_.iso));
+  program.set("uThreshold", float(surface_.threshold));
+  program.set("uKappa", float(constants_.kappa));
+  program.set("uH", float(constants_.h));
+  program.set("uB", float(constants_.b));
+  program.set("uEpsilon", float(constants_.epsilon));
+  program.set("uGuard", float(constants_.guard));
+  program.set("uA1", float(constants_.a1));
+  program.set("uTolT", float(constants_.tolT));
+  program.set("uPredictorIterations", constants_.predictorIterations);
+  program.set("uCorrectorIterations", std::max(params_.correctorIterations, 0));
+  program.set("uCorrectorInnerIterations", constants_.correctorInnerIterations);
+  program.set("uReintersections", std::max(params_.reintersections, 0));
+  program.set("uWindowRadius", float(constants_.windowRadius));
+  program.set("uProjectVoxels", constants_.projectVoxels ? 1 : 0);
+  program.set("uMaxShift", float(constants_.maxShift));
+  program.set("uPolish", params_.polish ? 1 : 0);
+}
+
+void PssSliceMethod::setCameraUniforms(Program& program, const Camera& camera) const {
+  program.set("uViewProj", glm::mat4(camera.projection() * camera.view()));
+  program.set("uEye", glm::vec3(camera.eye()));
+  program.set("uForward", glm::vec3(camera.forward()));
+  program.set("uOrtho", camera.ortho() ? 1 : 0);
+  program.validate();
+}
+
+void PssSliceMethod::uploadSlices(const Camera& camera) {
+  SlicePlan plan = makeSlicePlan(camera, grid_, constants_.b);
+  std::vector<glm::vec3> tris = sliceTriangles(plan, occupancy_);
+  vertexCount_ = GLsizei(tris.size());
+  glNamedBufferData(vertices_.id(), GLsizeiptr(tris.size() * sizeof(glm::vec3)), tris.data(), GL_STREAM_DRAW);
+  glVertexArrayVertexBuffer(vao_.id(), 0, vertices_.id(), 0, sizeof(glm::vec3));
+}
+
+void PssSliceMethod::bindState(const Program& program) const {
+  glBindTextureUnit(0, volume_.texture().id());
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  program.use();
+  glBindVertexArray(vao_.id());
+}
+
+void PssSliceMethod::extract(const FrameTargets&, const Camera& camera, const ProgressFn& progress) {
+  uploadSlices(camera);
+  setCameraUniforms(program_, camera);
+  bindState(program_);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  // Front to back in order; with a progress callback the draw is split into chunks, each finished
+  // before the next, so progress is real (the split does not change the result).
+  const int chunks = progress ? 20 : 1;
+  for (int c = 0; c < chunks; ++c) {
+    GLsizei first = GLsizei((long long)vertexCount_ * c / chunks) / 3 * 3;
+    GLsizei last = c + 1 == chunks ? vertexCount_ : GLsizei((long long)vertexCount_ * (c + 1) / chunks) / 3 * 3;
+    if (last > first) glDrawArrays(GL_TRIANGLES, first, last - first);
+    if (progress) {
+      glFinish();
+      progress(double(c + 1) / chunks);
+    }
+  }
+  glFinish();
+  checkGlError("PSS slice passes");
+}
+
+ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& camera) {
+  if (!countingProgram_) {
+    countingProgram_ = std::make_unique<Program>(kStages, shaderDefines(params_, surface_, true), kUniforms);
+    setStaticUniforms(*countingProgram_);
+  }
+  setCameraUniforms(*countingProgram_, camera);
+  const GLuint zero[kCounterCount] = {};
+  glNamedBufferSubData(counters_.id(), 0, sizeof zero, zero);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, counters_.id());
+  bindState(*countingProgram_);
+  glDepthFunc(GL_LEQUAL);  // the timed pass's hit fragment has exactly the final depth
+  glDepthMask(GL_FALSE);
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glDrawArrays(GL_TRIANGLES, 0, vertexCount_);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  glFinish();
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glDepthMask(GL_TRUE);
+  checkGlError("PSS fragment counting pass");
+  GLuint c[kCounterCount];
+  glGetNamedBufferSubData(counters_.id(), 0, sizeof c, c);
+  ExtractStats stats;
+  stats.fragments = c[kFragments];
+  stats.candidates = c[kCandidates];
+  stats.projected = c[kProjected];
+  stats.projections = c[kProjections];
+  stats.hits = c[kHits];
+  stats.guardRejected = c[kGuardRejected];
+  return stats;
+}
+
+}  // namespace isopoint::gpu

@@ -1,0 +1,40 @@
+#include "gpu/renderer.h"
+
+#include <chrono>
+
+namespace isopoint::gpu {
+
+namespace {
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+Renderer::Renderer(Context&, int width, int height) : targets_(width, height) {}
+
+FrameResult Renderer::render(ExtractionMethod& method, const Camera& camera, bool countFragments,
+                             const ProgressFn& progress) {
+  FrameResult out;
+  // Drivers compile shader variants at the first draw (llvmpipe: seconds for the PSS shader). A
+  // draw scissored to one pixel triggers that outside the timed pass.
+  auto tw = std::chrono::steady_clock::now();
+  targets_.beginExtraction();
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(0, 0, 1, 1);
+  method.extract(targets_, camera, {});
+  glDisable(GL_SCISSOR_TEST);
+  out.compileMs = msSince(tw);
+  auto t0 = std::chrono::steady_clock::now();
+  targets_.beginExtraction();
+  method.extract(targets_, camera, progress);
+  out.extractMs = msSince(t0);
+  if (countFragments) out.stats = method.countFragments(targets_, camera);
+  auto t1 = std::chrono::steady_clock::now();
+  shading_.run(targets_, camera);
+  out.shadeMs = msSince(t1);
+  out.hits = targets_.readHits();
+  out.rgba = targets_.readColour();
+  return out;
+}
+
+}  // namespace isopoint::gpu

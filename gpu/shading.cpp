@@ -1,0 +1,31 @@
+#include "gpu/shading.h"
+
+#include "core/shading.h"
+
+namespace isopoint::gpu {
+
+ShadingPass::ShadingPass()
+    : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"shade.frag"}}}, {},
+               {"uEye", "uForward", "uOrtho", "uBaseColour", "uBackground"}),
+      vao_(VertexArray::create()) {
+  program_.set("uBaseColour", kBaseColour);
+  program_.set("uBackground", kBackground);
+}
+
+void ShadingPass::run(const FrameTargets& targets, const Camera& camera) {
+  targets.beginShading();
+  program_.set("uEye", glm::vec3(camera.eye()));
+  program_.set("uForward", glm::vec3(camera.forward()));
+  program_.set("uOrtho", camera.ortho() ? 1 : 0);
+  program_.validate();
+  glDisable(GL_DEPTH_TEST);
+  glBindTextureUnit(0, targets.position().id());
+  glBindTextureUnit(1, targets.normal().id());
+  program_.use();
+  glBindVertexArray(vao_.id());
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glFinish();
+  checkGlError("shading pass");
+}
+
+}  // namespace isopoint::gpu

@@ -1,0 +1,21 @@
+// The deferred shading pass: hit targets -> colour (share/shaders/shade.frag).
+#pragma once
+
+#include "core/camera.h"
+#include "gpu/frame_targets.h"
+#include "gpu/program.h"
+
+namespace isopoint::gpu {
+
+class ShadingPass {
+ public:
+  ShadingPass();
+  /// Shades targets' hits into their colour target and waits for the GPU.
+  void run(const FrameTargets& targets, const Camera& camera);
+
+ private:
+  Program program_;
+  VertexArray vao_;
+};
+
+}  // namespace isopoint::gpu

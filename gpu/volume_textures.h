@@ -1,0 +1,39 @@
+// The volume on the GPU: one RGBA 3D texture, r = normalised value, gba = encoded gradient, at the
+// chosen precision (u8 as in paper 001, f16, f32).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/grid.h"
+#include "gpu/objects.h"
+
+namespace isopoint::gpu {
+
+enum class TexturePrecision { U8, F16, F32 };
+/// Parses "u8" | "f16" | "f32"; throws std::invalid_argument otherwise.
+[[nodiscard]] TexturePrecision parsePrecision(const std::string& s);
+[[nodiscard]] const char* precisionName(TexturePrecision p);
+
+/// How texels decode: value = valueMin + valueScale r; gradient = maxGradient (gba gradScale + gradBias).
+struct VolumeEncoding {
+  float valueMin = 0, valueScale = 1, gradScale = 1, gradBias = 0, maxGradient = 0;
+};
+
+/// A grid and its gradient uploaded as one 3D texture with linear filtering and edge clamping.
+class VolumeTexture {
+ public:
+  VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gradient, double maxGradient, TexturePrecision precision);
+  [[nodiscard]] const Texture& texture() const { return texture_; }
+  [[nodiscard]] const VolumeEncoding& encoding() const { return encoding_; }
+  [[nodiscard]] std::size_t bytes() const { return bytes_; }
+
+ private:
+  Texture texture_;
+  VolumeEncoding encoding_;
+  std::size_t bytes_ = 0;
+};
+
+}  // namespace isopoint::gpu

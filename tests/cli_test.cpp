@@ -1,0 +1,146 @@
+// The isopoint executable as a user meets it: exit codes, messages, files written or not.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <OpenImageIO/imageio.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  std::string cmd = std::string(ISOPOINT_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("isopoint_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const std::string& bytes) const {
+    std::ofstream(path(name), std::ios::binary) << bytes;
+    return path(name);
+  }
+  std::size_t fileCount() const { return std::size_t(std::distance(fs::directory_iterator(dir_), fs::directory_iterator())); }
+  fs::path dir_;
+};
+
+std::string slurp(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST_F(Cli, MissingFileFailsNamingItAndWritesNothing) {
+  std::string out = path("out.png");
+  Result r = run(path("nope.nrrd") + " -o " + out);  // no subcommand: usage error
+  EXPECT_NE(r.code, 0);
+  r = run("render " + path("nope.nrrd") + " -o " + out + " --report " + path("r.json"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(path("nope.nrrd")), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no such file"), std::string::npos) << r.output;
+  EXPECT_EQ(fileCount(), 0u);
+}
+
+TEST_F(Cli, TruncatedRawAndBadDimsAndUnknownTypeFail) {
+  std::string raw = write("v.raw", std::string(1000, '\1'));
+  for (const std::string& opts : {std::string("--dims 10,10,11 --type u8"), std::string("--dims 10,10,5 --type u8"),
+                                  std::string("--dims 10,10,10 --type u9"), std::string("--dims 10,10 --type u8")}) {
+    Result r = run("render " + raw + " " + opts + " -o " + path("o.png"));
+    EXPECT_NE(r.code, 0) << opts;
+    bool named = r.output.find(raw) != std::string::npos || r.output.find("--dims") != std::string::npos;
+    EXPECT_TRUE(named) << r.output;
+    EXPECT_FALSE(fs::exists(path("o.png"))) << opts;
+  }
+}
+
+TEST_F(Cli, MalformedNrrdFailsWithItsReason) {
+  std::string bad = write("bad.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\n\n");
+  Result r = run("render " + bad + " -o " + path("o.exr"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("bad.nrrd"), std::string::npos);
+  EXPECT_NE(r.output.find("missing 'sizes'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("o.exr")));
+}
+
+TEST_F(Cli, UnknownOptionsAndSpecKeysAreErrors) {
+  EXPECT_NE(run("render synthetic:sphere --colour red").code, 0);
+  Result r = run("render synthetic:sphere,wobble=1 -o " + path("o.png"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("unknown key 'wobble'"), std::string::npos);
+  EXPECT_FALSE(fs::exists(path("o.png")));
+}
+
+TEST_F(Cli, IsoOutsideTheRangeGivesAnEmptyImageAndAMessage) {
+  Result r = run("render synthetic:sphere,n=24 --iso 5 --size 32x32 -o " + path("e.png") + " --report " + path("e.json"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("outside the value range"), std::string::npos);
+  ASSERT_TRUE(fs::exists(path("e.png")));
+  EXPECT_NE(slurp(path("e.json")).find("\"hit_pixels\": 0"), std::string::npos);
+}
+
+TEST_F(Cli, ReportHasTheDocumentedFieldsAndExrTheChannels) {
+  Result r = run("render synthetic:sphere,n=32 --size 48x40 --method predictor -o " + path("s.exr") + " --report " + path("s.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::string json = slurp(path("s.json"));
+  for (const char* key : {"\"method\": \"predictor\"", "\"backend\": \"gpu\"", "\"width\": 48", "\"height\": 40",
+                          "\"timings_ms\"", "\"load\"", "\"fields\"", "\"upload\"", "\"extract\"", "\"shade\"", "\"total\"",
+                          "\"fragments\"", "\"candidates\"", "\"projected\"", "\"hits\"", "\"hit_pixels\"", "\"nan_pixels\": 0",
+                          "\"error\"", "\"rms_vox\"", "\"p95_vox\"", "\"max_vox\"", "\"normal_mean_deg\"", "\"coverage\"",
+                          "\"false_hit_rate\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  auto in = OIIO::ImageInput::open(path("s.exr"));
+  ASSERT_TRUE(in);
+  const OIIO::ImageSpec& spec = in->spec();
+  EXPECT_EQ(spec.width, 48);
+  EXPECT_EQ(spec.height, 40);
+  std::vector<std::string> want = {"R", "G", "B", "A", "Z", "N.x", "N.y", "N.z", "P.x", "P.y", "P.z"};
+  for (const std::string& c : want)
+    EXPECT_NE(std::find(spec.channelnames.begin(), spec.channelnames.end(), c), spec.channelnames.end()) << c;
+  std::vector<float> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+  ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+  auto ch = [&](const std::string& n) {
+    return int(std::find(spec.channelnames.begin(), spec.channelnames.end(), n) - spec.channelnames.begin());
+  };
+  // The centre pixel hits the sphere (radius 32/3 about 15.5): P lies on it, A = 1.
+  std::size_t centre = (std::size_t(20) * 48 + 24) * spec.nchannels;
+  EXPECT_EQ(px[centre + ch("A")], 1.0f);
+  double dx = px[centre + ch("P.x")] - 15.5, dy = px[centre + ch("P.y")] - 15.5, dz = px[centre + ch("P.z")] - 15.5;
+  EXPECT_NEAR(std::sqrt(dx * dx + dy * dy + dz * dz), 32.0 / 3.0, 0.1);
+  EXPECT_GT(px[centre + ch("Z")], 0.0f);
+  EXPECT_EQ(px[ch("A")], 0.0f);  // the corner misses
+}
+
+TEST_F(Cli, DefaultRendersTheDemoPhantom) {
+  Result r = run("render --size 64x64 --method predictor -o " + path("demo.png"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto in = OIIO::ImageInput::open(path("demo.png"));
+  ASSERT_TRUE(in);
+  std::vector<unsigned char> px(64 * 64 * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+  int lit = 0;
+  for (std::size_t i = 0; i < px.size(); i += 3) lit += px[i] > 60;
+  EXPECT_GT(lit, 64 * 64 / 5);  // the skull fills a good part of the frame
+}

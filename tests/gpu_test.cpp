@@ -1,0 +1,198 @@
+// GL tests: run headless on OSMesa (llvmpipe); the CPU reference is the oracle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "app/render_command.h"
+#include "core/shapes.h"
+#include "gpu/program.h"
+#include "test_support.h"
+#include "volumes/load.h"
+
+using namespace isopoint;
+
+namespace {
+
+gpu::Context& context() {
+  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
+  return *ctx;
+}
+
+RenderSettings settings(int size, PssMethod method, const std::string& backend) {
+  RenderSettings s;
+  s.width = s.height = size;
+  s.pss.method = method;
+  s.backend = backend;
+  s.countFragments = true;
+  return s;
+}
+
+}  // namespace
+
+TEST(GpuContext, OsMesaGivesOpenGL45Core) {
+  EXPECT_FALSE(context().renderer().empty());
+  EXPECT_NE(context().version().find("4.5"), std::string::npos) << context().version();
+}
+
+// ctest runs every test in its own process: the GL loader's pointers belong to one context kind.
+TEST(GpuContext, EglSurfacelessStartsWhereAvailable) {
+  std::unique_ptr<gpu::Context> egl;
+  try {
+    egl = gpu::createHeadlessContext(gpu::ContextKind::Egl);
+  } catch (const gpu::ContextError& e) {
+    GTEST_SKIP() << "EGL not available here: " << e.what();
+  }
+  EXPECT_FALSE(egl->renderer().empty());
+  RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=32"), settings(48, PssMethod::Predictor, "gpu"), egl.get());
+  EXPECT_GT(run.hitPixels, 300u);
+}
+
+TEST(GpuAgreesWithCpu, SameHitsPositionsAndNormalsOnASphere) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=40");
+  for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+    RenderRun gpuRun = renderGrid(grid, settings(72, m, "gpu"), &context());
+    RenderRun cpuRun = renderGrid(grid, settings(72, m, "cpu"));
+    const HitImage &g = gpuRun.hits, &c = cpuRun.hits;
+    int differ = 0, both = 0;
+    double worstPos = 0, worstAngle = 0;
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        if (g.hit(x, y) != c.hit(x, y)) {
+          ++differ;
+          continue;
+        }
+        if (!g.hit(x, y)) continue;
+        ++both;
+        std::size_t i = std::size_t(y) * g.width + x;
+        worstPos = std::max(worstPos, double(glm::length(glm::vec3(g.position[i]) - glm::vec3(c.position[i]))));
+        double cosine = glm::dot(glm::vec3(g.normal[i]), glm::vec3(c.normal[i]));
+        worstAngle = std::max(worstAngle, std::acos(std::min(cosine, 1.0)) * 180 / M_PI);
+      }
+    // Stated tolerance: float vs double may flip a pixel at the silhouette; where both hit, the
+    // same slice point is accepted, so positions agree to float rounding and normals to 0.5 deg.
+    EXPECT_GT(both, 1000);
+    EXPECT_LE(differ, both / 100) << "method " << int(m);
+    EXPECT_LT(worstPos, 0.02) << "method " << int(m);
+    EXPECT_LT(worstAngle, 0.5) << "method " << int(m);
+    // The counting pass counts what the timed pass shaded: the same numbers as the CPU's walk.
+    EXPECT_NEAR(double(gpuRun.stats.candidates), double(cpuRun.stats.candidates), 0.01 * cpuRun.stats.candidates + 5);
+    EXPECT_EQ(gpuRun.stats.hits, gpuRun.hitPixels);
+  }
+}
+
+TEST(GpuSphere, BothMethodsCoverTheSphereWithoutNaNUpToNoise005) {
+  for (const char* noise : {"0", "0.05"}) {
+    Grid grid = makeSynthetic(std::string("synthetic:sphere,n=64,noise=") + noise);
+    for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+      RenderRun run = renderGrid(grid, settings(128, m, "gpu"), &context());
+      ASSERT_TRUE(run.error);
+      EXPECT_GE(run.error->coverage, 0.99) << "noise " << noise << " method " << int(m);
+      EXPECT_EQ(run.nanPixels, 0u);
+      EXPECT_LE(run.error->maxVox, 1.0) << "noise " << noise << " method " << int(m);
+      EXPECT_LT(run.error->rmsVox, 0.1);
+    }
+  }
+}
+
+TEST(GpuSphere, EveryTexturePrecisionRenders) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=48");
+  for (gpu::TexturePrecision p : {gpu::TexturePrecision::U8, gpu::TexturePrecision::F16}) {
+    RenderSettings s = settings(64, PssMethod::Predictor, "gpu");
+    s.precision = p;
+    RenderRun run = renderGrid(grid, s, &context());
+    EXPECT_GE(run.error->coverage, 0.98) << gpu::precisionName(p);
+    EXPECT_LT(run.error->rmsVox, 0.2) << gpu::precisionName(p);
+  }
+}
+
+TEST(GpuHardCases, IsoOutsideTheRangeIsAnEmptyImageWithANote) {
+  RenderSettings s = settings(48, PssMethod::PredictorCorrector, "gpu");
+  s.iso = 7.0;
+  RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=32"), s, &context());
+  EXPECT_EQ(run.hitPixels, 0u);
+  ASSERT_FALSE(run.notes.empty());
+  EXPECT_NE(run.notes[0].find("outside the value range"), std::string::npos);
+}
+
+TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
+  RenderSettings s = settings(64, PssMethod::PredictorCorrector, "gpu");
+  // Axis-aligned plane z = 10.3: every hit on it, normal +-z.
+  Grid plane = test::gridFrom({24, 24, 24}, glm::dvec3(1.0), [](const glm::dvec3& p) { return ctProfile(p.z - 10.3, 1.0); });
+  s.iso = 0.5;
+  s.camera.elevationDeg = 60;
+  RenderRun pr = renderGrid(plane, s, &context());
+  EXPECT_GT(pr.hitPixels, 500u);
+  EXPECT_EQ(pr.nanPixels, 0u);
+  for (std::size_t i = 0; i < pr.hits.position.size(); ++i) {
+    if (pr.hits.position[i].w < 0.5f) continue;
+    ASSERT_NEAR(pr.hits.position[i].z, 10.3, 0.08);  // epsilon (0.05) plus the measured plane bias
+    ASSERT_NEAR(std::abs(pr.hits.normal[i].z), 1.0, 1e-3);
+  }
+  // Plateau: no gradient anywhere, a clean empty image.
+  Grid flat = test::gridFrom({16, 16, 16}, glm::dvec3(1.0), [](const glm::dvec3&) { return 0.5; });
+  RenderRun fr = renderGrid(flat, s, &context());
+  EXPECT_EQ(fr.hitPixels, 0u);
+  EXPECT_EQ(fr.nanPixels, 0u);
+  // Thin shell (1.2 voxels): hits on the outside of it.
+  glm::dvec3 c(15.5);
+  Grid shell = test::gridFrom({32, 32, 32}, glm::dvec3(1.0), [&](const glm::dvec3& p) {
+    return ctProfile(std::abs(glm::length(p - c) - 10.0) - 0.6, 0.6);
+  });
+  s.iso = 0.3;
+  RenderRun sr = renderGrid(shell, s, &context());
+  EXPECT_GT(sr.hitPixels, 300u);
+  EXPECT_EQ(sr.nanPixels, 0u);
+  // Iso 0.3 crosses the shell's profile at radii 10 +- 0.914: every hit lies on one of the two.
+  // Measured: about half the hits are on the inner one, because the window around an outer
+  // crossing also holds the inner surface, the fit fails epsilon and the ray goes on (README).
+  std::size_t outer = 0;
+  for (std::size_t i = 0; i < sr.hits.position.size(); ++i) {
+    if (sr.hits.position[i].w < 0.5f) continue;
+    double radius = glm::length(glm::dvec3(sr.hits.position[i]) - c);
+    ASSERT_LT(std::min(std::abs(radius - 10.914), std::abs(radius - 9.086)), 0.3) << radius;
+    outer += std::abs(radius - 10.914) < 0.3;
+  }
+  EXPECT_GT(outer, 0u);
+  // Anisotropic 1 x 1 x 2 mm sphere against its truth.
+  s.iso.reset();
+  RenderRun ar = renderGrid(makeSynthetic("synthetic:sphere,n=40,radius=12,sz=2,blur=2"), s, &context());
+  ASSERT_TRUE(ar.error);
+  EXPECT_GE(ar.error->coverage, 0.99);
+  EXPECT_LT(ar.error->rmsVox, 0.1);
+}
+
+TEST(ShaderProgram, InterfaceIsChecked) {
+  (void)context();
+  gpu::Program p({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"shade.frag"}}}, {},
+                 {"uEye", "uForward", "uOrtho", "uBaseColour", "uBackground"});
+  EXPECT_THROW(p.set("uNoSuchThing", 1.0f), gpu::ShaderError);
+  try {
+    p.validate();
+    FAIL() << "validate() passed with unset uniforms";
+  } catch (const gpu::ShaderError& e) {
+    EXPECT_NE(std::string(e.what()).find("was never set"), std::string::npos);
+  }
+}
+
+TEST(ShaderProgram, CompileErrorNamesTheFileAndCarriesTheLog) {
+  (void)context();
+  namespace fs = std::filesystem;
+  fs::path dir = fs::temp_directory_path() / "isopoint_bad_shaders";
+  fs::create_directories(dir / "shaders");
+  std::ofstream(dir / "shaders" / "broken.frag") << "void main() { this is not glsl; }\n";
+  setenv("ISOPOINT_SHARE", dir.c_str(), 1);
+  try {
+    gpu::Program p({{GL_FRAGMENT_SHADER, {"broken.frag"}}}, {}, {});
+    FAIL() << "a broken shader compiled";
+  } catch (const gpu::ShaderError& e) {
+    std::string what = e.what();
+    EXPECT_NE(what.find("broken.frag"), std::string::npos);
+    EXPECT_NE(what.find("compile failed"), std::string::npos);
+    EXPECT_GT(what.size(), 60u);  // carries the info log
+  }
+  unsetenv("ISOPOINT_SHARE");
+  fs::remove_all(dir);
+}

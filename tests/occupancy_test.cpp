@@ -1,0 +1,71 @@
+#include <gtest/gtest.h>
+
+#include "core/occupancy.h"
+#include "core/ray_extract.h"
+#include "test_support.h"
+#include "volumes/load.h"
+
+using namespace isopoint;
+
+TEST(BrickOccupancy, SphereOccupiesOnlyBricksNearItsSurface) {
+  test::VolumeFixture fx(makeSynthetic("synthetic:sphere,n=64"), 0.5);
+  BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
+  EXPECT_EQ(occ.brickDims(), glm::ivec3(8));
+  EXPECT_GT(occ.occupiedCount(), 0u);
+  EXPECT_LT(occ.occupiedCount(), occ.brickCount() / 2);
+  EXPECT_FALSE(occ.occupiedAt(glm::dvec3(31.5)));             // centre: value 1, far from 0.5
+  EXPECT_FALSE(occ.occupiedAt(glm::dvec3(1.0)));              // corner: value 0
+  EXPECT_TRUE(occ.occupiedAt(glm::dvec3(31.5 + 21.0, 31.5, 31.5)));  // on the surface (R = 21.3)
+  EXPECT_FALSE(occ.occupiedAt(glm::dvec3(-1.0, 5, 5)));       // outside the box
+}
+
+TEST(BrickOccupancy, EveryCandidatePointLiesInAnOccupiedBrick) {
+  // The property the slice passes rely on: a point whose trilinear value passes the threshold is
+  // never in a skipped brick.
+  test::VolumeFixture fx(makeSynthetic("synthetic:torus,n=48,noise=0.05"), 0.5);
+  BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient, 4);
+  int checked = 0;
+  for (double z = 0; z <= 47; z += 0.37)
+    for (double y = 0; y <= 47; y += 0.53)
+      for (double x = 0; x <= 47; x += 0.71) {
+        glm::dvec3 p(x, y, z);
+        if (!featurePasses(featureAt(fx.surface, fx.grid.trilinear(p), {}, fx.maxGradient), fx.surface)) continue;
+        ++checked;
+        ASSERT_TRUE(occ.occupiedAt(p)) << x << "," << y << "," << z;
+      }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(SliceTriangles, AreFrontToBackAndInsideTheBox) {
+  test::VolumeFixture fx(makeSynthetic("synthetic:sphere,n=32"), 0.5);
+  BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
+  Camera cam(CameraSpec{}, fx.grid.boxMin(), fx.grid.boxMax(), 64, 64);
+  SlicePlan plan = makeSlicePlan(cam, fx.grid, 0.75);
+  EXPECT_GT(plan.count, 40);
+  std::vector<glm::vec3> tris = sliceTriangles(plan, occ);
+  ASSERT_FALSE(tris.empty());
+  ASSERT_EQ(tris.size() % 3, 0u);
+  double last = -1e30;
+  for (const glm::vec3& v : tris) {
+    double d = cam.depth(glm::dvec3(v));
+    EXPECT_GE(d, last - 0.75 * 0.51);  // never more than half a slice back
+    last = std::max(last, d);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(v[a], -1e-4);
+      EXPECT_LE(v[a], 31.0 + 1e-4);
+    }
+  }
+}
+
+TEST(Camera, CentreRayLooksAtTheVolumeCentre) {
+  Camera cam(CameraSpec{45, 30, 3, 30, false}, glm::dvec3(0), glm::dvec3(10, 20, 30), 101, 51);
+  Ray r = cam.ray(50, 25);
+  glm::dvec3 centre(5, 10, 15);
+  glm::dvec3 toCentre = glm::normalize(centre - r.origin);
+  EXPECT_NEAR(glm::dot(toCentre, r.dir), 1.0, 1e-9);
+  EXPECT_NEAR(glm::length(cam.eye() - centre), 3 * 0.5 * glm::length(glm::dvec3(10, 20, 30)), 1e-9);
+  CameraSpec ortho;
+  ortho.ortho = true;
+  Camera o(ortho, glm::dvec3(0), glm::dvec3(10), 8, 8);
+  EXPECT_EQ(o.ray(0, 0).dir, o.ray(7, 7).dir);
+}
