@@ -14,7 +14,7 @@ using namespace isopoint;
 namespace {
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::string& spacing, std::string& size,
-                      std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints) {
+                      std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range) {
   cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
@@ -29,6 +29,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_flag("--ortho", s.camera.ortho, "orthographic projection");
   cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
   cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
+  cmd.add_option("--range", range, "LO,HI: the contrast kappa and tau scale with (default: the input's range)");
   cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber);
   cmd.add_option("--k", s.pss.k, "slice spacing b = k h, 0.5 < k < 1 (default 0.75)")->check(CLI::Range(0.05, 2.0));
   cmd.add_option("--epsilon", s.pss.epsilon, "acceptance distance in voxels (default 0.05)")->check(CLI::PositiveNumber);
@@ -40,6 +41,8 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_option("--fit-points", fitPoints, "what fits see of a voxel: projected (default) | centres (the paper's)")
       ->check(CLI::IsMember({"projected", "centres"}));
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
+  cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
+      ->check(CLI::NonNegativeNumber);
   cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   cmd.add_option("--dims", dims, "raw input: X,Y,Z");
@@ -56,9 +59,9 @@ int main(int argc, char** argv) {
   CLI::App app{"isopoint: point set surfaces from volumes (predictor-corrector PSS on the GPU)"};
   app.require_subcommand(1);
   RenderSettings s;
-  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "smooth", fitPoints = "projected";
+  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "smooth", fitPoints = "projected", range;
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
-  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints);
+  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -73,6 +76,7 @@ int main(int argc, char** argv) {
       s.height = wh.y;
     }
     if (!camera.empty()) parseCamera(camera, s.camera);
+    if (!range.empty()) s.valueRange = parseRange(range);
     s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;

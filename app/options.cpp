@@ -50,6 +50,14 @@ glm::dvec3 parseSpacing(const std::string& text) {
   return s;
 }
 
+glm::dvec2 parseRange(const std::string& text) {
+  auto parts = split(text, ',');
+  if (parts.size() != 2) throw std::invalid_argument("--range expects LO,HI, got '" + text + "'");
+  glm::dvec2 r(number(parts[0], "--range"), number(parts[1], "--range"));
+  if (!(r.x < r.y)) throw std::invalid_argument("--range: LO must be below HI");
+  return r;
+}
+
 glm::ivec2 parseSize(const std::string& text) {
   auto parts = split(text, 'x');
   if (parts.size() != 2) throw std::invalid_argument("--size expects WxH, got '" + text + "'");

@@ -13,6 +13,8 @@ namespace isopoint {
 [[nodiscard]] glm::ivec3 parseDims(const std::string& text);
 /// "a,b,c" of positive numbers.
 [[nodiscard]] glm::dvec3 parseSpacing(const std::string& text);
+/// "LO,HI" with LO < HI.
+[[nodiscard]] glm::dvec2 parseRange(const std::string& text);
 /// "WxH" of positive integers up to 16384.
 [[nodiscard]] glm::ivec2 parseSize(const std::string& text);
 /// "azimuth=DEG,elevation=DEG,distance=F" (any subset, any order) applied over `camera`.

@@ -1,5 +1,6 @@
 #include "app/render_command.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,14 +30,15 @@ class ProgressPrinter {
     if (!enabled_) return {};
     return [this, stage](double f) {
       if (msSince(start_) < 1000.0) return;
-      printed_ = true;
+      printed_ = true;  // the CPU backend reports from worker threads: a torn line at worst
       std::fprintf(stderr, "\r%s %3d%%", stage, int(std::lround(100 * f)));
       std::fflush(stderr);
     };
   }
 
  private:
-  bool enabled_, printed_ = false;
+  bool enabled_;
+  std::atomic<bool> printed_{false};
   Clock::time_point start_;
 };
 
@@ -85,7 +87,12 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     run.notes.push_back(std::to_string(run.nonFiniteVoxels) + " NaN/Inf voxels were replaced by the nearest finite bound");
   run.dims = grid.dims;
   run.spacing = grid.spacing;
+  if (s.valueRange) {
+    grid.nominalMin = s.valueRange->x;
+    grid.nominalMax = s.valueRange->y;
+  }
   const double range = grid.nominalRange() > 0 ? grid.nominalRange() : 1.0;
+  run.valueRange = {grid.nominalMin, grid.nominalMin + range};
   auto [vmin, vmax] = finiteRange(grid.values);
   if (s.gradientThreshold) {
     run.surface.kind = SurfaceKind::Gradient;
@@ -137,17 +144,23 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     glFinish();
     run.timingsMs["upload"] = msSince(t1);
     gpu::Renderer renderer(ctx, s.width, s.height);
-    gpu::FrameResult frame = renderer.render(method, camera, s.countFragments, printer.callback("extract"));
+    gpu::FrameResult frame = renderer.render(method, camera, printer.callback("extract"));
     run.timingsMs["compile"] = frame.compileMs;
     run.timingsMs["extract"] = frame.extractMs;
     run.timingsMs["shade"] = frame.shadeMs;
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
-    run.stats = frame.stats;
+    run.timingsMs["total"] = msSince(tTotal);
+    if (s.countFragments) {
+      // Not part of the frame: a second pass that counts what the timed pass shaded.
+      auto tc = Clock::now();
+      run.stats = renderer.countFragments(method, camera);
+      run.timingsMs["count"] = msSince(tc);
+    }
   } else {
     throw std::invalid_argument("unknown backend '" + s.backend + "' (expected gpu or cpu)");
   }
-  run.timingsMs["total"] = msSince(tTotal);
+  if (!run.timingsMs.count("total")) run.timingsMs["total"] = msSince(tTotal);
   run.hitPixels = run.hits.hitCount();
   run.nanPixels = countNonFinite(run.hits);
   if (grid.truth) run.error = measureError(run.hits, camera, grid, *grid.truth);

@@ -27,6 +27,9 @@ struct RenderSettings {
   std::optional<double> iso;                ///< --iso V (absolute units)
   std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
   PssParams pss;
+  /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
+  /// range; files: their finite min and max).
+  std::optional<glm::dvec2> valueRange;
   std::string backend = "gpu";  ///< gpu | cpu
   gpu::ContextKind gl = gpu::ContextKind::OSMesa;
   gpu::TexturePrecision precision = gpu::TexturePrecision::F32;
@@ -43,8 +46,9 @@ struct RenderRun {
   HitImage hits;
   std::vector<std::uint8_t> rgba;
   ExtractStats stats;
-  std::map<std::string, double> timingsMs;  ///< load, fields, upload, extract, shade, total
+  std::map<std::string, double> timingsMs;  ///< load, fields, upload, compile, extract, shade, total; count
   SurfaceSpec surface;
+  glm::dvec2 valueRange{0.0, 1.0};       ///< the contrast kappa and tau were scaled with
   std::optional<ImageError> error;          ///< for inputs with analytic truth
   std::size_t nanPixels = 0, hitPixels = 0, nonFiniteVoxels = 0;
   std::size_t bricks = 0, occupiedBricks = 0;

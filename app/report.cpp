@@ -22,12 +22,16 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("kind", run.surface.kind == SurfaceKind::Iso ? "iso" : "gradient");
   if (run.surface.kind == SurfaceKind::Iso) j.value("iso", run.surface.iso);
   j.value("threshold", run.surface.threshold);
+  j.beginArray("range");
+  j.value("", run.valueRange.x).value("", run.valueRange.y);
+  j.endArray();
   j.endObject();
   j.beginObject("parameters");
   j.value("h", s.pss.h).value("k", s.pss.k).value("epsilon", s.pss.epsilon).value("kappa", s.pss.kappa);
   j.value("tau", s.pss.tau).value("a1", s.pss.a1).value("radius", s.pss.radius);
   j.value("corrector_iterations", s.pss.method == PssMethod::Predictor ? 0 : s.pss.correctorIterations);
   j.value("guard", s.pss.guard);
+  j.value("band", s.pss.band);
   j.value("fit_points", s.pss.fitPoints == FitPoints::Projected ? "projected" : "centres");
   j.value("polish", s.pss.polish);
   j.value("window", s.pss.window == NeighbourWindow::Smooth ? "smooth" : "box");
@@ -37,7 +41,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
   j.endObject();
   j.beginObject("timings_ms");
-  for (const char* k : {"load", "fields", "upload", "compile", "extract", "shade", "total"}) {
+  for (const char* k : {"load", "fields", "upload", "compile", "extract", "shade", "total", "count"}) {
     auto it = run.timingsMs.find(k);
     j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
   }

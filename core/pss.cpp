@@ -148,6 +148,7 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.epsilon = p.epsilon * unit;
   c.kappa = std::max(p.kappa * range * range, 1e-30);
   c.guard = p.guard * unit;
+  c.band = p.band * unit;
   c.a1 = p.a1;
   c.a2 = 1.0 - p.a1;
   c.tolT = 1e-3 * c.h;

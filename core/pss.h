@@ -43,6 +43,7 @@ struct PssParams {
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
   bool polish = false;           ///< after acceptance, move to the ray-polynomial hit and fit again (not in the paper)
+  double band = 2.0;             ///< candidates need |v - f| / |grad f| <= band (voxels; 0: off, the paper)
   double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
 };
 
@@ -56,7 +57,7 @@ struct PssVolume {
 
 /// Absolute (mm, value-unit) constants derived once from PssParams and the grid.
 struct PssConstants {
-  double h, b, epsilon, kappa, guard, a1, a2;
+  double h, b, epsilon, kappa, guard, band, a1, a2;
   double tolT;
   int radius;
   double windowRadius;  ///< voxel indices; 0 for the box

@@ -13,6 +13,19 @@ std::size_t HitImage::hitCount() const {
   return n;
 }
 
+bool isCandidate(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r) {
+  glm::dvec3 idx = vol.grid.toIndex(r);
+  glm::dvec3 grad;
+  for (int a = 0; a < 3; ++a)
+    grad[a] = trilinearAt(vol.grid.dims, idx, [&](int i, int j, int k) { return double(vol.gradient[vol.grid.index(i, j, k)][a]); });
+  if (vol.surface.kind == SurfaceKind::Gradient) return featurePasses(featureAt(vol.surface, 0.0, grad, vol.maxGradient), vol.surface);
+  double dv = std::abs(vol.surface.iso - vol.grid.trilinear(r));
+  if (!(dv <= vol.surface.threshold)) return false;
+  // Distance band (not in paper 001): the first-order distance to the iso-surface must lie within
+  // c.band; in flat regions whose values sit within tau of the iso this skips the projection.
+  return !(c.band > 0) || dv <= c.band * glm::length(grad);
+}
+
 HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera& camera,
                     const BrickOccupancy& occupancy, const SlicePlan& plan, ExtractStats& stats,
                     const ProgressFn& progress) {
@@ -35,15 +48,7 @@ HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera&
         glm::dvec3 r = ray.origin + ((plan.depth(k) - base) / along) * ray.dir;
         if (!occupancy.occupiedAt(r)) continue;
         ++f;
-        glm::dvec3 grad(0.0);
-        if (vol.surface.kind == SurfaceKind::Gradient) {
-          glm::dvec3 idx = vol.grid.toIndex(r);
-          for (int a = 0; a < 3; ++a)
-            grad[a] = trilinearAt(vol.grid.dims, idx,
-                                  [&](int i, int j, int kk) { return double(vol.gradient[vol.grid.index(i, j, kk)][a]); });
-        }
-        double value = vol.surface.kind == SurfaceKind::Iso ? vol.grid.trilinear(r) : 0.0;
-        if (!featurePasses(featureAt(vol.surface, value, grad, vol.maxGradient), vol.surface)) continue;
+        if (!isCandidate(vol, c, r)) continue;
         ++cand;
         RayStep step = pssRayStep(vol, params, c, r, ray.dir);
         proj += step.projections > 0;

@@ -33,6 +33,10 @@ struct HitImage {
   [[nodiscard]] std::size_t hitCount() const;
 };
 
+/// The per-fragment candidate test of the slice passes: the feature threshold of paper 001
+/// (section 5.1) and, for iso-surfaces, the distance band |v - f(r)| / |grad f(r)| <= band.
+[[nodiscard]] bool isCandidate(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r);
+
 /// Called with the fraction done; may be empty.
 using ProgressFn = std::function<void(double)>;
 

@@ -44,13 +44,17 @@ FrameTargets::FrameTargets(int width, int height)
 }
 
 void FrameTargets::beginExtraction() const {
-  glBindFramebuffer(GL_FRAMEBUFFER, extract_.id());
-  glViewport(0, 0, width_, height_);
+  bindExtraction();
   const float zero[4] = {0, 0, 0, 0};
   glClearNamedFramebufferfv(extract_.id(), GL_COLOR, 0, zero);
   glClearNamedFramebufferfv(extract_.id(), GL_COLOR, 1, zero);
   const float one = 1.0f;
   glClearNamedFramebufferfv(extract_.id(), GL_DEPTH, 0, &one);
+}
+
+void FrameTargets::bindExtraction() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, extract_.id());
+  glViewport(0, 0, width_, height_);
 }
 
 void FrameTargets::beginShading() const {

@@ -17,6 +17,8 @@ class FrameTargets {
   [[nodiscard]] int height() const { return height_; }
   /// Binds the extraction framebuffer and clears position, normal (to 0) and depth (to 1).
   void beginExtraction() const;
+  /// Binds the extraction framebuffer as it is (for a second pass over the same depth).
+  void bindExtraction() const;
   /// Binds the colour framebuffer for the shading pass.
   void beginShading() const;
   [[nodiscard]] const Texture& position() const { return position_; }

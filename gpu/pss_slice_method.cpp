@@ -14,7 +14,7 @@ std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& 
 const std::vector<std::string> kUniforms = {
     "uViewProj", "uEye", "uForward", "uOrtho", "uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale",
     "uGradScale", "uGradBias", "uMaxGradient", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard",
-    "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift", "uPolish"};
+    "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift", "uPolish", "uBand"};
 
 const std::vector<ShaderStage> kStages = {{GL_VERTEX_SHADER, {"slice.vert"}},
                                           {GL_FRAGMENT_SHADER, {"pss.glsl", "pss_slice.frag"}}};
@@ -72,6 +72,7 @@ void PssSliceMethod::setStaticUniforms(Program& program) const {
   program.set("uProjectVoxels", constants_.projectVoxels ? 1 : 0);
   program.set("uMaxShift", float(constants_.maxShift));
   program.set("uPolish", params_.polish ? 1 : 0);
+  program.set("uBand", float(constants_.band));
 }
 
 void PssSliceMethod::setCameraUniforms(Program& program, const Camera& camera) const {

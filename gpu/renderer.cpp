@@ -12,8 +12,7 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 Renderer::Renderer(Context&, int width, int height) : targets_(width, height) {}
 
-FrameResult Renderer::render(ExtractionMethod& method, const Camera& camera, bool countFragments,
-                             const ProgressFn& progress) {
+FrameResult Renderer::render(ExtractionMethod& method, const Camera& camera, const ProgressFn& progress) {
   FrameResult out;
   // Drivers compile shader variants at the first draw (llvmpipe: seconds for the PSS shader). A
   // draw scissored to one pixel triggers that outside the timed pass.
@@ -28,13 +27,17 @@ FrameResult Renderer::render(ExtractionMethod& method, const Camera& camera, boo
   targets_.beginExtraction();
   method.extract(targets_, camera, progress);
   out.extractMs = msSince(t0);
-  if (countFragments) out.stats = method.countFragments(targets_, camera);
   auto t1 = std::chrono::steady_clock::now();
   shading_.run(targets_, camera);
   out.shadeMs = msSince(t1);
   out.hits = targets_.readHits();
   out.rgba = targets_.readColour();
   return out;
+}
+
+ExtractStats Renderer::countFragments(ExtractionMethod& method, const Camera& camera) {
+  targets_.bindExtraction();  // the shading pass bound its own framebuffer since
+  return method.countFragments(targets_, camera);
 }
 
 }  // namespace isopoint::gpu

@@ -17,7 +17,6 @@ namespace isopoint::gpu {
 struct FrameResult {
   HitImage hits;
   std::vector<std::uint8_t> rgba;  ///< shaded, top row first
-  ExtractStats stats;  ///< zeros unless counted
   double compileMs = 0;  ///< warm-up draw scissored to one pixel: the driver's shader JIT
   double extractMs = 0, shadeMs = 0;
 };
@@ -25,10 +24,10 @@ struct FrameResult {
 class Renderer {
  public:
   Renderer(Context& context, int width, int height);
-  /// Renders one frame with the method (reading back hits and colour); with countFragments a
-  /// second, untimed pass fills FrameResult::stats.
-  [[nodiscard]] FrameResult render(ExtractionMethod& method, const Camera& camera, bool countFragments,
-                                   const ProgressFn& progress = {});
+  /// Renders one frame with the method (reading back hits and colour).
+  [[nodiscard]] FrameResult render(ExtractionMethod& method, const Camera& camera, const ProgressFn& progress = {});
+  /// After render() with the same method and camera: its fragment counts, from a second pass.
+  [[nodiscard]] ExtractStats countFragments(ExtractionMethod& method, const Camera& camera);
 
  private:
   FrameTargets targets_;

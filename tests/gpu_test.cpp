@@ -80,6 +80,7 @@ TEST(GpuAgreesWithCpu, SameHitsPositionsAndNormalsOnASphere) {
     // The counting pass counts what the timed pass shaded: the same numbers as the CPU's walk.
     EXPECT_NEAR(double(gpuRun.stats.candidates), double(cpuRun.stats.candidates), 0.01 * cpuRun.stats.candidates + 5);
     EXPECT_EQ(gpuRun.stats.hits, gpuRun.hitPixels);
+    EXPECT_GT(gpuRun.stats.fragments, gpuRun.stats.candidates);
   }
 }
 

@@ -5,6 +5,7 @@ in vec3 vWorld;
 uniform vec3 uEye;
 uniform vec3 uForward;
 uniform int uOrtho;
+uniform float uBand;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 
@@ -30,7 +31,10 @@ void main() {
   vec3 gn = s.gba * uGradScale + uGradBias;
   if (!(dot(gn, gn) >= uThreshold)) discard;
 #else
-  if (!(abs(uIso - decodeValue(s.r)) <= uThreshold)) discard;
+  float dv = abs(uIso - decodeValue(s.r));
+  if (!(dv <= uThreshold)) discard;
+  // Distance band (core/ray_extract.cpp isCandidate; not in paper 001).
+  if (uBand > 0.0 && !(dv <= uBand * length(decodeGradient(s.gba)))) discard;
 #endif
   COUNT(candidates, 1);
   vec3 dir = uOrtho != 0 ? uForward : normalize(r - uEye);

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Produces the README's tables: stage times and fragment counts (demo phantom and a 256^3 volume at
+# 512^2, predictor vs predictor-corrector) and the error against analytic truth (sphere, torus at
+# noise 0, 0.02, 0.05, 0.10). Usage: share/measure.sh [build/isopoint] [out/measure]
+set -euo pipefail
+exe=${1:-build/isopoint}
+out=${2:-out/measure}
+mkdir -p "$out"
+
+run() {  # name, then isopoint render arguments
+  local name=$1
+  shift
+  "$exe" render "$@" --report "$out/$name.json" > /dev/null
+}
+
+# Stage times and fragment counts.
+for m in predictor pss; do
+  run "demo_$m" --method "$m" --size 512x512
+  run "sphere256_$m" synthetic:sphere,n=256 --method "$m" --size 512x512
+done
+
+# Error against the truth: isopoint's defaults, its projected voxels with the paper's box, and the
+# paper's scheme (voxel centres, box, no distance band).
+for shape in sphere torus; do
+  for noise in 0 0.02 0.05 0.1; do
+    for m in predictor pss; do
+      run "err_${shape}_${noise}_$m" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count
+      run "err_${shape}_${noise}_${m}_box" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
+        --window box
+      run "err_${shape}_${noise}_${m}_paper" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
+        --fit-points centres --window box --band 0
+    done
+  done
+done
+
+python3 - "$out" <<'PY'
+import json, sys, glob, os
+out = sys.argv[1]
+def load(n): return json.load(open(os.path.join(out, n + ".json")))
+print("| input | method | load | fields | upload | extract | shade | total (ms) | generated | candidates | projected | hits | projected / hit pixel |")
+print("|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
+for inp, label in (("demo", "synthetic:phantom (128³)"), ("sphere256", "synthetic:sphere,n=256")):
+    for m in ("predictor", "pss"):
+        r = load(f"{inp}_{m}"); t = r["timings_ms"]; f = r["fragments"]
+        print(f"| {label} | {m} | {t['load']:.0f} | {t['fields']:.0f} | {t['upload']:.0f} | {t['extract']:.0f} | {t['shade']:.0f} | {t['total']:.0f} "
+              f"| {f['generated']} | {f['candidates']} | {f['projected']} | {f['hits']} | {r['projected_per_hit_pixel']:.2f} |")
+print()
+print("| shape | noise | method | variant | rms (vox) | p95 | max | normal (deg) | coverage | false hits | extract (ms) |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+for shape in ("sphere", "torus"):
+    for noise in ("0", "0.02", "0.05", "0.1"):
+        for m in ("predictor", "pss"):
+            for var, suffix in (("isopoint", ""), ("box window", "_box"), ("paper", "_paper")):
+                r = load(f"err_{shape}_{noise}_{m}{suffix}"); e = r["error"]
+                print(f"| {shape} | {noise} | {m} | {var} | {e['rms_vox']:.4f} | {e['p95_vox']:.4f} | {e['max_vox']:.3f} | {e['normal_mean_deg']:.2f} "
+                      f"| {e['coverage']:.4f} | {e['false_hit_rate']:.4f} | {r['timings_ms']['extract']:.0f} |")
+r = load("demo_pss")
+print(f"\nGL renderer: {r['gl_renderer']}")
+PY
