@@ -42,7 +42,7 @@ set(ISOPOINT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # --- core: math and algorithms, no GL, no files ----------------------------------------------
 add_library(isopoint_core
   core/grid.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
-  core/occupancy.cpp core/pss.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp)
+  core/occupancy.cpp core/pss.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
 target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
@@ -57,7 +57,7 @@ target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprec
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu
   gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
-  gpu/pss_slice_method.cpp gpu/shading.cpp gpu/renderer.cpp)
+  gpu/pss_slice_method.cpp gpu/raycast_method.cpp gpu/shading.cpp gpu/renderer.cpp)
 target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
 if(EGL_FOUND)
   target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)

@@ -19,7 +19,10 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
   iso->excludes(grad);
-  cmd.add_option("--method", method, "predictor | pss (predictor + corrector)")->check(CLI::IsMember({"predictor", "pss"}));
+  cmd.add_option("--method", method, "predictor | pss (predictor + corrector) | raycast (the baseline)")
+      ->check(CLI::IsMember({"predictor", "pss", "raycast"}));
+  cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
+  cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0));
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
   cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
   cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
     if (!camera.empty()) parseCamera(camera, s.camera);
     if (!range.empty()) s.valueRange = parseRange(range);
     s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
+    s.raycast = method == "raycast";
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
     s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;
@@ -90,7 +94,7 @@ int main(int argc, char** argv) {
   try {
     RenderRun run = runRender(s);
     for (const std::string& n : run.notes) std::fprintf(stderr, "isopoint: %s\n", n.c_str());
-    std::printf("%s %s %dx%d: %zu hit pixels, extract %.1f ms, total %.1f ms%s%s\n", methodName(s.pss), s.backend.c_str(),
+    std::printf("%s %s %dx%d: %zu hit pixels, extract %.1f ms, total %.1f ms%s%s\n", methodName(s), s.backend.c_str(),
                 s.width, s.height, run.hitPixels, run.timingsMs["extract"], run.timingsMs["total"],
                 s.output.empty() ? "" : " -> ", s.output.c_str());
     if (run.error)

@@ -10,6 +10,7 @@
 #include "core/occupancy.h"
 #include "core/shading.h"
 #include "gpu/pss_slice_method.h"
+#include "gpu/raycast_method.h"
 #include "gpu/renderer.h"
 
 namespace isopoint {
@@ -44,8 +45,9 @@ class ProgressPrinter {
 
 }  // namespace
 
-const char* methodName(const PssParams& params) {
-  return params.method == PssMethod::Predictor ? "predictor" : "pss";
+const char* methodName(const RenderSettings& s) {
+  if (s.raycast) return "raycast";
+  return s.pss.method == PssMethod::Predictor ? "predictor" : "pss";
 }
 
 double defaultIso(const Grid& grid) {
@@ -110,6 +112,8 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
   }
 
   auto t0 = Clock::now();
+  if (s.smooth) grid = binomialSmooth(grid);
+  if (s.raycast && run.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("--method raycast renders iso-surfaces only");
   std::vector<glm::vec3> gradient = sobelGradient(grid);
   double maxGradient = maxGradientNorm(gradient);
   BrickOccupancy occupancy(grid, gradient, run.surface, maxGradient);
@@ -129,7 +133,10 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     run.renderer = "cpu";
     run.timingsMs["upload"] = 0.0;
     auto t1 = Clock::now();
-    run.hits = extractCpu(vol, s.pss, camera, occupancy, plan, run.stats, printer.callback("extract"));
+    if (s.raycast)
+      run.hits = raycastCpu(grid, gradient, occupancy, run.surface.iso, s.raycastParams, camera);
+    else
+      run.hits = extractCpu(vol, s.pss, camera, occupancy, plan, run.stats, printer.callback("extract"));
     run.timingsMs["extract"] = msSince(t1);
     auto t2 = Clock::now();
     run.rgba = shadeCpu(run.hits, camera);
@@ -140,7 +147,12 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     gpu::Context& ctx = sharedContext ? *sharedContext : *own;
     run.renderer = ctx.renderer();
     auto t1 = Clock::now();
-    gpu::PssSliceMethod method(ctx, vol, occupancy, s.pss, s.precision);
+    std::unique_ptr<gpu::ExtractionMethod> methodPtr;
+    if (s.raycast)
+      methodPtr = std::make_unique<gpu::RaycastMethod>(ctx, vol, occupancy, s.raycastParams, s.precision);
+    else
+      methodPtr = std::make_unique<gpu::PssSliceMethod>(ctx, vol, occupancy, s.pss, s.precision);
+    gpu::ExtractionMethod& method = *methodPtr;
     glFinish();
     run.timingsMs["upload"] = msSince(t1);
     gpu::Renderer renderer(ctx, s.width, s.height);
@@ -151,7 +163,7 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
     run.timingsMs["total"] = msSince(tTotal);
-    if (s.countFragments) {
+    if (s.countFragments && !s.raycast) {
       // Not part of the frame: a second pass that counts what the timed pass shaded.
       auto tc = Clock::now();
       run.stats = renderer.countFragments(method, camera);

@@ -10,6 +10,7 @@
 #include "core/fields.h"
 #include "core/metrics.h"
 #include "core/pss.h"
+#include "core/raycast.h"
 #include "core/ray_extract.h"
 #include "gpu/context.h"
 #include "gpu/volume_textures.h"
@@ -27,6 +28,9 @@ struct RenderSettings {
   std::optional<double> iso;                ///< --iso V (absolute units)
   std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
   PssParams pss;
+  bool raycast = false;       ///< --method raycast: the baseline instead of the PSS
+  RaycastParams raycastParams;
+  bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
   std::optional<glm::dvec2> valueRange;
@@ -74,6 +78,7 @@ RenderRun runRender(const RenderSettings& settings);
 /// The report as JSON text.
 [[nodiscard]] std::string renderReportJson(const RenderSettings& settings, const RenderRun& run);
 
-[[nodiscard]] const char* methodName(const PssParams& params);
+/// predictor | pss | raycast
+[[nodiscard]] const char* methodName(const RenderSettings& settings);
 
 }  // namespace isopoint

@@ -7,7 +7,8 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   JsonWriter j;
   j.beginObject();
   j.value("input", s.input);
-  j.value("method", methodName(s.pss));
+  j.value("method", methodName(s));
+  j.value("smooth", s.smooth);
   j.value("backend", s.backend);
   j.value("gl_renderer", run.renderer);
   j.value("precision", gpu::precisionName(s.precision));
@@ -31,6 +32,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("tau", s.pss.tau).value("a1", s.pss.a1).value("radius", s.pss.radius);
   j.value("corrector_iterations", s.pss.method == PssMethod::Predictor ? 0 : s.pss.correctorIterations);
   j.value("guard", s.pss.guard);
+  j.value("raycast_step", s.raycastParams.step);
   j.value("band", s.pss.band);
   j.value("fit_points", s.pss.fitPoints == FitPoints::Projected ? "projected" : "centres");
   j.value("polish", s.pss.polish);
@@ -47,7 +49,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   }
   j.endObject();
   j.beginObject("fragments");
-  j.value("counted", s.backend == "cpu" || s.countFragments);
+  j.value("counted", !s.raycast && (s.backend == "cpu" || s.countFragments));
   j.value("generated", run.stats.fragments).value("candidates", run.stats.candidates);
   j.value("projected", run.stats.projected).value("projections", run.stats.projections);
   j.value("hits", run.stats.hits).value("guard_rejected", run.stats.guardRejected);

@@ -39,6 +39,9 @@ class Camera {
   [[nodiscard]] bool ortho() const { return ortho_; }
   [[nodiscard]] int width() const { return width_; }
   [[nodiscard]] int height() const { return height_; }
+  [[nodiscard]] double tanHalfFov() const { return tanHalf_; }
+  /// Half height of the orthographic frame (world units).
+  [[nodiscard]] double orthoHalfHeight() const { return halfHeight_; }
   [[nodiscard]] double nearPlane() const { return near_; }
   [[nodiscard]] double farPlane() const { return far_; }
 

@@ -45,6 +45,19 @@ bool BrickOccupancy::occupiedAt(const glm::dvec3& p) const {
   return occupied(b.x, b.y, b.z);
 }
 
+double BrickOccupancy::exitDistance(const glm::dvec3& p, const glm::dvec3& dir) const {
+  glm::dvec3 idx = (p - origin_) / spacing_;
+  glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
+  glm::dvec3 lo, hi;
+  brickBox(b.x, b.y, b.z, lo, hi);
+  double t = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] > 1e-12) t = std::min(t, (hi[a] - p[a]) / dir[a]);
+    else if (dir[a] < -1e-12) t = std::min(t, (lo[a] - p[a]) / dir[a]);
+  }
+  return std::max(t, 0.0);
+}
+
 std::size_t BrickOccupancy::occupiedCount() const {
   return std::size_t(std::count(flags_.begin(), flags_.end(), std::uint8_t(1)));
 }

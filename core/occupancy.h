@@ -29,6 +29,10 @@ class BrickOccupancy {
   [[nodiscard]] bool occupiedAt(const glm::dvec3& p) const;
   [[nodiscard]] std::size_t occupiedCount() const;
   [[nodiscard]] std::size_t brickCount() const { return flags_.size(); }
+  /// Distance along the unit direction from p (inside the volume box) to where it leaves p's brick.
+  [[nodiscard]] double exitDistance(const glm::dvec3& p, const glm::dvec3& dir) const;
+  /// The flags, x fastest (for upload as a texture).
+  [[nodiscard]] const std::vector<std::uint8_t>& flags() const { return flags_; }
   /// World-space box of a brick's cells.
   void brickBox(int bx, int by, int bz, glm::dvec3& lo, glm::dvec3& hi) const;
 

@@ -197,3 +197,38 @@ TEST(ShaderProgram, CompileErrorNamesTheFileAndCarriesTheLog) {
   unsetenv("ISOPOINT_SHARE");
   fs::remove_all(dir);
 }
+
+TEST(Raycast, GpuAgreesWithCpuAndHitsTheSphere) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=48");
+  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
+  s.raycast = true;
+  RenderRun g = renderGrid(grid, s, &context());
+  s.backend = "cpu";
+  RenderRun c = renderGrid(grid, s);
+  ASSERT_TRUE(g.error && c.error);
+  EXPECT_GE(g.error->coverage, 0.999);
+  EXPECT_LT(g.error->rmsVox, 0.03);
+  EXPECT_EQ(g.nanPixels, 0u);
+  std::size_t differ = 0;
+  double worst = 0;
+  for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
+    bool a = g.hits.position[i].w > 0.5f, b = c.hits.position[i].w > 0.5f;
+    if (a != b) {
+      ++differ;
+      continue;
+    }
+    if (a) worst = std::max(worst, double(glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(c.hits.position[i]))));
+  }
+  EXPECT_LE(differ, g.hitPixels / 100);
+  EXPECT_LT(worst, 0.01);
+}
+
+TEST(Raycast, SmoothingHelpsUnderNoise) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=48,noise=0.05");
+  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
+  s.raycast = true;
+  double plain = renderGrid(grid, s, &context()).error->rmsVox;
+  s.smooth = true;
+  double smoothed = renderGrid(grid, s, &context()).error->rmsVox;
+  EXPECT_LT(smoothed, 0.8 * plain);
+}

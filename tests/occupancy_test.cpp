@@ -2,6 +2,7 @@
 
 #include "core/occupancy.h"
 #include "core/ray_extract.h"
+#include "core/raycast.h"
 #include "test_support.h"
 #include "volumes/load.h"
 
@@ -68,4 +69,36 @@ TEST(Camera, CentreRayLooksAtTheVolumeCentre) {
   ortho.ortho = true;
   Camera o(ortho, glm::dvec3(0), glm::dvec3(10), 8, 8);
   EXPECT_EQ(o.ray(0, 0).dir, o.ray(7, 7).dir);
+}
+
+TEST(Raycast, BinomialSmoothKeepsConstantsAndSoftensSteps) {
+  Grid g = test::gridFrom({6, 6, 6}, glm::dvec3(1.0), [](const glm::dvec3& p) { return p.x < 2.5 ? 0.0 : 1.0; });
+  Grid s = binomialSmooth(g);
+  EXPECT_FLOAT_EQ(s.at(0, 3, 3), 0.0f);
+  EXPECT_FLOAT_EQ(s.at(2, 3, 3), 0.25f);
+  EXPECT_FLOAT_EQ(s.at(3, 3, 3), 0.75f);
+  EXPECT_FLOAT_EQ(s.at(5, 0, 5), 1.0f);
+}
+
+TEST(Raycast, EmptyBrickSkippingFindsTheSameHitAsMarchingEverywhere) {
+  test::VolumeFixture fx(makeSynthetic("synthetic:torus,n=48"), 0.5);
+  BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
+  SurfaceSpec all = fx.surface;
+  all.threshold = 10.0;  // every brick occupied: no skipping
+  BrickOccupancy full(fx.grid, fx.gradient, all, fx.maxGradient);
+  ASSERT_EQ(full.occupiedCount(), full.brickCount());
+  ASSERT_LT(occ.occupiedCount(), occ.brickCount());
+  Camera cam(CameraSpec{}, fx.grid.boxMin(), fx.grid.boxMax(), 40, 40);
+  int hits = 0;
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) {
+      glm::dvec3 h1, n1, h2, n2;
+      bool a = raycastFirstHit(fx.grid, fx.gradient, occ, 0.5, {}, cam.ray(x, y), h1, n1);
+      bool b = raycastFirstHit(fx.grid, fx.gradient, full, 0.5, {}, cam.ray(x, y), h2, n2);
+      ASSERT_EQ(a, b) << x << "," << y;
+      if (!a) continue;
+      ++hits;
+      EXPECT_LT(glm::length(h1 - h2), 1e-6);
+    }
+  EXPECT_GT(hits, 150);
 }

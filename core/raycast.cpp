@@ -1,0 +1,113 @@
+#include "core/raycast.h"
+
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "core/metrics.h"
+
+namespace isopoint {
+
+namespace {
+
+glm::dvec3 trilinearGradientAt(const Grid& grid, const std::vector<glm::vec3>& gradient, const glm::dvec3& p) {
+  glm::dvec3 idx = grid.toIndex(p), g;
+  for (int a = 0; a < 3; ++a)
+    g[a] = trilinearAt(grid.dims, idx, [&](int i, int j, int k) { return double(gradient[grid.index(i, j, k)][a]); });
+  return g;
+}
+
+}  // namespace
+
+bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy, double iso,
+                     const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal) {
+  double t0, t1;
+  if (!rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1)) return false;
+  const double dt = params.step * grid.minSpacing();
+  double tPrev = t0, sPrev = 0.0;
+  double t = t0;
+  for (int guard = 0; guard < 1 << 20; ++guard) {
+    glm::dvec3 here = ray.origin + t * ray.dir;
+    // An empty brick holds no crossing (its values lie on one side of the iso): one sample in it
+    // brackets any crossing at its far border, then the march jumps past it on the step grid.
+    if (t < t1 && !occupancy.occupiedAt(here)) {
+      tPrev = t;
+      sPrev = grid.trilinear(here) - iso;
+      double exit = t + occupancy.exitDistance(here, ray.dir);
+      t = t0 + (std::floor((exit - t0) / dt) + 1.0) * dt;
+      if (t > t1 && tPrev < t1) t = t1;
+      else if (t > t1) return false;
+      continue;
+    }
+    double s = grid.trilinear(here) - iso;
+    if (t > t0 && ((sPrev < 0) != (s < 0) || s == 0)) {
+      double a = tPrev, b = t, sa = sPrev;
+      for (int i = 0; i < params.bisections; ++i) {
+        double m = 0.5 * (a + b);
+        double sm = grid.trilinear(ray.origin + m * ray.dir) - iso;
+        if ((sm < 0) == (sa < 0)) {
+          a = m;
+          sa = sm;
+        } else {
+          b = m;
+        }
+      }
+      hit = ray.origin + 0.5 * (a + b) * ray.dir;
+      glm::dvec3 g = trilinearGradientAt(grid, gradient, hit);
+      double len = glm::length(g);
+      normal = len > 0 ? g / len : -ray.dir;
+      if (glm::dot(normal, ray.dir) > 0) normal = -normal;
+      return true;
+    }
+    if (t >= t1) return false;
+    tPrev = t;
+    sPrev = s;
+    t = std::min(t + dt, t1);
+  }
+  return false;
+}
+
+HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy, double iso,
+                    const RaycastParams& params, const Camera& camera) {
+  HitImage img;
+  img.width = camera.width();
+  img.height = camera.height();
+  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
+  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  tbb::parallel_for(0, img.height, [&](int y) {
+    for (int x = 0; x < img.width; ++x) {
+      glm::dvec3 hit, n;
+      if (!raycastFirstHit(grid, gradient, occupancy, iso, params, camera.ray(x, y), hit, n)) continue;
+      std::size_t id = std::size_t(y) * img.width + x;
+      img.position[id] = glm::vec4(glm::vec3(hit), 1.0f);
+      img.normal[id] = glm::vec4(glm::vec3(n), 0.0f);
+    }
+  });
+  return img;
+}
+
+Grid binomialSmooth(const Grid& grid) {
+  Grid out = grid;
+  std::vector<float> tmp(grid.values.size());
+  const float w[3] = {0.25f, 0.5f, 0.25f};
+  const glm::ivec3 n = grid.dims;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::vector<float>& src = axis == 0 ? grid.values : out.values;
+    tbb::parallel_for(0, n.z, [&](int k) {
+      for (int j = 0; j < n.y; ++j)
+        for (int i = 0; i < n.x; ++i) {
+          float s = 0;
+          for (int d = -1; d <= 1; ++d) {
+            glm::ivec3 v(i, j, k);
+            v[axis] = std::clamp(v[axis] + d, 0, n[axis] - 1);
+            s += w[d + 1] * src[grid.index(v.x, v.y, v.z)];
+          }
+          tmp[grid.index(i, j, k)] = s;
+        }
+    });
+    out.values.swap(tmp);
+  }
+  return out;
+}
+
+}  // namespace isopoint

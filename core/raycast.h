@@ -1,0 +1,37 @@
+// The baseline users would pick instead of a PSS: first-hit iso-surface ray casting through the
+// trilinearly interpolated volume (what VTK's ISOSURFACE_BLEND and most medical viewers do), with
+// the crossing refined by bisection, the normal from the interpolated gradient, and empty bricks
+// skipped. CPU twin of share/shaders/raycast.frag.
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/camera.h"
+#include "core/fields.h"
+#include "core/grid.h"
+#include "core/occupancy.h"
+#include "core/ray_extract.h"
+
+namespace isopoint {
+
+struct RaycastParams {
+  double step = 0.5;    ///< march step in voxels of the smallest spacing
+  int bisections = 10;  ///< refinement steps once a crossing is bracketed
+};
+
+/// First crossing of the iso-value along a ray inside the box, or false.
+[[nodiscard]] bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy,
+                                   double iso, const RaycastParams& params, const Ray& ray, glm::dvec3& hit,
+                                   glm::dvec3& normal);
+
+/// Every pixel of the camera, in parallel.
+[[nodiscard]] HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy,
+                                  double iso, const RaycastParams& params, const Camera& camera);
+
+/// The volume smoothed by the 3x3x3 binomial filter ([1 2 1]/4 per axis, borders clamp): the fair
+/// ray-cast competitor on noisy data (`--smooth`).
+[[nodiscard]] Grid binomialSmooth(const Grid& grid);
+
+}  // namespace isopoint

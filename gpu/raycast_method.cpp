@@ -1,0 +1,63 @@
+#include "gpu/raycast_method.h"
+
+#include <stdexcept>
+
+namespace isopoint::gpu {
+
+RaycastMethod::RaycastMethod(Context&, const PssVolume& volume, const BrickOccupancy& occupancy,
+                             const RaycastParams& params, TexturePrecision precision)
+    : volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+      bricks_(Texture::create(GL_TEXTURE_3D)),
+      program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"raycast.frag"}}}, {},
+               {"uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale", "uGradScale", "uGradBias", "uMaxGradient",
+                "uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims", "uEye", "uForward", "uRight", "uUp",
+                "uTanHalf", "uHalfHeight", "uOrtho", "uViewport"}),
+      vao_(VertexArray::create()) {
+  if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the ray caster renders iso-surfaces only");
+  const Grid& g = volume.grid;
+  glm::ivec3 bd = occupancy.brickDims();
+  glTextureStorage3D(bricks_.id(), 1, GL_R8UI, bd.x, bd.y, bd.z);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(bricks_.id(), 0, 0, 0, 0, bd.x, bd.y, bd.z, GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupancy.flags().data());
+  glTextureParameteri(bricks_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(bricks_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  const VolumeEncoding& e = volume_.encoding();
+  program_.set("uDims", g.dims);
+  program_.set("uOrigin", glm::vec3(g.origin));
+  program_.set("uSpacing", glm::vec3(g.spacing));
+  program_.set("uValueMin", e.valueMin);
+  program_.set("uValueScale", e.valueScale);
+  program_.set("uGradScale", e.gradScale);
+  program_.set("uGradBias", e.gradBias);
+  program_.set("uMaxGradient", e.maxGradient);
+  program_.set("uIso", float(volume.surface.iso));
+  program_.set("uStep", float(params.step * g.minSpacing()));
+  program_.set("uBisections", params.bisections);
+  program_.set("uBrickSize", occupancy.brickSize());
+  program_.set("uBrickDims", bd);
+  checkGlError("ray-cast set-up");
+}
+
+void RaycastMethod::extract(const FrameTargets& targets, const Camera& camera, const ProgressFn& progress) {
+  program_.set("uEye", glm::vec3(camera.eye()));
+  program_.set("uForward", glm::vec3(camera.forward()));
+  program_.set("uRight", glm::vec3(camera.right()));
+  program_.set("uUp", glm::vec3(camera.up()));
+  program_.set("uTanHalf", float(camera.tanHalfFov()));
+  program_.set("uHalfHeight", float(camera.orthoHalfHeight()));
+  program_.set("uOrtho", camera.ortho() ? 1 : 0);
+  program_.set("uViewport", glm::ivec3(targets.width(), targets.height(), 0));
+  program_.validate();
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  glBindTextureUnit(0, volume_.texture().id());
+  glBindTextureUnit(1, bricks_.id());
+  program_.use();
+  glBindVertexArray(vao_.id());
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glFinish();
+  if (progress) progress(1.0);
+  checkGlError("ray-cast pass");
+}
+
+}  // namespace isopoint::gpu
