@@ -14,7 +14,7 @@ run() {  # name, then isopoint render arguments
 }
 
 # Stage times and fragment counts.
-for m in predictor pss; do
+for m in predictor pss raycast; do
   run "demo_$m" --method "$m" --size 512x512
   run "sphere256_$m" synthetic:sphere,n=256 --method "$m" --size 512x512
 done
@@ -30,6 +30,8 @@ for shape in sphere torus; do
       run "err_${shape}_${noise}_${m}_paper" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
         --fit-points centres --window box --band 0
     done
+    run "err_${shape}_${noise}_raycast" "synthetic:$shape,n=64,noise=$noise" --method raycast --size 256x256
+    run "err_${shape}_${noise}_raycast_smooth" "synthetic:$shape,n=64,noise=$noise" --method raycast --smooth --size 256x256
   done
 done
 
@@ -40,8 +42,12 @@ def load(n): return json.load(open(os.path.join(out, n + ".json")))
 print("| input | method | load | fields | upload | extract | shade | total (ms) | generated | candidates | projected | hits | projected / hit pixel |")
 print("|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
 for inp, label in (("demo", "synthetic:phantom (128³)"), ("sphere256", "synthetic:sphere,n=256")):
-    for m in ("predictor", "pss"):
+    for m in ("predictor", "pss", "raycast"):
         r = load(f"{inp}_{m}"); t = r["timings_ms"]; f = r["fragments"]
+        if m == "raycast":
+            print(f"| {label} | {m} | {t['load']:.0f} | {t['fields']:.0f} | {t['upload']:.0f} | {t['extract']:.0f} | {t['shade']:.0f} | {t['total']:.0f} "
+                  f"| – | – | – | {r['hit_pixels']} | – |")
+            continue
         print(f"| {label} | {m} | {t['load']:.0f} | {t['fields']:.0f} | {t['upload']:.0f} | {t['extract']:.0f} | {t['shade']:.0f} | {t['total']:.0f} "
               f"| {f['generated']} | {f['candidates']} | {f['projected']} | {f['hits']} | {r['projected_per_hit_pixel']:.2f} |")
 print()
@@ -49,9 +55,11 @@ print("| shape | noise | method | variant | rms (vox) | p95 | max | normal (deg)
 print("|---|---|---|---|---|---|---|---|---|---|---|")
 for shape in ("sphere", "torus"):
     for noise in ("0", "0.02", "0.05", "0.1"):
-        for m in ("predictor", "pss"):
-            for var, suffix in (("isopoint", ""), ("box window", "_box"), ("paper", "_paper")):
-                r = load(f"err_{shape}_{noise}_{m}{suffix}"); e = r["error"]
+        runs = [(m, var, f"err_{shape}_{noise}_{m}{suffix}") for m in ("predictor", "pss")
+                for var, suffix in (("isopoint", ""), ("box window", "_box"), ("paper", "_paper"))]
+        runs += [("raycast", "plain", f"err_{shape}_{noise}_raycast"), ("raycast", "--smooth", f"err_{shape}_{noise}_raycast_smooth")]
+        for m, var, name in runs:
+                r = load(name); e = r["error"]
                 print(f"| {shape} | {noise} | {m} | {var} | {e['rms_vox']:.4f} | {e['p95_vox']:.4f} | {e['max_vox']:.3f} | {e['normal_mean_deg']:.2f} "
                       f"| {e['coverage']:.4f} | {e['false_hit_rate']:.4f} | {r['timings_ms']['extract']:.0f} |")
 r = load("demo_pss")
