@@ -39,6 +39,9 @@ void commit(const fs::path& tmp, const std::string& path) {
 
 }  // namespace
 
+std::string temporarySiblingPath(const std::string& path) { return temporarySibling(path).string(); }
+void commitTemporary(const std::string& temporary, const std::string& path) { commit(temporary, path); }
+
 bool isSupportedImagePath(const std::string& path) {
   std::string ext = lowerExtension(path);
   return ext == ".png" || ext == ".exr";

@@ -11,6 +11,11 @@
 
 namespace isopoint {
 
+/// A temporary path beside `path` (same folder, created if missing, same extension).
+[[nodiscard]] std::string temporarySiblingPath(const std::string& path);
+/// Renames the finished temporary file onto `path`; removes it and throws if that fails.
+void commitTemporary(const std::string& temporary, const std::string& path);
+
 /// Writes `bytes` to `path` atomically; throws std::runtime_error naming the path.
 void writeFileAtomically(const std::string& path, const std::string& bytes);
 

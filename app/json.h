@@ -33,6 +33,8 @@ class JsonWriter {
   JsonWriter& value(const std::string& key, bool v) { prefix(key); out_ << (v ? "true" : "false"); return *this; }
   JsonWriter& value(const std::string& key, const std::string& v) { prefix(key); out_ << quote(v); return *this; }
   JsonWriter& value(const std::string& key, const char* v) { return value(key, std::string(v)); }
+  /// Inserts already formatted JSON as a value.
+  JsonWriter& raw(const std::string& key, const std::string& json) { prefix(key); out_ << json; return *this; }
   [[nodiscard]] std::string str() const { return out_.str() + "\n"; }
 
   static std::string quote(const std::string& s) {

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/options.h"
+#include "app/bench_command.h"
 #include "app/render_command.h"
 
 using namespace isopoint;
@@ -65,10 +66,33 @@ int main(int argc, char** argv) {
   std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "smooth", fitPoints = "projected", range;
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range);
+  BenchSettings bench;
+  std::string benchSize;
+  CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
+  benchCmd->add_option("--suite", bench.suite, "quick (under 3 minutes on 2 cores) | full")->check(CLI::IsMember({"quick", "full"}));
+  benchCmd->add_option("--size", benchSize, "image size WxH (default: quick 128x128, full 256x256)");
+  benchCmd->add_option("--out", bench.outDir, "output folder (default out/bench)");
+  benchCmd->add_option("--frames", bench.frames, "frames per record: one warm-up, medians of the rest")->check(CLI::Range(2, 50));
+  benchCmd->add_option("--data", bench.dataDir, "../shared/data, for the real CT inputs of the full suite");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  if (benchCmd->parsed()) {
+    try {
+      if (!benchSize.empty()) {
+        glm::ivec2 wh = parseSize(benchSize);
+        bench.width = wh.x;
+        bench.height = wh.y;
+      }
+      int n = runBench(bench);
+      std::printf("%d records -> %s/bench.{json,csv,md,png}\n", n, bench.outDir.c_str());
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint bench: %s\n", e.what());
+      return 1;
+    }
   }
   try {
     if (!dims.empty()) s.load.dims = parseDims(dims);

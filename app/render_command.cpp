@@ -1,5 +1,6 @@
 #include "app/render_command.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -42,6 +43,11 @@ class ProgressPrinter {
   std::atomic<bool> printed_{false};
   Clock::time_point start_;
 };
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
 
 }  // namespace
 
@@ -158,8 +164,16 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     gpu::Renderer renderer(ctx, s.width, s.height);
     gpu::FrameResult frame = renderer.render(method, camera, printer.callback("extract"));
     run.timingsMs["compile"] = frame.compileMs;
-    run.timingsMs["extract"] = frame.extractMs;
-    run.timingsMs["shade"] = frame.shadeMs;
+    // With frames > 1 the first frame is the warm-up and the stage times are medians of the rest.
+    std::vector<double> extract{frame.extractMs}, shade{frame.shadeMs};
+    for (int f = 1; f < s.frames; ++f) {
+      if (f == 1) extract.clear(), shade.clear();
+      gpu::FrameResult again = renderer.render(method, camera);
+      extract.push_back(again.extractMs);
+      shade.push_back(again.shadeMs);
+    }
+    run.timingsMs["extract"] = median(extract);
+    run.timingsMs["shade"] = median(shade);
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
     run.timingsMs["total"] = msSince(tTotal);

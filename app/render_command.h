@@ -42,6 +42,7 @@ struct RenderSettings {
   std::string output;        ///< .png or .exr; empty: no image
   std::string report;        ///< .json; empty: no report
   bool countFragments = true;
+  int frames = 1;            ///< GPU: >1 renders a warm-up frame, then reports medians of frames - 1
   bool progress = false;     ///< progress on stderr after one second (the CLI sets it when stderr is a terminal)
 };
 

@@ -12,6 +12,7 @@ packages=(
   libglfw3-dev                            # desktop viewer window
   python3-glad                            # generates the GL 4.5 core loader at build time
   libopenimageio-dev                      # PNG and multi-channel EXR output
+  fonts-dejavu-core                       # the text of the bench plot
   zlib1g-dev                              # gzip-encoded NRRD
   libcli11-dev                            # command line
   libgtest-dev                            # tests

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <cmath>
+#include <set>
 #include <sstream>
 
 #include <OpenImageIO/imageio.h>
@@ -143,4 +145,48 @@ TEST_F(Cli, DefaultRendersTheDemoPhantom) {
   int lit = 0;
   for (std::size_t i = 0; i < px.size(); i += 3) lit += px[i] > 60;
   EXPECT_GT(lit, 64 * 64 / 5);  // the skull fills a good part of the frame
+}
+
+TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
+  Result r = run("bench --suite quick --size 32x32 --frames 2 --out " + path("bench"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"bench.json", "bench.csv", "bench.md", "bench.png"}) EXPECT_TRUE(fs::exists(path("bench/") + f)) << f;
+  std::istringstream csv(slurp(path("bench/bench.csv")));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("input,variant,method,", 0), 0u);
+  std::set<std::string> variants;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    // The first field is quoted (synthetic specs hold commas).
+    ASSERT_EQ(line[0], '"') << line;
+    std::size_t close = line.find('"', 1);
+    std::vector<std::string> cells = {line.substr(1, close - 1)};
+    std::stringstream ss(line.substr(close + 2));
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    ASSERT_GE(cells.size(), 14u) << line;
+    ++rows;
+    variants.insert(cells[1]);
+    for (int i : {5, 6, 7}) EXPECT_TRUE(std::isfinite(std::stod(cells[i]))) << line;
+    bool truth = cells[0].find("phantom") == std::string::npos;
+    for (int i : {8, 9, 10, 11, 12, 13}) EXPECT_EQ(std::isfinite(std::stod(cells[i])), truth) << line;
+  }
+  EXPECT_GE(rows, 20);
+  EXPECT_EQ(variants, (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "raycast", "raycast-smooth"}));
+  std::string json = slurp(path("bench/bench.json"));
+  EXPECT_NE(json.find("\"gl_renderer\""), std::string::npos);
+  EXPECT_NE(json.find("\"machine\""), std::string::npos);
+  // Every series' colour covers more than its legend marker: its points are on the plot.
+  auto in = OIIO::ImageInput::open(path("bench/bench.png"));
+  ASSERT_TRUE(in);
+  int w = in->spec().width, h = in->spec().height;
+  std::vector<unsigned char> px(std::size_t(w) * h * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+  const int colours[6][3] = {{31, 120, 181}, {255, 128, 13}, {43, 161, 43}, {214, 38, 41}, {148, 102, 189}, {140, 87, 74}};
+  for (const auto& c : colours) {
+    int count = 0;
+    for (std::size_t i = 0; i < px.size(); i += 3)
+      count += std::abs(px[i] - c[0]) < 4 && std::abs(px[i + 1] - c[1]) < 4 && std::abs(px[i + 2] - c[2]) < 4;
+    EXPECT_GT(count, 150) << c[0] << "," << c[1] << "," << c[2];
+  }
 }

@@ -1,0 +1,179 @@
+#include "app/bench_command.h"
+
+#include <sys/utsname.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "app/image_output.h"
+#include "app/json.h"
+#include "app/plot.h"
+#include "app/render_command.h"
+
+namespace isopoint {
+
+namespace {
+
+struct BenchCase {
+  std::string input, variant;
+  RenderSettings settings;
+};
+
+// The method/parameter variants; the quick suite runs the first six.
+std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
+  std::vector<std::pair<std::string, RenderSettings>> v;
+  RenderSettings base;
+  base.countFragments = full;  // the counting pass compiles a second shader: seconds on llvmpipe
+  auto add = [&](const std::string& name, auto&& edit) {
+    RenderSettings s = base;
+    edit(s);
+    v.emplace_back(name, s);
+  };
+  add("pss", [](RenderSettings&) {});
+  add("predictor", [](RenderSettings& s) { s.pss.method = PssMethod::Predictor; });
+  add("pss-box", [](RenderSettings& s) { s.pss.window = NeighbourWindow::Box; });
+  add("pss-paper", [](RenderSettings& s) {
+    s.pss.window = NeighbourWindow::Box;
+    s.pss.fitPoints = FitPoints::Centres;
+    s.pss.band = 0;
+  });
+  add("raycast", [](RenderSettings& s) { s.raycast = true; });
+  add("raycast-smooth", [](RenderSettings& s) {
+    s.raycast = true;
+    s.smooth = true;
+  });
+  if (!full) return v;
+  add("pss-2it", [](RenderSettings& s) { s.pss.correctorIterations = 2; });
+  add("pss-3it", [](RenderSettings& s) { s.pss.correctorIterations = 3; });
+  add("pss-u8", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::U8; });
+  add("pss-f16", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::F16; });
+  add("pss-k0.5", [](RenderSettings& s) { s.pss.k = 0.5; });
+  add("pss-k1.0", [](RenderSettings& s) { s.pss.k = 1.0; });
+  add("pss-h1.5", [](RenderSettings& s) { s.pss.h = 1.5; });
+  add("pss-box-r3", [](RenderSettings& s) {
+    s.pss.window = NeighbourWindow::Box;
+    s.pss.radius = 3;
+  });
+  return v;
+}
+
+std::string machineDescription() {
+  utsname u{};
+  uname(&u);
+  std::ostringstream s;
+  s << u.sysname << " " << u.release << " " << u.machine << ", " << sysconf(_SC_NPROCESSORS_ONLN) << " cores";
+  return s.str();
+}
+
+double timing(const RenderRun& r, const char* key) {
+  auto it = r.timingsMs.find(key);
+  return it == r.timingsMs.end() ? 0.0 : it->second;
+}
+
+// A fragment count, or empty (CSV) when the run kept none.
+std::string counted(const RenderSettings& s, std::uint64_t n) {
+  return s.countFragments && !s.raycast ? std::to_string(n) : std::string();
+}
+
+}  // namespace
+
+int runBench(const BenchSettings& b) {
+  const bool full = b.suite == "full";
+  if (!full && b.suite != "quick") throw std::invalid_argument("unknown suite '" + b.suite + "' (quick or full)");
+  const int w = b.width ? b.width : (full ? 256 : 128), h = b.height ? b.height : w;
+  const int frames = b.frames ? b.frames : (full ? 5 : 3);
+  std::vector<std::string> noises = full ? std::vector<std::string>{"0", "0.02", "0.05", "0.1"} : std::vector<std::string>{"0", "0.05"};
+  std::vector<BenchCase> cases;
+  auto vars = variants(full);
+  for (const char* shape : {"sphere", "torus", "ml"})
+    for (const std::string& noise : noises)
+      for (const auto& [name, s] : vars) {
+        // Marschner-Lobb is surface everywhere (7-40 s a PSS frame here): the quick suite keeps
+        // its clean volume with the default PSS and the two ray casters only.
+        bool mlQuick = std::string(shape) == "ml" && !full;
+        if (mlQuick && (noise != "0" || (name != "pss" && name.rfind("raycast", 0) != 0))) continue;
+        cases.push_back({std::string("synthetic:") + shape + ",noise=" + noise, name, s});
+      }
+  // Inputs without truth: time only, the default PSS and the ray caster.
+  std::vector<std::string> timeOnly = {"synthetic:phantom" + std::string(full ? "" : ",n=96")};
+  if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/volumes/tooth/tooth.nhdr"))
+    timeOnly.push_back(b.dataDir + "/volumes/tooth/tooth.nhdr");
+  for (const std::string& in : timeOnly)
+    for (const auto& [name, s] : vars)
+      if (name == "pss" || name == "raycast") cases.push_back({in, name, s});
+
+  std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
+  JsonWriter json;
+  json.beginObject();
+  json.value("suite", b.suite).value("machine", machineDescription()).value("gl_renderer", ctx->renderer());
+  json.value("frames", frames).value("width", w).value("height", h);
+  json.beginArray("records");
+  std::ostringstream csv, md;
+  csv << "input,variant,method,width,height,extract_ms,shade_ms,total_ms,rms_vox,p95_vox,max_vox,normal_mean_deg,coverage,"
+         "false_hit_rate,candidates,hits,hit_pixels,nan_pixels\n";
+  md << "| input | variant | extract (ms) | total (ms) | rms (vox) | p95 | max | normal (deg) | coverage | false hits | candidates | hits |\n"
+        "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n";
+  std::vector<std::string> seriesNames;
+  for (const auto& v : vars) seriesNames.push_back(v.first);
+  std::vector<PlotPoint> points;
+  int done = 0;
+  for (BenchCase& c : cases) {
+    RenderSettings s = c.settings;
+    s.input = c.input;
+    s.width = w;
+    s.height = h;
+    s.frames = frames;
+    auto t0 = std::chrono::steady_clock::now();
+    Grid grid = loadVolume(s.input, s.load);
+    double loadMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    RenderRun run = renderGrid(std::move(grid), s, ctx.get());
+    run.timingsMs["load"] = loadMs;
+    run.timingsMs["total"] += loadMs;
+    // A record is the render report with the variant's name added.
+    std::string record = renderReportJson(s, run);
+    record.pop_back();  // trailing newline
+    json.raw("", "{\n\"variant\": " + JsonWriter::quote(c.variant) + "," + record.substr(1));
+    char line[1024];
+    const ImageError e = run.error.value_or(ImageError{});
+    // Inputs hold commas (synthetic specs): the field is quoted, as RFC 4180 has it.
+    std::snprintf(line, sizeof line, "\"%s\",%s,%s,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.4f,%.6f,%.6f,%s,%s,%zu,%zu\n",
+                  c.input.c_str(), c.variant.c_str(), methodName(s), w, h, timing(run, "extract"), timing(run, "shade"),
+                  timing(run, "total"), run.error ? e.rmsVox : NAN, run.error ? e.p95Vox : NAN, run.error ? e.maxVox : NAN,
+                  run.error ? e.normalMeanDeg : NAN, run.error ? e.coverage : NAN, run.error ? e.falseHitRate : NAN,
+                  counted(s, run.stats.candidates).c_str(), counted(s, run.stats.hits).c_str(), run.hitPixels, run.nanPixels);
+    csv << line;
+    if (run.error)
+      std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.0f | %.4f | %.4f | %.3f | %.2f | %.4f | %.4f | %s | %s |\n",
+                    c.input.c_str(), c.variant.c_str(), timing(run, "extract"), timing(run, "total"), e.rmsVox, e.p95Vox,
+                    e.maxVox, e.normalMeanDeg, e.coverage, e.falseHitRate, counted(s, run.stats.candidates).c_str(),
+                    counted(s, run.stats.hits).c_str());
+    else
+      std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.0f | – | – | – | – | – | – | %s | %s |\n", c.input.c_str(),
+                    c.variant.c_str(), timing(run, "extract"), timing(run, "total"), counted(s, run.stats.candidates).c_str(),
+                    counted(s, run.stats.hits).c_str());
+    md << line;
+    if (run.error) {
+      int series = int(std::find(seriesNames.begin(), seriesNames.end(), c.variant) - seriesNames.begin());
+      points.push_back({timing(run, "extract"), std::max(e.rmsVox, 1e-4), series});
+    }
+    std::fprintf(stderr, "\rbench %d/%zu", ++done, cases.size());
+  }
+  std::fprintf(stderr, "\n");
+  json.endArray().endObject();
+  std::filesystem::create_directories(b.outDir);
+  writeFileAtomically(b.outDir + "/bench.json", json.str());
+  writeFileAtomically(b.outDir + "/bench.csv", csv.str());
+  writeFileAtomically(b.outDir + "/bench.md", md.str());
+  PlotSpec plot;
+  plot.title = "isopoint bench --suite " + b.suite + " (" + std::to_string(w) + "x" + std::to_string(h) + ", " + ctx->renderer() + ")";
+  plot.xLabel = "extract time per frame (ms, median)";
+  plot.yLabel = "RMS error (voxels)";
+  plot.series = seriesNames;
+  writeScatterPlot(b.outDir + "/bench.png", plot, points);
+  return int(cases.size());
+}
+
+}  // namespace isopoint
