@@ -54,6 +54,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_option("--endian", s.load.endian, "raw input: little | big (default little)");
   cmd.add_option("--spacing", spacing, "voxel spacing a,b,c in mm (raw; overrides a file's)");
   cmd.add_option("--grid", s.load.gridName, "vdb input: grid name (default: the first float grid)");
+  cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
   cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
 }
 

@@ -232,3 +232,16 @@ TEST(Raycast, SmoothingHelpsUnderNoise) {
   double smoothed = renderGrid(grid, s, &context()).error->rmsVox;
   EXPECT_LT(smoothed, 0.8 * plain);
 }
+
+TEST(GpuHardCases, NanAndInfVoxelsAreReplacedAndNeverReachAPixel) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=40");
+  for (std::size_t i = 0; i < grid.values.size(); i += 97) grid.values[i] = (i / 97) % 3 == 0 ? NAN : ((i / 97) % 3 == 1 ? INFINITY : -INFINITY);
+  RenderRun run = renderGrid(grid, settings(64, PssMethod::PredictorCorrector, "gpu"), &context());
+  EXPECT_GT(run.nonFiniteVoxels, 100u);
+  EXPECT_EQ(run.nanPixels, 0u);
+  ASSERT_FALSE(run.notes.empty());
+  EXPECT_NE(run.notes[0].find("NaN/Inf"), std::string::npos);
+  ASSERT_TRUE(run.error);
+  EXPECT_GE(run.error->coverage, 0.95);
+  for (const glm::vec4& c : run.hits.normal) ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z));
+}
