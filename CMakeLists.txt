@@ -57,8 +57,8 @@ target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprec
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu
   gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
-  gpu/pss_slice_method.cpp gpu/raycast_method.cpp gpu/shading.cpp gpu/renderer.cpp)
-target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
+  gpu/pss_slice_method.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp)
+target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_volumes isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
 if(EGL_FOUND)
   target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)
   target_compile_definitions(isopoint_gpu PRIVATE ISOPOINT_HAVE_EGL=1)

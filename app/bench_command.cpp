@@ -22,7 +22,7 @@ struct BenchCase {
   RenderSettings settings;
 };
 
-// The method/parameter variants; the quick suite runs the first six.
+// The method/parameter variants; the quick suite runs the first seven.
 std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   std::vector<std::pair<std::string, RenderSettings>> v;
   RenderSettings base;
@@ -45,6 +45,7 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     s.raycast = true;
     s.smooth = true;
   });
+  add("mesh", [](RenderSettings& s) { s.mesh = true; });
   if (!full) return v;
   add("pss-2it", [](RenderSettings& s) { s.pss.correctorIterations = 2; });
   add("pss-3it", [](RenderSettings& s) { s.pss.correctorIterations = 3; });
@@ -75,7 +76,7 @@ double timing(const RenderRun& r, const char* key) {
 
 // A fragment count, or empty (CSV) when the run kept none.
 std::string counted(const RenderSettings& s, std::uint64_t n) {
-  return s.countFragments && !s.raycast ? std::to_string(n) : std::string();
+  return s.countFragments && !s.raycast && !s.mesh ? std::to_string(n) : std::string();
 }
 
 }  // namespace
@@ -94,7 +95,7 @@ int runBench(const BenchSettings& b) {
         // Marschner-Lobb is surface everywhere (7-40 s a PSS frame here): the quick suite keeps
         // its clean volume with the default PSS and the two ray casters only.
         bool mlQuick = std::string(shape) == "ml" && !full;
-        if (mlQuick && (noise != "0" || (name != "pss" && name.rfind("raycast", 0) != 0))) continue;
+        if (mlQuick && (noise != "0" || (name != "pss" && name != "mesh" && name.rfind("raycast", 0) != 0))) continue;
         cases.push_back({std::string("synthetic:") + shape + ",noise=" + noise, name, s});
       }
   // Inputs without truth: time only, the default PSS and the ray caster.
@@ -103,7 +104,7 @@ int runBench(const BenchSettings& b) {
     timeOnly.push_back(b.dataDir + "/volumes/tooth/tooth.nhdr");
   for (const std::string& in : timeOnly)
     for (const auto& [name, s] : vars)
-      if (name == "pss" || name == "raycast") cases.push_back({in, name, s});
+      if (name == "pss" || name == "raycast" || name == "mesh") cases.push_back({in, name, s});
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
   JsonWriter json;

@@ -20,8 +20,8 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
   iso->excludes(grad);
-  cmd.add_option("--method", method, "predictor | pss (predictor + corrector) | raycast (the baseline)")
-      ->check(CLI::IsMember({"predictor", "pss", "raycast"}));
+  cmd.add_option("--method", method, "predictor | pss (predictor + corrector) | raycast | mesh (the baselines)")
+      ->check(CLI::IsMember({"predictor", "pss", "raycast", "mesh"}));
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0));
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
     if (!range.empty()) s.valueRange = parseRange(range);
     s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
     s.raycast = method == "raycast";
+    s.mesh = method == "mesh";
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
     s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;

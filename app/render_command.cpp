@@ -12,6 +12,8 @@
 #include "core/shading.h"
 #include "gpu/pss_slice_method.h"
 #include "gpu/raycast_method.h"
+#include "gpu/mesh_method.h"
+#include "volumes/mesh.h"
 #include "gpu/renderer.h"
 
 namespace isopoint {
@@ -53,6 +55,7 @@ double median(std::vector<double> v) {
 
 const char* methodName(const RenderSettings& s) {
   if (s.raycast) return "raycast";
+  if (s.mesh) return "mesh";
   return s.pss.method == PssMethod::Predictor ? "predictor" : "pss";
 }
 
@@ -119,7 +122,9 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
 
   auto t0 = Clock::now();
   if (s.smooth) grid = binomialSmooth(grid);
-  if (s.raycast && run.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("--method raycast renders iso-surfaces only");
+  if ((s.raycast || s.mesh) && run.surface.kind != SurfaceKind::Iso)
+    throw std::invalid_argument(std::string("--method ") + methodName(s) + " renders iso-surfaces only");
+  if (s.mesh && s.backend == "cpu") throw std::invalid_argument("--method mesh draws with GL: use --backend gpu");
   std::vector<glm::vec3> gradient = sobelGradient(grid);
   double maxGradient = maxGradientNorm(gradient);
   BrickOccupancy occupancy(grid, gradient, run.surface, maxGradient);
@@ -154,7 +159,15 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     run.renderer = ctx.renderer();
     auto t1 = Clock::now();
     std::unique_ptr<gpu::ExtractionMethod> methodPtr;
-    if (s.raycast)
+    if (s.mesh) {
+      // The extraction is the mesh's own stage ("mesh" in timings); "extract" is then its draw.
+      auto tm = Clock::now();
+      TriangleMesh mesh = extractIsoMesh(grid, run.surface.iso);
+      run.timingsMs["mesh"] = msSince(tm);
+      run.meshTriangles = mesh.triangles.size();
+      t1 = Clock::now();
+      methodPtr = std::make_unique<gpu::MeshMethod>(ctx, vol, mesh);
+    } else if (s.raycast)
       methodPtr = std::make_unique<gpu::RaycastMethod>(ctx, vol, occupancy, s.raycastParams, s.precision);
     else
       methodPtr = std::make_unique<gpu::PssSliceMethod>(ctx, vol, occupancy, s.pss, s.precision);
@@ -177,7 +190,7 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
     run.timingsMs["total"] = msSince(tTotal);
-    if (s.countFragments && !s.raycast) {
+    if (s.countFragments && !s.raycast && !s.mesh) {
       // Not part of the frame: a second pass that counts what the timed pass shaded.
       auto tc = Clock::now();
       run.stats = renderer.countFragments(method, camera);

@@ -29,6 +29,7 @@ struct RenderSettings {
   std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
   PssParams pss;
   bool raycast = false;       ///< --method raycast: the baseline instead of the PSS
+  bool mesh = false;          ///< --method mesh: OpenVDB volumeToMesh drawn by GL
   RaycastParams raycastParams;
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
@@ -58,6 +59,7 @@ struct RenderRun {
   std::size_t nanPixels = 0, hitPixels = 0, nonFiniteVoxels = 0;
   std::size_t bricks = 0, occupiedBricks = 0;
   int slices = 0;
+  std::size_t meshTriangles = 0;
   glm::ivec3 dims{0};
   glm::dvec3 spacing{1.0};
   std::string renderer;                     ///< GL_RENDERER or "cpu"

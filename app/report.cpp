@@ -43,19 +43,20 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
   j.endObject();
   j.beginObject("timings_ms");
-  for (const char* k : {"load", "fields", "upload", "compile", "extract", "shade", "total", "count"}) {
+  for (const char* k : {"load", "fields", "mesh", "upload", "compile", "extract", "shade", "total", "count"}) {
     auto it = run.timingsMs.find(k);
     j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
   }
   j.endObject();
   j.beginObject("fragments");
-  j.value("counted", !s.raycast && (s.backend == "cpu" || s.countFragments));
+  j.value("counted", !s.raycast && !s.mesh && (s.backend == "cpu" || s.countFragments));
   j.value("generated", run.stats.fragments).value("candidates", run.stats.candidates);
   j.value("projected", run.stats.projected).value("projections", run.stats.projections);
   j.value("hits", run.stats.hits).value("guard_rejected", run.stats.guardRejected);
   j.endObject();
   j.value("projected_per_hit_pixel", run.hitPixels ? double(run.stats.projected) / double(run.hitPixels) : 0.0);
   j.value("slices", run.slices);
+  if (s.mesh) j.value("mesh_triangles", std::uint64_t(run.meshTriangles));
   j.beginObject("bricks");
   j.value("total", std::uint64_t(run.bricks)).value("occupied", std::uint64_t(run.occupiedBricks));
   j.endObject();

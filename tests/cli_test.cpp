@@ -172,7 +172,7 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
     for (int i : {8, 9, 10, 11, 12, 13}) EXPECT_EQ(std::isfinite(std::stod(cells[i])), truth) << line;
   }
   EXPECT_GE(rows, 20);
-  EXPECT_EQ(variants, (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "raycast", "raycast-smooth"}));
+  EXPECT_EQ(variants, (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "raycast", "raycast-smooth", "mesh"}));
   std::string json = slurp(path("bench/bench.json"));
   EXPECT_NE(json.find("\"gl_renderer\""), std::string::npos);
   EXPECT_NE(json.find("\"machine\""), std::string::npos);
@@ -182,7 +182,8 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
   int w = in->spec().width, h = in->spec().height;
   std::vector<unsigned char> px(std::size_t(w) * h * 3);
   ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
-  const int colours[6][3] = {{31, 120, 181}, {255, 128, 13}, {43, 161, 43}, {214, 38, 41}, {148, 102, 189}, {140, 87, 74}};
+  const int colours[7][3] = {{31, 120, 181}, {255, 128, 13}, {43, 161, 43}, {214, 38, 41}, {148, 102, 189}, {140, 87, 74},
+                             {227, 120, 194}};
   for (const auto& c : colours) {
     int count = 0;
     for (std::size_t i = 0; i < px.size(); i += 3)

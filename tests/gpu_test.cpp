@@ -245,3 +245,18 @@ TEST(GpuHardCases, NanAndInfVoxelsAreReplacedAndNeverReachAPixel) {
   EXPECT_GE(run.error->coverage, 0.95);
   for (const glm::vec4& c : run.hits.normal) ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z));
 }
+
+TEST(MeshBaseline, VolumeToMeshDrawsTheSphere) {
+  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
+  s.mesh = true;
+  RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=48"), s, &context());
+  ASSERT_TRUE(run.error);
+  EXPECT_GT(run.meshTriangles, 1000u);
+  EXPECT_GE(run.error->coverage, 0.995);
+  EXPECT_LT(run.error->rmsVox, 0.05);
+  EXPECT_LT(run.error->normalMeanDeg, 2.0);
+  EXPECT_EQ(run.nanPixels, 0u);
+  EXPECT_GT(run.timingsMs.at("mesh"), 0.0);
+  s.backend = "cpu";
+  EXPECT_THROW((void)renderGrid(makeSynthetic("synthetic:sphere,n=24"), s), std::invalid_argument);
+}

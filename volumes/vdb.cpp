@@ -50,3 +50,42 @@ Grid readVdb(const std::string& path, const std::string& gridName) {
 }
 
 }  // namespace isopoint
+
+// ---- the mesh baseline (here because this is the one translation unit that includes OpenVDB)
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include "volumes/mesh.h"
+
+namespace isopoint {
+
+TriangleMesh extractIsoMesh(const Grid& g, double iso) {
+  openvdb::initialize();
+  // Outside the box counts as the grid's minimum (air for CT, empty space for the shapes), so
+  // surfaces cut by the box are closed there, as a ray caster sees them.
+  auto [lo, hi] = finiteRange(g.values);
+  openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(float(std::min(lo, iso - 1.0)));
+  openvdb::FloatGrid::Accessor acc = grid->getAccessor();
+  for (int k = 0; k < g.dims.z; ++k)
+    for (int j = 0; j < g.dims.y; ++j)
+      for (int i = 0; i < g.dims.x; ++i) acc.setValue(openvdb::Coord(i, j, k), g.at(i, j, k));
+  (void)hi;
+  openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  m.preScale(openvdb::Vec3d(g.spacing.x, g.spacing.y, g.spacing.z));
+  m.postTranslate(openvdb::Vec3d(g.origin.x, g.origin.y, g.origin.z));
+  grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(*grid, points, tris, quads, iso, 0.0);
+  TriangleMesh mesh;
+  mesh.positions.reserve(points.size());
+  for (const openvdb::Vec3s& p : points) mesh.positions.emplace_back(p.x(), p.y(), p.z());
+  for (const openvdb::Vec3I& t : tris) mesh.triangles.emplace_back(t.x(), t.y(), t.z());
+  for (const openvdb::Vec4I& q : quads) {
+    mesh.triangles.emplace_back(q.x(), q.y(), q.z());
+    mesh.triangles.emplace_back(q.x(), q.z(), q.w());
+  }
+  return mesh;
+}
+
+}  // namespace isopoint

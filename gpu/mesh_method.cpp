@@ -1,0 +1,54 @@
+#include "gpu/mesh_method.h"
+
+namespace isopoint::gpu {
+
+MeshMethod::MeshMethod(Context&, const PssVolume& volume, const TriangleMesh& mesh)
+    : program_({{GL_VERTEX_SHADER, {"mesh.vert"}}, {GL_FRAGMENT_SHADER, {"mesh.frag"}}}, {},
+               {"uViewProj", "uEye", "uForward", "uOrtho"}),
+      vao_(VertexArray::create()),
+      vertices_(Buffer::create()),
+      indices_(Buffer::create()),
+      indexCount_(GLsizei(mesh.triangles.size() * 3)) {
+  const Grid& g = volume.grid;
+  std::vector<glm::vec3> interleaved;
+  interleaved.reserve(mesh.positions.size() * 2);
+  for (const glm::vec3& p : mesh.positions) {
+    glm::dvec3 idx = g.toIndex(glm::dvec3(p));
+    glm::dvec3 n;
+    for (int a = 0; a < 3; ++a)
+      n[a] = trilinearAt(g.dims, idx, [&](int i, int j, int k) { return double(volume.gradient[g.index(i, j, k)][a]); });
+    interleaved.push_back(p);
+    interleaved.emplace_back(n);
+  }
+  glNamedBufferData(vertices_.id(), GLsizeiptr(interleaved.size() * sizeof(glm::vec3)), interleaved.data(), GL_STATIC_DRAW);
+  glNamedBufferData(indices_.id(), GLsizeiptr(mesh.triangles.size() * sizeof(glm::uvec3)), mesh.triangles.data(), GL_STATIC_DRAW);
+  glVertexArrayVertexBuffer(vao_.id(), 0, vertices_.id(), 0, 2 * sizeof(glm::vec3));
+  glVertexArrayElementBuffer(vao_.id(), indices_.id());
+  for (GLuint a = 0; a < 2; ++a) {
+    glEnableVertexArrayAttrib(vao_.id(), a);
+    glVertexArrayAttribFormat(vao_.id(), a, 3, GL_FLOAT, GL_FALSE, a * sizeof(glm::vec3));
+    glVertexArrayAttribBinding(vao_.id(), a, 0);
+  }
+  checkGlError("mesh upload");
+}
+
+void MeshMethod::extract(const FrameTargets&, const Camera& camera, const ProgressFn& progress) {
+  program_.set("uViewProj", glm::mat4(camera.projection() * camera.view()));
+  program_.set("uEye", glm::vec3(camera.eye()));
+  program_.set("uForward", glm::vec3(camera.forward()));
+  program_.set("uOrtho", camera.ortho() ? 1 : 0);
+  program_.validate();
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  program_.use();
+  glBindVertexArray(vao_.id());
+  glDrawElements(GL_TRIANGLES, indexCount_, GL_UNSIGNED_INT, nullptr);
+  glFinish();
+  if (progress) progress(1.0);
+  checkGlError("mesh draw");
+}
+
+}  // namespace isopoint::gpu
