@@ -69,14 +69,19 @@ double MarschnerLobb::signedField(const glm::dvec3& p) const {
 }
 
 double MarschnerLobb::distance(const glm::dvec3& p) const {
+  // Damped Newton: steps capped at 1/20 of the half extent (one voxel at the classic 41^3), so a
+  // start far from the surface (the box caps of a mesh) walks to it instead of jumping away.
   glm::dvec3 x = p;
-  for (int it = 0; it < 8; ++it) {
+  const double cap = half_ / 20.0;
+  for (int it = 0; it < 60; ++it) {
     glm::dvec3 g = gradient(x);
     double g2 = glm::dot(g, g);
     if (g2 < 1e-18) break;
     glm::dvec3 step = (value(x) - 0.5) * g / g2;
+    double len = glm::length(step);
+    if (len > cap) step *= cap / len;
     x -= step;
-    if (glm::length(step) < 1e-7) break;
+    if (len < 1e-7) break;
   }
   return glm::length(x - p);
 }
