@@ -11,10 +11,15 @@ std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& 
           {"COUNT_FRAGMENTS", counting ? "1" : "0"}};
 }
 
-const std::vector<std::string> kUniforms = {
-    "uViewProj", "uEye", "uForward", "uOrtho", "uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale",
-    "uGradScale", "uGradBias", "uMaxGradient", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard",
-    "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift", "uPolish", "uBand"};
+std::vector<std::string> uniforms() {
+  std::vector<std::string> u = VolumeTexture::uniformNames();
+  for (const char* n : {"uViewProj", "uEye", "uForward", "uOrtho", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon",
+                        "uGuard", "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations",
+                        "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift",
+                        "uPolish", "uBand"})
+    u.emplace_back(n);
+  return u;
+}
 
 const std::vector<ShaderStage> kStages = {{GL_VERTEX_SHADER, {"slice.vert"}},
                                           {GL_FRAGMENT_SHADER, {"pss.glsl", "pss_slice.frag"}}};
@@ -31,7 +36,7 @@ PssSliceMethod::PssSliceMethod(Context&, const PssVolume& volume, const BrickOcc
       constants_(pssConstants(params, volume.grid)),
       surface_(volume.surface),
       volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
-      program_(kStages, shaderDefines(params, volume.surface, false), kUniforms),
+      program_(kStages, shaderDefines(params, volume.surface, false), uniforms()),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()),
       counters_(Buffer::create()) {
@@ -46,15 +51,7 @@ PssSliceMethod::PssSliceMethod(Context&, const PssVolume& volume, const BrickOcc
 const char* PssSliceMethod::name() const { return params_.method == PssMethod::Predictor ? "predictor" : "pss"; }
 
 void PssSliceMethod::setStaticUniforms(Program& program) const {
-  const VolumeEncoding& e = volume_.encoding();
-  program.set("uDims", grid_.dims);
-  program.set("uOrigin", glm::vec3(grid_.origin));
-  program.set("uSpacing", glm::vec3(grid_.spacing));
-  program.set("uValueMin", e.valueMin);
-  program.set("uValueScale", e.valueScale);
-  program.set("uGradScale", e.gradScale);
-  program.set("uGradBias", e.gradBias);
-  program.set("uMaxGradient", e.maxGradient);
+  volume_.setUniforms(program, grid_);
   program.set("uIso", float(surface_.iso));
   program.set("uThreshold", float(surface_.threshold));
   program.set("uKappa", float(constants_.kappa));
@@ -124,7 +121,7 @@ void PssSliceMethod::extract(const FrameTargets&, const Camera& camera, const Pr
 
 ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& camera) {
   if (!countingProgram_) {
-    countingProgram_ = std::make_unique<Program>(kStages, shaderDefines(params_, surface_, true), kUniforms);
+    countingProgram_ = std::make_unique<Program>(kStages, shaderDefines(params_, surface_, true), uniforms());
     setStaticUniforms(*countingProgram_);
   }
   setCameraUniforms(*countingProgram_, camera);

@@ -4,14 +4,22 @@
 
 namespace isopoint::gpu {
 
+namespace {
+std::vector<std::string> uniforms() {
+  std::vector<std::string> u = VolumeTexture::uniformNames();
+  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims", "uEye", "uForward", "uRight", "uUp",
+                        "uTanHalf", "uHalfHeight", "uOrtho", "uViewport"})
+    u.emplace_back(n);
+  return u;
+}
+}  // namespace
+
 RaycastMethod::RaycastMethod(Context&, const PssVolume& volume, const BrickOccupancy& occupancy,
                              const RaycastParams& params, TexturePrecision precision)
     : volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
       bricks_(Texture::create(GL_TEXTURE_3D)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"raycast.frag"}}}, {},
-               {"uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale", "uGradScale", "uGradBias", "uMaxGradient",
-                "uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims", "uEye", "uForward", "uRight", "uUp",
-                "uTanHalf", "uHalfHeight", "uOrtho", "uViewport"}),
+               uniforms()),
       vao_(VertexArray::create()) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the ray caster renders iso-surfaces only");
   const Grid& g = volume.grid;
@@ -21,15 +29,7 @@ RaycastMethod::RaycastMethod(Context&, const PssVolume& volume, const BrickOccup
   glTextureSubImage3D(bricks_.id(), 0, 0, 0, 0, bd.x, bd.y, bd.z, GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupancy.flags().data());
   glTextureParameteri(bricks_.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
   glTextureParameteri(bricks_.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  const VolumeEncoding& e = volume_.encoding();
-  program_.set("uDims", g.dims);
-  program_.set("uOrigin", glm::vec3(g.origin));
-  program_.set("uSpacing", glm::vec3(g.spacing));
-  program_.set("uValueMin", e.valueMin);
-  program_.set("uValueScale", e.valueScale);
-  program_.set("uGradScale", e.gradScale);
-  program_.set("uGradBias", e.gradBias);
-  program_.set("uMaxGradient", e.maxGradient);
+  volume_.setUniforms(program_, g);
   program_.set("uIso", float(volume.surface.iso));
   program_.set("uStep", float(params.step * g.minSpacing()));
   program_.set("uBisections", params.bisections);

@@ -49,4 +49,21 @@ VolumeTexture::VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gra
   checkGlError("volume texture upload");
 }
 
+void VolumeTexture::setUniforms(Program& program, const Grid& grid) const {
+  program.set("uDims", grid.dims);
+  program.set("uOrigin", glm::vec3(grid.origin));
+  program.set("uSpacing", glm::vec3(grid.spacing));
+  program.set("uValueMin", encoding_.valueMin);
+  program.set("uValueScale", encoding_.valueScale);
+  program.set("uGradScale", encoding_.gradScale);
+  program.set("uGradBias", encoding_.gradBias);
+  program.set("uMaxGradient", encoding_.maxGradient);
+}
+
+const std::vector<std::string>& VolumeTexture::uniformNames() {
+  static const std::vector<std::string> names = {"uDims", "uOrigin", "uSpacing", "uValueMin", "uValueScale",
+                                                 "uGradScale", "uGradBias", "uMaxGradient"};
+  return names;
+}
+
 }  // namespace isopoint::gpu

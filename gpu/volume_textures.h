@@ -9,6 +9,7 @@
 
 #include "core/grid.h"
 #include "gpu/objects.h"
+#include "gpu/program.h"
 
 namespace isopoint::gpu {
 
@@ -29,6 +30,11 @@ class VolumeTexture {
   [[nodiscard]] const Texture& texture() const { return texture_; }
   [[nodiscard]] const VolumeEncoding& encoding() const { return encoding_; }
   [[nodiscard]] std::size_t bytes() const { return bytes_; }
+  /// Sets the grid geometry and the decoding uniforms every volume shader declares
+  /// (uDims, uOrigin, uSpacing, uValueMin, uValueScale, uGradScale, uGradBias, uMaxGradient).
+  void setUniforms(Program& program, const Grid& grid) const;
+  /// The names setUniforms() sets, for a program's declared interface.
+  static const std::vector<std::string>& uniformNames();
 
  private:
   Texture texture_;
