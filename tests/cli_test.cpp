@@ -135,6 +135,14 @@ TEST_F(Cli, ReportHasTheDocumentedFieldsAndExrTheChannels) {
   EXPECT_EQ(px[ch("A")], 0.0f);  // the corner misses
 }
 
+TEST_F(Cli, RangeScalesTauAndIsReported) {
+  Result r = run("render synthetic:sphere,n=24 --size 24x24 --backend cpu --range 0,2 --report " + path("r.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::string json = slurp(path("r.json"));
+  EXPECT_NE(json.find("\"threshold\": 0.7"), std::string::npos) << json;  // tau 0.35 of a range of 2
+  EXPECT_NE(run("render synthetic:sphere --range 2,1").code, 0);
+}
+
 TEST_F(Cli, DefaultRendersTheDemoPhantom) {
   Result r = run("render --size 64x64 --method predictor -o " + path("demo.png"));
   ASSERT_EQ(r.code, 0) << r.output;

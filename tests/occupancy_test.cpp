@@ -3,6 +3,7 @@
 #include "core/occupancy.h"
 #include "core/ray_extract.h"
 #include "core/raycast.h"
+#include "core/shapes.h"
 #include "test_support.h"
 #include "volumes/load.h"
 
@@ -101,4 +102,21 @@ TEST(Raycast, EmptyBrickSkippingFindsTheSameHitAsMarchingEverywhere) {
       EXPECT_LT(glm::length(h1 - h2), 1e-6);
     }
   EXPECT_GT(hits, 150);
+}
+
+TEST(CandidateTest, DistanceBandSkipsFlatRegionsWithinTauOfTheIso) {
+  // A gentle ramp whose values stay within tau of the iso over many voxels, with a steep step at
+  // x = 20: far from the step the first-order distance |v - f| / |grad f| is large.
+  Grid g = test::gridFrom({32, 16, 16}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+    return 0.3 + 0.002 * p.x + 0.4 * ctProfile(20.0 - p.x, 1.0);
+  });
+  test::VolumeFixture fx(std::move(g), 0.5);
+  PssParams params;
+  PssConstants withBand = pssConstants(params, fx.grid);
+  params.band = 0;
+  PssConstants paper = pssConstants(params, fx.grid);
+  glm::dvec3 flat(5.0, 8.0, 8.0), nearStep(19.8, 8.0, 8.0);
+  EXPECT_TRUE(isCandidate(fx.volume(), paper, flat));      // |v - f| = 0.19 <= tau = 0.35
+  EXPECT_FALSE(isCandidate(fx.volume(), withBand, flat));  // but 95 voxels away to first order
+  EXPECT_TRUE(isCandidate(fx.volume(), withBand, nearStep));
 }

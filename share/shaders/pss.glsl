@@ -128,7 +128,8 @@ mat3 outerProduct3(vec3 a, vec3 b) { return mat3(a * b.x, a * b.y, a * b.z); }
 
 // The predictor's sums straight from the texture: W = sum g, S1 = sum g d, S2 = sum g d d^T with
 // d = p_i - relativeTo over the block around `centre`. Same values as gatherNeighbours + a loop,
-// without the private arrays (llvmpipe runs them through scratch memory: measured 4x slower).
+// without the private arrays, which llvmpipe keeps in scratch memory: the predictor measured
+// 1.25x faster this way (128^2 sphere, 590 -> 480 ms), so the gather loop is repeated on purpose.
 void predictorMoments(vec3 centre, vec3 relativeTo, out float W, out vec3 S1, out mat3 S2) {
   ivec3 lo, hi;
   neighbourRange(centre, lo, hi);
