@@ -92,10 +92,14 @@ int runBench(const BenchSettings& b) {
   for (const char* shape : {"sphere", "torus", "ml"})
     for (const std::string& noise : noises)
       for (const auto& [name, s] : vars) {
-        // Marschner-Lobb is surface everywhere (7-40 s a PSS frame here): the quick suite keeps
-        // its clean volume with the default PSS and the two ray casters only.
-        bool mlQuick = std::string(shape) == "ml" && !full;
-        if (mlQuick && (noise != "0" || (name != "pss" && name != "mesh" && name.rfind("raycast", 0) != 0))) continue;
+        // Marschner-Lobb is surface everywhere (7-40 s a PSS frame here): both suites keep its
+        // clean volume only, with the default PSS and the baselines (the full suite adds the
+        // predictor and the box window), so that the full suite ends in well under an hour.
+        if (std::string(shape) == "ml") {
+          bool kept = name == "pss" || name == "mesh" || name.rfind("raycast", 0) == 0 ||
+                      (full && (name == "predictor" || name == "pss-box"));
+          if (noise != "0" || !kept) continue;
+        }
         cases.push_back({std::string("synthetic:") + shape + ",noise=" + noise, name, s});
       }
   // Inputs without truth: time only, the default PSS and the ray caster.

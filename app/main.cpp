@@ -47,7 +47,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
   cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
       ->check(CLI::NonNegativeNumber);
-  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
+  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 1.0)")->check(CLI::PositiveNumber);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   cmd.add_option("--dims", dims, "raw input: X,Y,Z");
   cmd.add_option("--type", s.load.type, "raw input: u8 | u16 | i16 | f32");

@@ -175,6 +175,7 @@ Projection predictorProject(const PssVolume& vol, const PssConstants& c, const g
   double t = 0.0;
   Neighbourhood nb;
   for (int it = 0; it < c.predictorIterations; ++it) {
+    ++out.counts.predictor;
     gatherNeighbours(vol, c, q, r, nb);
     double W = 0;
     glm::dvec3 S1(0.0);
@@ -217,6 +218,7 @@ Projection predictorProject(const PssVolume& vol, const PssConstants& c, const g
 
 Projection correctorProject(const PssVolume& vol, const PssConstants& c, const Projection& predicted) {
   Projection out;
+  out.counts = predicted.counts;
   const glm::dvec3 P = predicted.point;
   glm::dvec3 n = predicted.poly.n;
   Neighbourhood nb;
@@ -241,7 +243,9 @@ Projection correctorProject(const PssVolume& vol, const PssConstants& c, const P
   };
   double t = 0.0;
   for (int it = 0; it < c.correctorInnerIterations; ++it) {
-    Minimum1D m = brentWithDerivative(energy, -c.b, c.b, std::clamp(t, -c.b, c.b), 1e-4 * c.h, 20);
+    Minimum1D m = brentWithDerivative(energy, -c.b, c.b, std::clamp(t, -c.b, c.b), 1e-4 * c.h, kBrentIterations);
+    ++out.counts.corrector;
+    out.counts.brentEvaluations += m.evaluations;
     double tNew = m.x;
     glm::dmat3 cov(0.0);
     double W = 0.0;
@@ -272,6 +276,12 @@ Projection correctorProject(const PssVolume& vol, const PssConstants& c, const P
   out.point = out.poly.projection();
   out.status = PssStatus::Hit;
   return out;
+}
+
+void IterationCounts::takeMax(const IterationCounts& o) {
+  predictor = std::max(predictor, o.predictor);
+  corrector = std::max(corrector, o.corrector);
+  brentEvaluations = std::max(brentEvaluations, o.brentEvaluations);
 }
 
 Projection pssProject(const PssVolume& vol, const PssParams& params, const PssConstants& c, const glm::dvec3& r) {
@@ -308,6 +318,7 @@ RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConst
   glm::dvec3 r = r0;
   for (int attempt = 0; attempt <= params.reintersections; ++attempt) {
     Projection p = pssProject(vol, params, c, r);
+    out.worst.takeMax(p.counts);
     if (p.status != PssStatus::Hit) {
       out.status = p.status;
       return out;
@@ -334,6 +345,7 @@ RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConst
       double sPolish;
       if (params.polish && intersectRayPolynomial(p.poly, r, dir, sPolish) && std::abs(sPolish) <= c.epsilon) {
         Projection again = pssProject(vol, params, c, r + sPolish * dir);
+        out.worst.takeMax(again.counts);
         if (again.status == PssStatus::Hit) {
           ++out.projections;
           r += sPolish * dir;

@@ -14,6 +14,10 @@
 
 namespace isopoint {
 
+/// Bound on the iterations of each Brent minimisation of eq. 4 (the GLSL twin uses the same);
+/// one minimisation evaluates the energy at most kBrentIterations + 1 times.
+inline constexpr int kBrentIterations = 20;
+
 /// Which projection runs per fragment.
 enum class PssMethod { Predictor, PredictorCorrector };
 
@@ -44,7 +48,7 @@ struct PssParams {
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
   bool polish = false;           ///< after acceptance, move to the ray-polynomial hit and fit again (not in the paper)
   double band = 2.0;             ///< candidates need |v - f| / |grad f| <= band (voxels; 0: off, the paper)
-  double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
+  double guard = 1.0;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
 };
 
 /// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.
@@ -88,11 +92,20 @@ enum class PssStatus : std::uint8_t {
   Exhausted,      ///< the bound on restarts ran out
 };
 
+/// Work one projection did, so tests can assert that no loop ran past its bound.
+struct IterationCounts {
+  int predictor = 0;         ///< t / normal iterations of the predictor (<= predictorIterations)
+  int corrector = 0;         ///< inner iterations over all corrector passes
+  int brentEvaluations = 0;  ///< energy evaluations over all Brent minimisations
+  void takeMax(const IterationCounts& o);
+};
+
 /// Result of projecting one point r.
 struct Projection {
   PssStatus status = PssStatus::NoWeight;
   LocalPolynomial poly;
   glm::dvec3 point{0.0};  ///< P(r): the projected point
+  IterationCounts counts;
 };
 
 /// Predictor (WLS): t minimising eq. 3 with weights g_j about r, normal by covariance analysis
@@ -113,6 +126,7 @@ struct RayStep {
   glm::dvec3 hit{0.0};
   glm::dvec3 normal{0.0};
   int projections = 0;  ///< projections that completed (restarts included)
+  IterationCounts worst;  ///< the largest counts of any one projection of this step
 };
 
 /// The per-fragment ray logic of paper 001, section 5.1, at a candidate r on the ray with unit

@@ -43,6 +43,18 @@ double Torus::signedField(const glm::dvec3& p) const {
 double Torus::value(const glm::dvec3& p) const { return ctProfile(signedField(p), blur_); }
 double Torus::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
 
+Cube::Cube(const glm::dvec3& centre, double halfSide, double blur) : centre_(centre), half_(halfSide), blur_(blur) {}
+double Cube::signedField(const glm::dvec3& p) const {
+  // Exact box distance: outside, the length of the positive excess; inside, the largest
+  // (least negative) excess, which is sharp along the medial planes.
+  glm::dvec3 q = glm::abs(p - centre_) - glm::dvec3(half_);
+  double outside = glm::length(glm::max(q, glm::dvec3(0.0)));
+  double inside = std::min(std::max(q.x, std::max(q.y, q.z)), 0.0);
+  return outside + inside;
+}
+double Cube::value(const glm::dvec3& p) const { return ctProfile(signedField(p), blur_); }
+double Cube::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
+
 MarschnerLobb::MarschnerLobb(const glm::dvec3& centre, double halfExtent, double alpha, double fM)
     : centre_(centre), half_(halfExtent), alpha_(alpha), fM_(fM) {}
 

@@ -56,6 +56,20 @@ class Torus final : public Shape {
   double major_, minor_, blur_;
 };
 
+/// Axis-aligned cube of half side `halfSide` about a centre: sharp edges and corners, the case
+/// that a smooth fit rounds off. Its exact signed distance gives the CT profile.
+class Cube final : public Shape {
+ public:
+  Cube(const glm::dvec3& centre, double halfSide, double blur);
+  [[nodiscard]] double signedField(const glm::dvec3& p) const override;
+  [[nodiscard]] double value(const glm::dvec3& p) const override;
+  [[nodiscard]] double distance(const glm::dvec3& p) const override;
+
+ private:
+  glm::dvec3 centre_;
+  double half_, blur_;
+};
+
 /// Marschner–Lobb test signal (Marschner & Lobb 1994, eq. 3) on [-1,1]^3 mapped onto the grid:
 /// rho = (1 - sin(pi z / 2) + alpha (1 + cos(2 pi fM cos(pi r / 2)))) / (2 (1 + alpha)).
 class MarschnerLobb final : public Shape {

@@ -54,11 +54,12 @@ Grid makeSynthetic(const std::string& specText) {
   static const std::map<std::string, std::set<std::string>> allowed = {
       {"sphere", {"n", "noise", "seed", "blur", "radius", "sx", "sy", "sz"}},
       {"torus", {"n", "noise", "seed", "blur", "R", "r", "sx", "sy", "sz"}},
+      {"cube", {"n", "noise", "seed", "blur", "a", "sx", "sy", "sz"}},
       {"ml", {"n", "noise", "seed"}},
       {"phantom", {"n", "noise", "seed", "blur"}}};
   auto shapeKeys = allowed.find(spec.name);
   if (shapeKeys == allowed.end())
-    throw VolumeError(specText, "unknown synthetic shape '" + spec.name + "' (expected sphere, torus, ml or phantom)");
+    throw VolumeError(specText, "unknown synthetic shape '" + spec.name + "' (expected sphere, torus, cube, ml or phantom)");
   for (const auto& [key, value] : spec.values)
     if (!shapeKeys->second.count(key)) throw VolumeError(specText, "unknown key '" + key + "' for synthetic:" + spec.name);
   auto get = [&](const std::string& key, double fallback) {
@@ -89,6 +90,10 @@ Grid makeSynthetic(const std::string& specText) {
     double R = get("R", n / 4.0 * unit), r = get("r", n / 10.0 * unit);
     if (!(R > 0 && r > 0)) throw VolumeError(specText, "R and r must be positive");
     g.truth = std::make_shared<Torus>(centre, R, r, blur * unit);
+  } else if (spec.name == "cube") {
+    double a = get("a", n / 4.0 * g.minSpacing());
+    if (!(a > 0)) throw VolumeError(specText, "a (the half side) must be positive");
+    g.truth = std::make_shared<Cube>(centre, a, blur * g.minSpacing());
   } else if (spec.name == "ml") {
     g.truth = std::make_shared<MarschnerLobb>(centre, halfExtent);
   }
