@@ -37,7 +37,10 @@ enum class FitStatus { Ok, TooFewNeighbours, Singular, NoConvergence };
 /// Solves the symmetric positive semi-definite system a x = b (N <= 6) by LDL^T with a Tikhonov
 /// shift of 1e-9 of the mean diagonal, so rank-deficient normal equations (collinear or coplanar
 /// neighbours) give the small-norm solution instead of NaN; reports Singular when a pivot vanishes
-/// relative to that shift.
+/// relative to that shift. Measured (tests/pss_test.cpp, the collinear wire whose off-wire voxels
+/// weigh 2e-12): with the shift set to 0 every hard-case test passes identically, so the pivot
+/// test is what keeps rank-2 systems finite and the shift is a second line of defence for
+/// exactly zero weights; at 1e-9 of the mean diagonal it moves no hit we measure.
 template <int N>
 FitStatus solveSymmetric(const double (&aIn)[N][N], const double (&b)[N], double (&x)[N]) {
   double a[N][N];

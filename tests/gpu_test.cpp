@@ -260,3 +260,43 @@ TEST(MeshBaseline, VolumeToMeshDrawsTheSphere) {
   s.backend = "cpu";
   EXPECT_THROW((void)renderGrid(makeSynthetic("synthetic:sphere,n=24"), s), std::invalid_argument);
 }
+
+TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) {
+  for (const char* backend : {"cpu", "gpu"}) {
+    SCOPED_TRACE(backend);
+    // Sharp cube seen corner-on: hits within 0.45 voxel. The sampled profile (blur 1 voxel) rounds
+    // the edges for every method, so silhouette pixels of the sharp truth are lost: the ray caster
+    // covers 0.955 of them at 256², the PSS 0.951 (README, weak spots).
+    RenderSettings s = settings(64, PssMethod::PredictorCorrector, backend);
+    s.camera.azimuthDeg = 45;
+    s.camera.elevationDeg = 35.26;
+    RenderRun cube = renderGrid(makeSynthetic("synthetic:cube,n=32"), s, &context());
+    ASSERT_TRUE(cube.error);
+    EXPECT_EQ(cube.nanPixels, 0u);
+    EXPECT_GE(cube.error->coverage, 0.94);
+    EXPECT_LT(cube.error->maxVox, 0.45);
+    // Coplanar weighted layer (the staircase 0 | 1 | 2 of the CPU test) seen from above.
+    Grid stairs = test::gridFrom({20, 20, 20}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+      return p.z < 9.5 ? 0.0 : p.z < 10.5 ? 1.0 : 2.0;
+    });
+    stairs.nominalMin = 0;
+    stairs.nominalMax = 2;
+    RenderSettings top = settings(48, PssMethod::PredictorCorrector, backend);
+    top.iso = 1.0;
+    top.pss.kappa = 0.003;
+    top.camera.elevationDeg = 70;
+    RenderRun layer = renderGrid(stairs, top, &context());
+    EXPECT_EQ(layer.nanPixels, 0u);
+    EXPECT_GT(layer.hitPixels, 400u);
+    for (std::size_t i = 0; i < layer.hits.position.size(); ++i)
+      if (layer.hits.position[i].w > 0.5f) ASSERT_NEAR(layer.hits.position[i].z, 10.0, 0.08);
+    // A 0.01 mm grid renders the unit-spacing image: same pixels hit, error the same in voxels.
+    RenderSettings sp = settings(48, PssMethod::PredictorCorrector, backend);
+    RenderRun unit = renderGrid(makeSynthetic("synthetic:sphere,n=40"), sp, &context());
+    RenderRun tiny = renderGrid(makeSynthetic("synthetic:sphere,n=40,sx=0.01,sy=0.01,sz=0.01"), sp, &context());
+    ASSERT_TRUE(unit.error && tiny.error);
+    EXPECT_EQ(tiny.nanPixels, 0u);
+    EXPECT_NEAR(double(tiny.hitPixels), double(unit.hitPixels), 0.01 * unit.hitPixels);
+    EXPECT_NEAR(tiny.error->rmsVox, unit.error->rmsVox, 0.005);
+  }
+}
