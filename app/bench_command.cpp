@@ -32,11 +32,16 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     edit(s);
     v.emplace_back(name, s);
   };
+  // "pss" is the default: the window chosen from the estimated noise.
   add("pss", [](RenderSettings&) {});
   add("predictor", [](RenderSettings& s) { s.pss.method = PssMethod::Predictor; });
-  add("pss-box", [](RenderSettings& s) { s.pss.window = NeighbourWindow::Box; });
-  add("pss-paper", [](RenderSettings& s) {
+  auto box = [](RenderSettings& s) {
+    s.autoWindow = false;
     s.pss.window = NeighbourWindow::Box;
+  };
+  add("pss-box", box);
+  add("pss-paper", [&](RenderSettings& s) {  // paper 001's scheme: box, voxel centres, no band
+    box(s);
     s.pss.fitPoints = FitPoints::Centres;
     s.pss.band = 0;
   });
@@ -47,15 +52,20 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   });
   add("mesh", [](RenderSettings& s) { s.mesh = true; });
   if (!full) return v;
+  add("pss-smooth", [](RenderSettings& s) {
+    s.autoWindow = false;
+    s.pss.window = NeighbourWindow::Smooth;
+  });
+  add("pss-h1.5", [](RenderSettings& s) { s.pss.h = 1.5; });
+  add("pss-h2", [](RenderSettings& s) { s.pss.h = 2.0; });
   add("pss-2it", [](RenderSettings& s) { s.pss.correctorIterations = 2; });
   add("pss-3it", [](RenderSettings& s) { s.pss.correctorIterations = 3; });
   add("pss-u8", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::U8; });
   add("pss-f16", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::F16; });
   add("pss-k0.5", [](RenderSettings& s) { s.pss.k = 0.5; });
   add("pss-k1.0", [](RenderSettings& s) { s.pss.k = 1.0; });
-  add("pss-h1.5", [](RenderSettings& s) { s.pss.h = 1.5; });
-  add("pss-box-r3", [](RenderSettings& s) {
-    s.pss.window = NeighbourWindow::Box;
+  add("pss-box-r3", [&](RenderSettings& s) {
+    box(s);
     s.pss.radius = 3;
   });
   return v;

@@ -41,13 +41,13 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_option("--tau", s.pss.tau, "iso threshold |v-f| <= tau range (default 0.35)")->check(CLI::PositiveNumber);
   cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0));
   cmd.add_option("--radius", s.pss.radius, "neighbourhood radius in voxels, 1..4 (default 2: 5x5x5)")->check(CLI::Range(1, 4));
-  cmd.add_option("--window", window, "neighbour weights: smooth (default) | box (the paper's)")->check(CLI::IsMember({"smooth", "box"}));
+  cmd.add_option("--window", window, "neighbour weights: auto (default: box when the estimated noise >= 3.5% of the range, else smooth) | smooth | box (the paper's)")->check(CLI::IsMember({"auto", "smooth", "box"}));
   cmd.add_option("--fit-points", fitPoints, "what fits see of a voxel: projected (default) | centres (the paper's)")
       ->check(CLI::IsMember({"projected", "centres"}));
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
   cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
       ->check(CLI::NonNegativeNumber);
-  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 1.0)")->check(CLI::PositiveNumber);
+  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   cmd.add_option("--dims", dims, "raw input: X,Y,Z");
   cmd.add_option("--type", s.load.type, "raw input: u8 | u16 | i16 | f32");
@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   CLI::App app{"isopoint: point set surfaces from volumes (predictor-corrector PSS on the GPU)"};
   app.require_subcommand(1);
   RenderSettings s;
-  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "smooth", fitPoints = "projected", range;
+  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range;
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range);
   BenchSettings bench;
@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
     s.mesh = method == "mesh";
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
+    s.autoWindow = window == "auto";
     s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;
     s.gl = gl == "egl" ? gpu::ContextKind::Egl : gpu::ContextKind::OSMesa;
     s.progress = isatty(STDERR_FILENO);

@@ -1,5 +1,7 @@
 #include "app/render_command.h"
 
+#include "core/noise.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -121,6 +123,11 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
   }
 
   auto t0 = Clock::now();
+  run.noiseEstimate = estimateNoise(grid);
+  run.pss = s.pss;
+  if (s.autoWindow)
+    run.pss.window = run.noiseEstimate >= kBoxWindowNoiseFraction * range ? NeighbourWindow::Box : NeighbourWindow::Smooth;
+  const PssParams& params = run.pss;
   if (s.smooth) grid = binomialSmooth(grid);
   if ((s.raycast || s.mesh) && run.surface.kind != SurfaceKind::Iso)
     throw std::invalid_argument(std::string("--method ") + methodName(s) + " renders iso-surfaces only");
@@ -135,7 +142,7 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
   Camera camera(s.camera, grid.boxMin(), grid.boxMax(), s.width, s.height);
   run.camera = camera;
   PssVolume vol{grid, gradient, maxGradient, run.surface};
-  const PssConstants constants = pssConstants(s.pss, grid);
+  const PssConstants constants = pssConstants(params, grid);
   SlicePlan plan = makeSlicePlan(camera, grid, constants.b);
   run.slices = plan.count;
   ProgressPrinter printer(s.progress);
@@ -147,7 +154,7 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     if (s.raycast)
       run.hits = raycastCpu(grid, gradient, occupancy, run.surface.iso, s.raycastParams, camera);
     else
-      run.hits = extractCpu(vol, s.pss, camera, occupancy, plan, run.stats, printer.callback("extract"));
+      run.hits = extractCpu(vol, params, camera, occupancy, plan, run.stats, printer.callback("extract"));
     run.timingsMs["extract"] = msSince(t1);
     auto t2 = Clock::now();
     run.rgba = shadeCpu(run.hits, camera);
@@ -170,7 +177,7 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     } else if (s.raycast)
       methodPtr = std::make_unique<gpu::RaycastMethod>(ctx, vol, occupancy, s.raycastParams, s.precision);
     else
-      methodPtr = std::make_unique<gpu::PssSliceMethod>(ctx, vol, occupancy, s.pss, s.precision);
+      methodPtr = std::make_unique<gpu::PssSliceMethod>(ctx, vol, occupancy, params, s.precision);
     gpu::ExtractionMethod& method = *methodPtr;
     glFinish();
     run.timingsMs["upload"] = msSince(t1);

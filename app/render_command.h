@@ -28,6 +28,9 @@ struct RenderSettings {
   std::optional<double> iso;                ///< --iso V (absolute units)
   std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
   PssParams pss;
+  /// --window auto (the default): pss.window is chosen from the estimated noise, box from
+  /// kBoxWindowNoiseFraction of the value range, else smooth (README, "Beyond the paper").
+  bool autoWindow = true;
   bool raycast = false;       ///< --method raycast: the baseline instead of the PSS
   bool mesh = false;          ///< --method mesh: OpenVDB volumeToMesh drawn by GL
   RaycastParams raycastParams;
@@ -53,6 +56,8 @@ struct RenderRun {
   std::vector<std::uint8_t> rgba;
   ExtractStats stats;
   std::map<std::string, double> timingsMs;  ///< load, fields, upload, compile, extract, shade, total; count
+  PssParams pss;                            ///< the parameters used, the window resolved
+  double noiseEstimate = 0;                 ///< estimated noise deviation, value units (core/noise.h)
   SurfaceSpec surface;
   glm::dvec2 valueRange{0.0, 1.0};       ///< the contrast kappa and tau were scaled with
   std::optional<ImageError> error;          ///< for inputs with analytic truth

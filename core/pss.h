@@ -34,7 +34,7 @@ enum class FitPoints { Centres, Projected };
 struct PssParams {
   PssMethod method = PssMethod::PredictorCorrector;
   int correctorIterations = 1;   ///< outer corrector passes
-  double h = 1.0;                ///< smoothing length of g3 (voxels)
+  double h = 1.0;                ///< smoothing length of g3 (voxels); 1.5 wins on thick smooth surfaces only (README)
   double k = 0.75;               ///< slice spacing b = k h
   double epsilon = 0.05;         ///< acceptance ||q - r|| <= epsilon (voxels)
   double kappa = 0.03;           ///< g1 = exp(-(v - f)^2 / (kappa range^2))
@@ -48,7 +48,7 @@ struct PssParams {
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
   bool polish = false;           ///< after acceptance, move to the ray-polynomial hit and fit again (not in the paper)
   double band = 2.0;             ///< candidates need |v - f| / |grad f| <= band (voxels; 0: off, the paper)
-  double guard = 1.0;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
+  double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
 };
 
 /// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.

@@ -3,9 +3,11 @@
 #include <cmath>
 
 #include "core/fields.h"
+#include "core/noise.h"
 #include "core/phantom.h"
 #include "core/shapes.h"
 #include "volumes/load.h"
+#include "test_support.h"
 
 using namespace isopoint;
 
@@ -83,4 +85,18 @@ TEST(Phantom, SkullIsBoneAirOutsideBrainInside) {
   EXPECT_LT(brain, 100);
   EXPECT_GT(headPhantomHU({0.0, -0.83, 0.30}, 0.005), kPhantomBoneIso);  // frontal bone...
   EXPECT_LT(headPhantomHU({-0.26, -0.80, 0.12}, 0.005), kPhantomBoneIso);  // ...with an orbit cut through it
+}
+
+TEST(NoiseEstimate, RecoversTheAddedDeviationAndIsZeroWhenClean) {
+  for (double noise : {0.02, 0.05, 0.1}) {
+    Grid g = makeSynthetic("synthetic:sphere,n=48,noise=" + std::to_string(noise));
+    EXPECT_NEAR(estimateNoise(g), noise, 0.1 * noise) << noise;
+  }
+  EXPECT_LT(estimateNoise(makeSynthetic("synthetic:sphere,n=48")), 0.002);
+  EXPECT_LT(estimateNoise(makeSynthetic("synthetic:torus,n=48")), 0.002);
+  // Subsampled to a few thousand voxels it still finds the same deviation.
+  EXPECT_NEAR(estimateNoise(makeSynthetic("synthetic:torus,n=48,noise=0.05"), 4000), 0.05, 0.006);
+  // A linear ramp has no residual against its neighbours' mean; a constant has none either.
+  Grid ramp = test::gridFrom({10, 10, 10}, glm::dvec3(1.0), [](const glm::dvec3& p) { return 3 * p.x + p.z; });
+  EXPECT_LT(estimateNoise(ramp), 1e-5);
 }

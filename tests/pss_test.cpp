@@ -342,6 +342,17 @@ TEST(PssHardCases, SharpCubeCornerIsRoundedByLessThanAVoxel) {
       glm::dvec3 side1 = glm::normalize(glm::dvec3(1, -1, 0)), side2 = glm::normalize(glm::cross(dir, side1));
       glm::dvec3 origin = glm::dvec3(23.5) - 6.0 * dir + u * side1 + v * side2;
       RayStep step = firstHitAlongRay(fx, params, origin, dir, 25.0);
+      if (u == 0 && v == 0) {
+        // The apex itself: the fit rounds it 0.43 voxel inward, past the guard (0.5 voxel of
+        // first-order distance): a clean miss. --guard 0.75 hits it (README, guard).
+        EXPECT_EQ(step.status, PssStatus::GuardRejected);
+        PssParams wider = params;
+        wider.guard = 0.75;
+        RayStep again = firstHitAlongRay(fx, wider, origin, dir, 25.0);
+        ASSERT_EQ(again.status, PssStatus::Hit);
+        EXPECT_LT(truth.distance(again.hit), 0.45);
+        continue;
+      }
       ASSERT_EQ(step.status, PssStatus::Hit) << "u " << u << " v " << v;
       ++hits;
       // Distance to the nearest edge of the cube decides how much rounding is allowed.
@@ -352,7 +363,7 @@ TEST(PssHardCases, SharpCubeCornerIsRoundedByLessThanAVoxel) {
       double& worst = edgeDistance > 3 ? worstFace : worstCorner;
       worst = std::max(worst, truth.distance(step.hit));
     }
-  EXPECT_EQ(hits, 49);
+  EXPECT_EQ(hits, 48);
   EXPECT_LT(worstFace, 0.08);    // flat faces away from edges: epsilon plus the plane bias
   EXPECT_LT(worstCorner, 0.75);  // the smooth fit rounds the corner, by under a voxel
   std::printf("cube: worst distance on faces %.3f, near edges %.3f voxel\n", worstFace, worstCorner);

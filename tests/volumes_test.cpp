@@ -163,7 +163,7 @@ TEST(Synthetic, SpecsCarryTheirTruthAndRejectUnknownKeys) {
   EXPECT_FALSE(ph.truth);
   ASSERT_TRUE(ph.suggestedIso);
   EXPECT_NE(expectError("synthetic:sphere,colour=3").find("unknown key 'colour'"), std::string::npos);
-  EXPECT_NE(expectError("synthetic:cube").find("unknown synthetic shape"), std::string::npos);
+  EXPECT_NE(expectError("synthetic:pyramid").find("unknown synthetic shape"), std::string::npos);
   EXPECT_NE(expectError("synthetic:sphere,n=abc").find("not a number"), std::string::npos);
 }
 
