@@ -92,9 +92,7 @@ double defaultIso(const Grid& grid) {
   return lo + (bestBin + 1.0) / bins * (hi - lo);
 }
 
-RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedContext) {
-  RenderRun run;
-  auto tTotal = Clock::now();
+std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s, RenderRun& run) {
   run.nonFiniteVoxels = sanitizeNonFinite(grid);
   if (run.nonFiniteVoxels)
     run.notes.push_back(std::to_string(run.nonFiniteVoxels) + " NaN/Inf voxels were replaced by the nearest finite bound");
@@ -127,21 +125,49 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
   run.pss = s.pss;
   if (s.autoWindow)
     run.pss.window = run.noiseEstimate >= kBoxWindowNoiseFraction * range ? NeighbourWindow::Box : NeighbourWindow::Smooth;
-  const PssParams& params = run.pss;
   if (s.smooth) grid = binomialSmooth(grid);
   if ((s.raycast || s.mesh) && run.surface.kind != SurfaceKind::Iso)
     throw std::invalid_argument(std::string("--method ") + methodName(s) + " renders iso-surfaces only");
   if (s.mesh && s.backend == "cpu") throw std::invalid_argument("--method mesh draws with GL: use --backend gpu");
-  std::vector<glm::vec3> gradient = sobelGradient(grid);
-  double maxGradient = maxGradientNorm(gradient);
-  BrickOccupancy occupancy(grid, gradient, run.surface, maxGradient);
+  auto out = std::make_unique<PreparedVolume>();
+  out->grid = std::move(grid);
+  out->gradient = sobelGradient(out->grid);
+  out->maxGradient = maxGradientNorm(out->gradient);
+  out->occupancy = std::make_unique<BrickOccupancy>(out->grid, out->gradient, run.surface, out->maxGradient);
+  auto& occupancy = out->occupancy;
   run.timingsMs["fields"] = msSince(t0);
-  run.bricks = occupancy.brickCount();
-  run.occupiedBricks = occupancy.occupiedCount();
+  run.bricks = occupancy->brickCount();
+  run.occupiedBricks = occupancy->occupiedCount();
 
+  return out;
+}
+
+std::unique_ptr<gpu::ExtractionMethod> makeExtractionMethod(gpu::Context& ctx, const PreparedVolume& prepared,
+                                                            const RenderSettings& s, RenderRun& run) {
+  PssVolume vol = prepared.volume(run.surface);
+  if (s.mesh) {
+    // The extraction is the mesh's own stage ("mesh" in timings); "extract" is then its draw.
+    auto tm = Clock::now();
+    TriangleMesh mesh = extractIsoMesh(prepared.grid, run.surface.iso);
+    run.timingsMs["mesh"] = msSince(tm);
+    run.meshTriangles = mesh.triangles.size();
+    return std::make_unique<gpu::MeshMethod>(ctx, vol, mesh);
+  }
+  if (s.raycast) return std::make_unique<gpu::RaycastMethod>(ctx, vol, *prepared.occupancy, s.raycastParams, s.precision);
+  return std::make_unique<gpu::PssSliceMethod>(ctx, vol, *prepared.occupancy, run.pss, s.precision);
+}
+
+RenderRun renderGrid(Grid input, const RenderSettings& s, gpu::Context* sharedContext) {
+  RenderRun run;
+  auto tTotal = Clock::now();
+  std::unique_ptr<PreparedVolume> prepared = prepareVolume(std::move(input), s, run);
+  const Grid& grid = prepared->grid;
+  const std::vector<glm::vec3>& gradient = prepared->gradient;
+  const BrickOccupancy& occupancy = *prepared->occupancy;
+  const PssParams& params = run.pss;
   Camera camera(s.camera, grid.boxMin(), grid.boxMax(), s.width, s.height);
   run.camera = camera;
-  PssVolume vol{grid, gradient, maxGradient, run.surface};
+  PssVolume vol = prepared->volume(run.surface);
   const PssConstants constants = pssConstants(params, grid);
   SlicePlan plan = makeSlicePlan(camera, grid, constants.b);
   run.slices = plan.count;
@@ -165,22 +191,10 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* sharedCon
     gpu::Context& ctx = sharedContext ? *sharedContext : *own;
     run.renderer = ctx.renderer();
     auto t1 = Clock::now();
-    std::unique_ptr<gpu::ExtractionMethod> methodPtr;
-    if (s.mesh) {
-      // The extraction is the mesh's own stage ("mesh" in timings); "extract" is then its draw.
-      auto tm = Clock::now();
-      TriangleMesh mesh = extractIsoMesh(grid, run.surface.iso);
-      run.timingsMs["mesh"] = msSince(tm);
-      run.meshTriangles = mesh.triangles.size();
-      t1 = Clock::now();
-      methodPtr = std::make_unique<gpu::MeshMethod>(ctx, vol, mesh);
-    } else if (s.raycast)
-      methodPtr = std::make_unique<gpu::RaycastMethod>(ctx, vol, occupancy, s.raycastParams, s.precision);
-    else
-      methodPtr = std::make_unique<gpu::PssSliceMethod>(ctx, vol, occupancy, params, s.precision);
+    std::unique_ptr<gpu::ExtractionMethod> methodPtr = makeExtractionMethod(ctx, *prepared, s, run);
     gpu::ExtractionMethod& method = *methodPtr;
     glFinish();
-    run.timingsMs["upload"] = msSince(t1);
+    run.timingsMs["upload"] = msSince(t1) - (s.mesh ? run.timingsMs["mesh"] : 0.0);
     gpu::Renderer renderer(ctx, s.width, s.height);
     gpu::FrameResult frame = renderer.render(method, camera, printer.callback("extract"));
     run.timingsMs["compile"] = frame.compileMs;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,7 +13,9 @@
 #include "core/pss.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
+#include "core/occupancy.h"
 #include "gpu/context.h"
+#include "gpu/extraction_method.h"
 #include "gpu/volume_textures.h"
 #include "volumes/load.h"
 
@@ -75,6 +78,27 @@ struct RenderRun {
 /// The iso-value used when none is given: the grid's suggestion, else Otsu's threshold of its
 /// 256-bin histogram (separates air from tissue on CT).
 [[nodiscard]] double defaultIso(const Grid& grid);
+
+/// A grid made ready for extraction exactly as `render` does it: NaN/Inf replaced, the value range
+/// and surface chosen, the window resolved from the noise, the optional smoothing, the Sobel
+/// gradient and the brick occupancy. The viewer keeps one per surface and renders many frames.
+struct PreparedVolume {
+  Grid grid;
+  std::vector<glm::vec3> gradient;
+  double maxGradient = 0;
+  std::unique_ptr<BrickOccupancy> occupancy;
+  [[nodiscard]] PssVolume volume(const SurfaceSpec& surface) const { return {grid, gradient, maxGradient, surface}; }
+};
+
+/// Fills run's surface, value range, parameters, notes and the "fields" time; throws
+/// std::invalid_argument for settings the method cannot honour.
+[[nodiscard]] std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& settings, RenderRun& run);
+
+/// The GPU extraction method the settings ask for (pss, predictor, raycast or mesh), uploaded;
+/// run's "mesh" time and triangle count are filled for the mesh.
+[[nodiscard]] std::unique_ptr<gpu::ExtractionMethod> makeExtractionMethod(gpu::Context& context,
+                                                                          const PreparedVolume& prepared,
+                                                                          const RenderSettings& settings, RenderRun& run);
 
 /// Renders an already loaded grid (the load time is the caller's). Throws on GL or shader errors.
 [[nodiscard]] RenderRun renderGrid(Grid grid, const RenderSettings& settings, gpu::Context* context = nullptr);
