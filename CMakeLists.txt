@@ -71,8 +71,15 @@ add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_comm
   app/bench_command.cpp app/plot.cpp)
 target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
 target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})
+# The viewer: a GLFW window and a Dear ImGui panel (Debian's libimgui-dev carries the GLFW and
+# OpenGL3 backends in its static library).
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+add_library(isopoint_view_lib gpu/window_context.cpp app/view_script.cpp app/view_command.cpp)
+target_link_libraries(isopoint_view_lib PUBLIC isopoint_app_lib PRIVATE PkgConfig::GLFW PkgConfig::IMGUI ${CMAKE_DL_LIBS})
+target_compile_options(isopoint_view_lib PRIVATE ${ISOPOINT_WARNINGS})
 add_executable(isopoint app/main.cpp)
-target_link_libraries(isopoint PRIVATE isopoint_app_lib)
+target_link_libraries(isopoint PRIVATE isopoint_app_lib isopoint_view_lib)
 
 if(ISOPOINT_BUILD_TESTS)
   enable_testing()

@@ -9,13 +9,15 @@
 #include "app/options.h"
 #include "app/bench_command.h"
 #include "app/render_command.h"
+#include "app/view_command.h"
 
 using namespace isopoint;
 
 namespace {
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::string& spacing, std::string& size,
-                      std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range) {
+                      std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
+                      bool viewer = false) {
   cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
@@ -25,14 +27,14 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0));
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
-  cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
-  cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
+  if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
+  if (!viewer) cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
   cmd.add_option("--size", size, "image size WxH (default 512x512)");
-  cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii); default 30,20,3");
+  cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii)[,panx=F,pany=F]; default 30,20,3");
   cmd.add_option("--fov", s.camera.fovDeg, "vertical field of view in degrees (default 30)")->check(CLI::Range(1.0, 170.0));
   cmd.add_flag("--ortho", s.camera.ortho, "orthographic projection");
-  cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
-  cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
+  if (!viewer) cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
+  if (!viewer) cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
   cmd.add_option("--range", range, "LO,HI: the contrast kappa and tau scale with (default: the input's range)");
   cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber);
   cmd.add_option("--k", s.pss.k, "slice spacing b = k h, 0.5 < k < 1 (default 0.75)")->check(CLI::Range(0.05, 2.0));
@@ -54,8 +56,8 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_option("--endian", s.load.endian, "raw input: little | big (default little)");
   cmd.add_option("--spacing", spacing, "voxel spacing a,b,c in mm (raw; overrides a file's)");
   cmd.add_option("--grid", s.load.gridName, "vdb input: grid name (default: the first float grid)");
-  cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
-  cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
+  if (!viewer) cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
+  if (!viewer) cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
 }
 
 }  // namespace
@@ -67,6 +69,15 @@ int main(int argc, char** argv) {
   std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range;
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range);
+  ViewSettings view;
+  CLI::App* viewCmd = app.add_subcommand("view", "the desktop viewer (GLFW window; no INPUT: the demo phantom)");
+  addRenderOptions(*viewCmd, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, true);
+  viewCmd->add_option("--script", view.script, "replay actions from FILE, one per line, then exit (README: viewer)");
+  viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
+  viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
+  viewCmd->add_option("--interactive-scale", view.interactiveScale, "resolution of frames while moving, per axis (default 0.25)")
+      ->check(CLI::Range(0.05, 1.0));
+  viewCmd->add_option("--tile", view.tileSize, "refinement tile size in pixels (default 128)")->check(CLI::Range(16, 4096));
   BenchSettings bench;
   std::string benchSize;
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
@@ -115,8 +126,18 @@ int main(int argc, char** argv) {
     s.gl = gl == "egl" ? gpu::ContextKind::Egl : gpu::ContextKind::OSMesa;
     s.progress = isatty(STDERR_FILENO);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "isopoint render: %s\n", e.what());
+    std::fprintf(stderr, "isopoint %s: %s\n", viewCmd->parsed() ? "view" : "render", e.what());
     return 2;
+  }
+  if (viewCmd->parsed()) {
+    if (size.empty()) s.width = 1024, s.height = 768;
+    view.render = s;
+    try {
+      return runView(view);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint view: %s\n", e.what());
+      return 1;
+    }
   }
   try {
     RenderRun run = runRender(s);

@@ -81,7 +81,9 @@ void parseCamera(const std::string& text, CameraSpec& camera) {
     else if (key == "distance") {
       if (!(v > 0)) throw std::invalid_argument("--camera distance must be positive");
       camera.distance = v;
-    } else throw std::invalid_argument("--camera: unknown key '" + key + "' (azimuth, elevation, distance)");
+    } else if (key == "panx") camera.panX = v;
+    else if (key == "pany") camera.panY = v;
+    else throw std::invalid_argument("--camera: unknown key '" + key + "' (azimuth, elevation, distance, panx, pany)");
   }
 }
 

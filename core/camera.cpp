@@ -18,12 +18,14 @@ Camera::Camera(const CameraSpec& spec, const glm::dvec3& boxMin, const glm::dvec
   double radius = std::max(0.5 * glm::length(boxMax - boxMin), 1e-6);
   double az = spec.azimuthDeg * deg, el = spec.elevationDeg * deg;
   glm::dvec3 toEye(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
-  eye_ = centre + spec.distance * radius * toEye;
   forward_ = -toEye;
   glm::dvec3 worldUp(0, 0, 1);
   if (std::abs(glm::dot(worldUp, forward_)) > 0.999) worldUp = glm::dvec3(0, 1, 0);
   right_ = glm::normalize(glm::cross(forward_, worldUp));
   up_ = glm::cross(right_, forward_);
+  if (!std::isfinite(spec.panX) || !std::isfinite(spec.panY)) throw std::invalid_argument("camera pan must be finite");
+  // Panning moves the look-at point in the view plane: the depth range of the box is unchanged.
+  eye_ = centre + spec.distance * radius * toEye + radius * (spec.panX * right_ + spec.panY * up_);
   tanHalf_ = std::tan(0.5 * spec.fovDeg * deg);
   halfHeight_ = spec.distance * radius * tanHalf_;
   double d = spec.distance * radius;

@@ -13,6 +13,7 @@ struct CameraSpec {
   double distance = 3.0;       ///< eye distance from the centre, in bounding-sphere radii
   double fovDeg = 30.0;        ///< vertical field of view (perspective)
   bool ortho = false;          ///< orthographic: same framing as perspective at this distance
+  double panX = 0.0, panY = 0.0;  ///< look-at point moved along the view's right and up, in bounding radii
 };
 
 /// A world-space ray.

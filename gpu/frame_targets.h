@@ -22,6 +22,8 @@ class FrameTargets {
   /// Binds the colour framebuffer for the shading pass.
   void beginShading() const;
   [[nodiscard]] const Texture& position() const { return position_; }
+  /// The framebuffer the shading pass writes (the viewer blits it to its window).
+  [[nodiscard]] GLuint colourFramebuffer() const { return shade_.id(); }
   [[nodiscard]] const Texture& normal() const { return normal_; }
   /// Reads position and normal back (top row first).
   [[nodiscard]] HitImage readHits() const;

@@ -40,4 +40,22 @@ ExtractStats Renderer::countFragments(ExtractionMethod& method, const Camera& ca
   return method.countFragments(targets_, camera);
 }
 
+void Renderer::beginTiles() { targets_.beginExtraction(); }
+
+double Renderer::extractTile(ExtractionMethod& method, const Camera& camera, int x0, int y0, int x1, int y1) {
+  auto t0 = std::chrono::steady_clock::now();
+  targets_.bindExtraction();
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(x0, y0, x1 - x0, y1 - y0);
+  method.extract(targets_, camera, {});
+  glDisable(GL_SCISSOR_TEST);
+  return msSince(t0);
+}
+
+double Renderer::shadeTiles(const Camera& camera) {
+  auto t0 = std::chrono::steady_clock::now();
+  shading_.run(targets_, camera);
+  return msSince(t0);
+}
+
 }  // namespace isopoint::gpu

@@ -29,6 +29,16 @@ class Renderer {
   /// After render() with the same method and camera: its fragment counts, from a second pass.
   [[nodiscard]] ExtractStats countFragments(ExtractionMethod& method, const Camera& camera);
 
+  // A frame in pieces, so that an interactive caller can poll its events between them: clear,
+  // extract any number of scissored tiles (each pixel's result is independent of the others: the
+  // same image as one render()), then shade. No warm-up draw: the caller's first frame pays it.
+  void beginTiles();
+  /// Extracts the pixels x0 <= x < x1, y0 <= y < y1 (GL's bottom-up rows); returns milliseconds.
+  double extractTile(ExtractionMethod& method, const Camera& camera, int x0, int y0, int x1, int y1);
+  /// Shades the extracted targets; returns milliseconds.
+  double shadeTiles(const Camera& camera);
+  [[nodiscard]] const FrameTargets& targets() const { return targets_; }
+
  private:
   FrameTargets targets_;
   ShadingPass shading_;

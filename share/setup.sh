@@ -10,6 +10,7 @@ packages=(
   libglm-dev                              # vector math shared by core/ and gpu/
   libosmesa6-dev libegl-dev               # headless GL: OSMesa (default) and EGL surfaceless
   libglfw3-dev                            # desktop viewer window
+  libimgui-dev                            # the viewer's control panel (Dear ImGui with its GLFW and GL3 backends)
   python3-glad                            # generates the GL 4.5 core loader at build time
   libopenimageio-dev                      # PNG and multi-channel EXR output
   fonts-dejavu-core                       # the text of the bench plot

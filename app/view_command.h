@@ -1,0 +1,26 @@
+// `isopoint view`: the desktop viewer. A GLFW window on the same GL backend and renderers as
+// `render`; progressive refinement (predictor at reduced resolution while the user moves, then the
+// full method at full resolution in tiles between events); a Dear ImGui panel; scripted replays.
+#pragma once
+
+#include <string>
+
+#include "app/render_command.h"
+
+namespace isopoint {
+
+struct ViewSettings {
+  RenderSettings render;            ///< input, surface, method, parameters, camera; width/height: window size
+  std::string script;               ///< --script FILE: replay actions and exit
+  std::string screenshotDir;        ///< --screenshot-dir: where `S` writes (default: next to the input)
+  std::string report;               ///< --report FILE: JSON of interactive and refined frame times on exit
+  double interactiveScale = 0.25;   ///< resolution of the interactive frames, per axis
+  int tileSize = 128;               ///< refinement tile edge in pixels
+  double settleMs = 150;            ///< input must have stopped this long before refinement starts
+};
+
+/// Runs the viewer until the window closes (or the script quits). Returns the exit code; prints
+/// a clear message and returns 1 when no display is available.
+int runView(const ViewSettings& settings);
+
+}  // namespace isopoint
