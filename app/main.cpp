@@ -17,7 +17,10 @@ namespace {
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::string& spacing, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
-                      bool viewer = false) {
+                      std::string& light, std::string& colour, bool viewer = false) {
+  cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
+  cmd.add_option("--colour", colour, "colour map: none (default) | curvature (red convex, blue concave)")
+      ->check(CLI::IsMember({"none", "curvature"}));
   cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
@@ -66,12 +69,12 @@ int main(int argc, char** argv) {
   CLI::App app{"isopoint: point set surfaces from volumes (predictor-corrector PSS on the GPU)"};
   app.require_subcommand(1);
   RenderSettings s;
-  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range;
+  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
-  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range);
+  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
   ViewSettings view;
   CLI::App* viewCmd = app.add_subcommand("view", "the desktop viewer (GLFW window; no INPUT: the demo phantom)");
-  addRenderOptions(*viewCmd, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, true);
+  addRenderOptions(*viewCmd, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, light, colour, true);
   viewCmd->add_option("--script", view.script, "replay actions from FILE, one per line, then exit (README: viewer)");
   viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
   viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
@@ -116,6 +119,12 @@ int main(int argc, char** argv) {
     }
     if (!camera.empty()) parseCamera(camera, s.camera);
     if (!range.empty()) s.valueRange = parseRange(range);
+    if (!light.empty()) {
+      glm::dvec2 azEl = parseLight(light);
+      s.shading.lightAzimuthDeg = azEl.x;
+      s.shading.lightElevationDeg = azEl.y;
+    }
+    s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : ColourMap::None;
     s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
     s.raycast = method == "raycast";
     s.mesh = method == "mesh";

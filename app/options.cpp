@@ -58,6 +58,12 @@ glm::dvec2 parseRange(const std::string& text) {
   return r;
 }
 
+glm::dvec2 parseLight(const std::string& text) {
+  auto parts = split(text, ',');
+  if (parts.size() != 2) throw std::invalid_argument("--light expects AZ,EL in degrees, got '" + text + "'");
+  return {number(parts[0], "--light"), number(parts[1], "--light")};
+}
+
 glm::ivec2 parseSize(const std::string& text) {
   auto parts = split(text, 'x');
   if (parts.size() != 2) throw std::invalid_argument("--size expects WxH, got '" + text + "'");

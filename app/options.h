@@ -17,6 +17,8 @@ namespace isopoint {
 [[nodiscard]] glm::dvec2 parseRange(const std::string& text);
 /// "WxH" of positive integers up to 16384.
 [[nodiscard]] glm::ivec2 parseSize(const std::string& text);
+/// "AZ,EL" in degrees (--light).
+[[nodiscard]] glm::dvec2 parseLight(const std::string& text);
 /// "azimuth=DEG,elevation=DEG,distance=F" (any subset, any order) applied over `camera`.
 void parseCamera(const std::string& text, CameraSpec& camera);
 

@@ -55,6 +55,12 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
+ShadingOptions shadingFor(const RenderSettings& s, const Grid& grid) {
+  ShadingOptions o = s.shading;
+  o.curvatureScale = 4.0 * grid.minSpacing();
+  return o;
+}
+
 const char* methodName(const RenderSettings& s) {
   if (s.raycast) return "raycast";
   if (s.mesh) return "mesh";
@@ -183,7 +189,7 @@ RenderRun renderGrid(Grid input, const RenderSettings& s, gpu::Context* sharedCo
       run.hits = extractCpu(vol, params, camera, occupancy, plan, run.stats, printer.callback("extract"));
     run.timingsMs["extract"] = msSince(t1);
     auto t2 = Clock::now();
-    run.rgba = shadeCpu(run.hits, camera);
+    run.rgba = shadeCpu(run.hits, camera, shadingFor(s, grid));
     run.timingsMs["shade"] = msSince(t2);
   } else if (s.backend == "gpu") {
     std::unique_ptr<gpu::Context> own;
@@ -196,6 +202,7 @@ RenderRun renderGrid(Grid input, const RenderSettings& s, gpu::Context* sharedCo
     glFinish();
     run.timingsMs["upload"] = msSince(t1) - (s.mesh ? run.timingsMs["mesh"] : 0.0);
     gpu::Renderer renderer(ctx, s.width, s.height);
+    renderer.setShading(shadingFor(s, grid));
     gpu::FrameResult frame = renderer.render(method, camera, printer.callback("extract"));
     run.timingsMs["compile"] = frame.compileMs;
     // With frames > 1 the first frame is the warm-up and the stage times are medians of the rest.

@@ -13,6 +13,7 @@
 #include "core/pss.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
+#include "core/shading.h"
 #include "core/occupancy.h"
 #include "gpu/context.h"
 #include "gpu/extraction_method.h"
@@ -38,6 +39,7 @@ struct RenderSettings {
   bool mesh = false;          ///< --method mesh: OpenVDB volumeToMesh drawn by GL
   RaycastParams raycastParams;
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
+  ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the grid: 4 voxels)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
   std::optional<glm::dvec2> valueRange;
@@ -109,6 +111,9 @@ RenderRun runRender(const RenderSettings& settings);
 
 /// The report as JSON text.
 [[nodiscard]] std::string renderReportJson(const RenderSettings& settings, const RenderRun& run);
+
+/// The settings' shading with the curvature scale of the grid (4 voxels of its smallest spacing).
+[[nodiscard]] ShadingOptions shadingFor(const RenderSettings& settings, const Grid& grid);
 
 /// predictor | pss | raycast
 [[nodiscard]] const char* methodName(const RenderSettings& settings);

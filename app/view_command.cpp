@@ -174,6 +174,7 @@ class Viewer {
       message_ = e.what();
     }
     sceneMs_ = msSince(t0);
+    applyShading();
     warmUp();
     restart();
   }
@@ -204,7 +205,26 @@ class Viewer {
     int iw = std::max(1, int(std::lround(fw * settings_.interactiveScale)));
     int ih = std::max(1, int(std::lround(fh * settings_.interactiveScale)));
     interactiveRenderer_ = std::make_unique<gpu::Renderer>(context_, iw, ih);
+    applyShading();
     restart();
+  }
+
+  // Light and colour map: only the shading pass reruns, on whatever frames are there.
+  void applyShading() {
+    if (!prepared_ || !refinedRenderer_) return;
+    ShadingOptions o = shadingFor(current_, prepared_->grid);
+    refinedRenderer_->setShading(o);
+    interactiveRenderer_->setShading(o);
+  }
+
+  void reshade() {
+    applyShading();
+    if (!prepared_) return;
+    if (haveRefined_) refinedRenderer_->shadeTiles(cameraFor(fbWidth_, fbHeight_));
+    if (interactiveDrawn_) {
+      const gpu::FrameTargets& t = interactiveRenderer_->targets();
+      interactiveRenderer_->shadeTiles(cameraFor(t.width(), t.height()));
+    }
   }
 
   // Something changed: show an interactive frame now, refine once input settles.
@@ -518,6 +538,18 @@ class Viewer {
     const char* precisions[] = {"u8", "f16", "f32"};
     if (ImGui::Combo("precision", &prec, precisions, 3)) current_.precision = gpu::TexturePrecision(prec), changed = true;
     ImGui::Checkbox("count fragments", &countFragments_);
+    float lightAz = float(current_.shading.lightAzimuthDeg), lightEl = float(current_.shading.lightElevationDeg);
+    bool shadingChanged = ImGui::SliderFloat("light azimuth", &lightAz, -90.0f, 90.0f, "%.0f deg");
+    shadingChanged |= ImGui::SliderFloat("light elevation", &lightEl, -90.0f, 90.0f, "%.0f deg");
+    int colour = current_.shading.colourMap == ColourMap::Curvature ? 1 : 0;
+    const char* colours[] = {"none", "curvature"};
+    shadingChanged |= ImGui::Combo("colour map", &colour, colours, 2);
+    if (shadingChanged) {
+      current_.shading.lightAzimuthDeg = lightAz;
+      current_.shading.lightElevationDeg = lightEl;
+      current_.shading.colourMap = colour == 1 ? ColourMap::Curvature : ColourMap::None;
+      reshade();
+    }
     if (changed) rebuild_ = true;
     ImGui::Separator();
     std::string cam = cameraText(current_.camera);

@@ -26,7 +26,48 @@ inline constexpr glm::vec3 kBackground{0.07f, 0.08f, 0.10f};
   return glm::min(base * (0.12f + 0.78f * diffuse) + glm::vec3(0.22f * specular), glm::vec3(1.0f));
 }
 
+/// How hits are coloured: bone with a light, or tinted by the surface's mean curvature.
+enum class ColourMap { None, Curvature };
+
+/// Shading choices shared by `render` (--light, --colour) and the viewer's panel.
+struct ShadingOptions {
+  /// Light direction relative to the view: 0,0 is the head light (a point light at the eye);
+  /// otherwise a directional light turned by the azimuth about the view's up and the elevation
+  /// towards it.
+  double lightAzimuthDeg = 0, lightElevationDeg = 0;
+  ColourMap colourMap = ColourMap::None;
+  /// Curvature that saturates the map: |H| * curvatureScale = 1 (mm; the caller sets 4 voxels).
+  double curvatureScale = 4.0;
+};
+
+/// Unit vector towards a directional light, or zero for the head light.
+[[nodiscard]] glm::vec3 lightDirection(const ShadingOptions& options, const Camera& camera);
+
+/// Phong with a directional light l (unit, towards the light), reflection about n.
+[[nodiscard]] inline glm::vec3 phongDirectional(const glm::vec3& p, const glm::vec3& n, const glm::vec3& l,
+                                                const glm::vec3& eye, const glm::vec3& forward, bool ortho,
+                                                const glm::vec3& base) {
+  glm::vec3 v = ortho ? -forward : glm::normalize(eye - p);
+  glm::vec3 nf = glm::dot(n, v) < 0 ? -n : n;  // the side facing the viewer
+  float diffuse = std::max(glm::dot(nf, l), 0.0f);
+  glm::vec3 r = 2.0f * glm::dot(nf, l) * nf - l;
+  float specular = diffuse > 0 ? std::pow(std::max(glm::dot(r, v), 0.0f), 48.0f) : 0.0f;
+  return glm::min(base * (0.12f + 0.78f * diffuse) + glm::vec3(0.22f * specular), glm::vec3(1.0f));
+}
+
+/// Mean curvature (1/mm, positive where the surface bulges towards the viewer) at pixel (x, y),
+/// from central differences of the normal against the position across neighbouring hits; 0 where
+/// no neighbour hits. Screen-space, so it is an estimate at the pixel's footprint.
+[[nodiscard]] float screenCurvature(const HitImage& hits, int x, int y);
+
+/// Base colour tinted by curvature t in [-1, 1]: red convex, blue concave.
+[[nodiscard]] inline glm::vec3 curvatureTint(const glm::vec3& base, float t) {
+  const glm::vec3 convex{0.85f, 0.25f, 0.20f}, concave{0.20f, 0.40f, 0.90f};
+  return t >= 0 ? glm::mix(base, convex, std::min(t, 1.0f)) : glm::mix(base, concave, std::min(-t, 1.0f));
+}
+
 /// RGBA8 image (top row first) of a hit image; A = 255 where there is a hit.
-[[nodiscard]] std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera);
+[[nodiscard]] std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera,
+                                                 const ShadingOptions& options = {});
 
 }  // namespace isopoint

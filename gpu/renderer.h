@@ -38,6 +38,7 @@ class Renderer {
   /// Shades the extracted targets; returns milliseconds.
   double shadeTiles(const Camera& camera);
   [[nodiscard]] const FrameTargets& targets() const { return targets_; }
+  void setShading(const ShadingOptions& options) { shading_.setOptions(options); }
 
  private:
   FrameTargets targets_;

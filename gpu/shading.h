@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/camera.h"
+#include "core/shading.h"
 #include "gpu/frame_targets.h"
 #include "gpu/program.h"
 
@@ -12,8 +13,10 @@ class ShadingPass {
   ShadingPass();
   /// Shades targets' hits into their colour target and waits for the GPU.
   void run(const FrameTargets& targets, const Camera& camera);
+  void setOptions(const ShadingOptions& options) { options_ = options; }
 
  private:
+  ShadingOptions options_;
   Program program_;
   VertexArray vao_;
 };

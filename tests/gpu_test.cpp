@@ -8,6 +8,7 @@
 
 #include "app/render_command.h"
 #include "core/shapes.h"
+#include "core/shading.h"
 #include "gpu/program.h"
 #include "test_support.h"
 #include "volumes/load.h"
@@ -299,4 +300,41 @@ TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) 
     EXPECT_NEAR(double(tiny.hitPixels), double(unit.hitPixels), 0.01 * unit.hitPixels);
     EXPECT_NEAR(tiny.error->rmsVox, unit.error->rmsVox, 0.005);
   }
+}
+
+TEST(Shading, CurvatureOfASphereAndADirectionalLightAgreeOnBothBackends) {
+  const char* spec = "synthetic:sphere,n=48";  // radius 16 voxels
+  RenderSettings s = settings(96, PssMethod::PredictorCorrector, "cpu");
+  s.shading.colourMap = ColourMap::Curvature;
+  s.shading.lightAzimuthDeg = 40;
+  s.shading.lightElevationDeg = 20;
+  RenderRun cpu = renderGrid(makeSynthetic(spec), s, &context());
+  // The screen-space mean curvature of a sphere is 1/R wherever both neighbours hit.
+  std::vector<float> h;
+  for (int y = 0; y < cpu.hits.height; ++y)
+    for (int x = 0; x < cpu.hits.width; ++x)
+      if (cpu.hits.hit(x, y)) h.push_back(screenCurvature(cpu.hits, x, y));
+  ASSERT_GT(h.size(), 1000u);
+  std::nth_element(h.begin(), h.begin() + long(h.size() / 2), h.end());
+  EXPECT_NEAR(h[h.size() / 2], 1.0 / 16.0, 0.1 / 16.0);
+  s.backend = "gpu";
+  RenderRun gpu = renderGrid(makeSynthetic(spec), s, &context());
+  ASSERT_EQ(cpu.rgba.size(), gpu.rgba.size());
+  std::size_t close = 0, hits = 0, moved = 0;
+  RenderSettings plain = s;
+  plain.shading = {};
+  RenderRun head = renderGrid(makeSynthetic(spec), plain, &context());
+  for (std::size_t i = 0; i < cpu.rgba.size(); i += 4) {
+    if (cpu.rgba[i + 3] == 0) continue;
+    ++hits;
+    int d = 0, dHead = 0;
+    for (int c = 0; c < 3; ++c) {
+      d = std::max(d, std::abs(int(cpu.rgba[i + c]) - int(gpu.rgba[i + c])));
+      dHead = std::max(dHead, std::abs(int(gpu.rgba[i + c]) - int(head.rgba[i + c])));
+    }
+    close += d <= 3;
+    moved += dHead > 10;
+  }
+  EXPECT_GE(double(close) / double(hits), 0.97);  // silhouette pixels differ where the hits do
+  EXPECT_GT(double(moved) / double(hits), 0.5);   // the light and tint changed the picture
 }

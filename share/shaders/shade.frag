@@ -1,4 +1,5 @@
-// Deferred shading of the hit targets: Phong with a head light. GLSL twin of core/shading.h.
+// Deferred shading of the hit targets: Phong with a head light or a directional light, optionally
+// tinted by screen-space mean curvature. GLSL twin of core/shading.h (same names and constants).
 layout(binding = 0) uniform sampler2D uPosition;
 layout(binding = 1) uniform sampler2D uNormal;
 uniform vec3 uEye;
@@ -6,6 +7,9 @@ uniform vec3 uForward;
 uniform int uOrtho;
 uniform vec3 uBaseColour;
 uniform vec3 uBackground;
+uniform vec3 uLightDir;         // towards the light; zero: the head light
+uniform int uColourMap;         // 0 none, 1 curvature
+uniform float uCurvatureScale;  // |H| * scale = 1 saturates the map (mm)
 layout(location = 0) out vec4 outColour;
 
 vec3 phongHeadLight(vec3 p, vec3 n, vec3 eye, vec3 forward, bool ortho, vec3 base) {
@@ -13,6 +17,40 @@ vec3 phongHeadLight(vec3 p, vec3 n, vec3 eye, vec3 forward, bool ortho, vec3 bas
   float diffuse = abs(dot(n, l));
   float specular = pow(diffuse, 48.0);
   return min(base * (0.12 + 0.78 * diffuse) + vec3(0.22 * specular), vec3(1.0));
+}
+
+vec3 phongDirectional(vec3 p, vec3 n, vec3 l, vec3 eye, vec3 forward, bool ortho, vec3 base) {
+  vec3 v = ortho ? -forward : normalize(eye - p);
+  vec3 nf = dot(n, v) < 0.0 ? -n : n;
+  float diffuse = max(dot(nf, l), 0.0);
+  vec3 r = 2.0 * dot(nf, l) * nf - l;
+  float specular = diffuse > 0.0 ? pow(max(dot(r, v), 0.0), 48.0) : 0.0;
+  return min(base * (0.12 + 0.78 * diffuse) + vec3(0.22 * specular), vec3(1.0));
+}
+
+float screenCurvature(ivec2 px) {
+  ivec2 size = textureSize(uPosition, 0);
+  float sum = 0.0;
+  int axes = 0;
+  for (int axis = 0; axis < 2; ++axis) {
+    ivec2 d = axis == 0 ? ivec2(1, 0) : ivec2(0, 1);
+    ivec2 a = px - d, b = px + d;
+    if (a.x < 0 || a.y < 0 || b.x >= size.x || b.y >= size.y) continue;
+    vec4 pa = texelFetch(uPosition, a, 0), pb = texelFetch(uPosition, b, 0);
+    if (pa.w < 0.5 || pb.w < 0.5) continue;
+    vec3 dp = pb.xyz - pa.xyz;
+    vec3 dn = texelFetch(uNormal, b, 0).xyz - texelFetch(uNormal, a, 0).xyz;
+    float len2 = dot(dp, dp);
+    if (!(len2 > 0.0)) continue;
+    sum += dot(dn, dp) / len2;
+    ++axes;
+  }
+  return axes > 0 ? sum / float(axes) : 0.0;
+}
+
+vec3 curvatureTint(vec3 base, float t) {
+  const vec3 convex = vec3(0.85, 0.25, 0.20), concave = vec3(0.20, 0.40, 0.90);
+  return t >= 0.0 ? mix(base, convex, min(t, 1.0)) : mix(base, concave, min(-t, 1.0));
 }
 
 void main() {
@@ -23,5 +61,9 @@ void main() {
     return;
   }
   vec3 n = texelFetch(uNormal, px, 0).xyz;
-  outColour = vec4(phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, uBaseColour), 1.0);
+  vec3 base = uBaseColour;
+  if (uColourMap == 1) base = curvatureTint(base, screenCurvature(px) * uCurvatureScale);
+  vec3 c = uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
+                                  : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
+  outColour = vec4(c, 1.0);
 }
