@@ -78,8 +78,10 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--script", view.script, "replay actions from FILE, one per line, then exit (README: viewer)");
   viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
   viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
-  viewCmd->add_option("--interactive-scale", view.interactiveScale, "resolution of frames while moving, per axis (default 0.25)")
+  viewCmd->add_option("--interactive-scale", view.interactiveScale, "largest resolution of frames while moving, per axis (default 0.25)")
       ->check(CLI::Range(0.05, 1.0));
+  viewCmd->add_option("--interactive-ms", view.interactiveTargetMs, "frame time the interactive resolution adapts to (default 100)")
+      ->check(CLI::Range(10.0, 5000.0));
   viewCmd->add_option("--tile", view.tileSize, "refinement tile size in pixels (default 128)")->check(CLI::Range(16, 4096));
   BenchSettings bench;
   std::string benchSize;

@@ -75,6 +75,7 @@ class Viewer {
       : settings_(settings),
         current_(settings.render),
         context_(settings.render.width, settings.render.height, "isopoint") {
+    scale_ = settings.interactiveScale;
     current_.backend = "gpu";
     current_.progress = false;
     initialCamera_ = current_.camera;
@@ -202,11 +203,26 @@ class Viewer {
     fbWidth_ = fw;
     fbHeight_ = fh;
     refinedRenderer_ = std::make_unique<gpu::Renderer>(context_, fw, fh);
-    int iw = std::max(1, int(std::lround(fw * settings_.interactiveScale)));
-    int ih = std::max(1, int(std::lround(fh * settings_.interactiveScale)));
+    makeInteractiveRenderer();
+    restart();
+  }
+
+  void makeInteractiveRenderer() {
+    int iw = std::max(1, int(std::lround(fbWidth_ * scale_)));
+    int ih = std::max(1, int(std::lround(fbHeight_ * scale_)));
     interactiveRenderer_ = std::make_unique<gpu::Renderer>(context_, iw, ih);
     applyShading();
-    restart();
+  }
+
+  // Dynamic resolution: steer the interactive scale towards the frame-time target (the area, and
+  // so the time, goes with the square of the scale), never above --interactive-scale.
+  void adaptInteractiveScale() {
+    const double target = settings_.interactiveTargetMs, ms = std::max(lastInteractiveMs_, 1.0);
+    if (ms < 1.5 * target && (ms > 0.5 * target || scale_ >= settings_.interactiveScale)) return;
+    double next = std::clamp(scale_ * std::sqrt(target / ms), 0.05, settings_.interactiveScale);
+    if (std::abs(next - scale_) < 0.1 * scale_) return;
+    scale_ = next;
+    makeInteractiveRenderer();
   }
 
   // Light and colour map: only the shading pass reruns, on whatever frames are there.
@@ -252,8 +268,11 @@ class Viewer {
         lastInteractiveExtractMs_ = r.extractTile(fast, cam, 0, 0, r.targets().width(), r.targets().height());
         lastInteractiveShadeMs_ = r.shadeTiles(cam);
         lastInteractiveMs_ = msSince(t0);
+        lastInteractiveWidth_ = r.targets().width();
+        lastInteractiveHeight_ = r.targets().height();
         interactiveTimes_.push_back(lastInteractiveMs_);
         interactiveDrawn_ = true;
+        adaptInteractiveScale();  // for the next interactive frame; this one stays on screen
       }
       bool buttonsHeld = glfwGetMouseButton(context_.window(), GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS ||
                          glfwGetMouseButton(context_.window(), GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
@@ -367,8 +386,16 @@ class Viewer {
     while (!scriptDone() && !quit_) {
       const ViewAction& a = script_[nextAction_];
       using K = ViewAction::Kind;
-      if (a.kind == K::Wait || a.kind == K::Screenshot) {
+      if (a.kind == K::Wait || a.kind == K::Screenshot || a.kind == K::Capture) {
         if (rebuild_ || phase_ != Phase::Refined) return;  // blocks until the frame is refined
+        if (a.kind == K::Capture) {
+          if (capturePath_.empty() && !captured_) {
+            capturePath_ = a.text;  // read back at the end of the next drawn frame
+            return;
+          }
+          if (!capturePath_.empty()) return;
+          captured_ = false;
+        }
         if (a.kind == K::Screenshot && !screenshot(a.text)) {
           std::fprintf(stderr, "isopoint view: %s:%d: %s\n", settings_.script.c_str(), a.line, message_.c_str());
           exitCode_ = 1;
@@ -449,10 +476,11 @@ class Viewer {
     j.beginObject();
     j.value("input", current_.input).value("method", methodName(current_)).value("renderer", context_.renderer());
     j.value("window_width", fbWidth_).value("window_height", fbHeight_);
-    j.value("interactive_width", interactiveRenderer_->targets().width());
-    j.value("interactive_height", interactiveRenderer_->targets().height());
+    // The interactive resolution the frame-time target settled on (of the last frame drawn).
+    j.value("interactive_width", lastInteractiveWidth_).value("interactive_height", lastInteractiveHeight_);
     j.value("interactive_frames", int(interactiveTimes_.size()));
     j.value("interactive_ms_median", median(interactiveTimes_));
+    j.value("interactive_ms_last", interactiveTimes_.empty() ? 0.0 : interactiveTimes_.back());
     j.value("refined_frames", int(refinedTimes_.size()));
     j.value("refined_ms_median", median(refinedTimes_));
     j.value("tiles", int(tiles_.size()));
@@ -483,7 +511,34 @@ class Viewer {
     if (showHelp_) drawHelp();
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    if (!capturePath_.empty()) captureWindow();
     glfwSwapBuffers(context_.window());
+  }
+
+  // The back buffer as drawn (image, panel and HUD) to a PNG.
+  void captureWindow() {
+    std::vector<std::uint8_t> rgba(std::size_t(fbWidth_) * fbHeight_ * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_BACK);
+    glReadPixels(0, 0, fbWidth_, fbHeight_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    std::vector<std::uint8_t> flipped(rgba.size());
+    const std::size_t row = std::size_t(fbWidth_) * 4;
+    for (int y = 0; y < fbHeight_; ++y)
+      std::copy_n(rgba.begin() + long(std::size_t(fbHeight_ - 1 - y) * row), row, flipped.begin() + long(std::size_t(y) * row));
+    for (std::size_t i = 3; i < flipped.size(); i += 4) flipped[i] = 255;
+    HitImage none;
+    none.width = fbWidth_;
+    none.height = fbHeight_;
+    none.position.assign(std::size_t(fbWidth_) * fbHeight_, glm::vec4(0.0f));
+    none.normal = none.position;
+    try {
+      writeImage(capturePath_, flipped, none, cameraFor(fbWidth_, fbHeight_));
+      message_ = "captured " + capturePath_;
+    } catch (const std::exception& e) {
+      message_ = e.what();
+    }
+    capturePath_.clear();
+    captured_ = true;
   }
 
   void drawPanel() {
@@ -621,6 +676,8 @@ class Viewer {
   std::unique_ptr<gpu::ExtractionMethod> refinedMethod_, interactiveMethod_;
   std::unique_ptr<gpu::Renderer> refinedRenderer_, interactiveRenderer_;
   int fbWidth_ = 0, fbHeight_ = 0;
+  double scale_ = 0.25;  // current interactive scale (adapted to the frame-time target)
+  int lastInteractiveWidth_ = 0, lastInteractiveHeight_ = 0;
   Phase phase_ = Phase::Interactive;
   Clock::time_point lastChange_ = Clock::now(), refineStart_ = Clock::now(), sizeRequestedAt_ = Clock::now();
   bool interactiveDrawn_ = false, haveRefined_ = false, rebuild_ = false, quit_ = false, showHelp_ = false;
@@ -633,7 +690,8 @@ class Viewer {
   ExtractStats stats_;
   std::vector<ViewAction> script_;
   std::size_t nextAction_ = 0;
-  std::string message_, inputField_;
+  std::string message_, inputField_, capturePath_;
+  bool captured_ = false;
   double lastX_ = 0, lastY_ = 0;
   int exitCode_ = 0;
 };

@@ -14,7 +14,8 @@ struct ViewSettings {
   std::string script;               ///< --script FILE: replay actions and exit
   std::string screenshotDir;        ///< --screenshot-dir: where `S` writes (default: next to the input)
   std::string report;               ///< --report FILE: JSON of interactive and refined frame times on exit
-  double interactiveScale = 0.25;   ///< resolution of the interactive frames, per axis
+  double interactiveScale = 0.25;   ///< largest resolution of the interactive frames, per axis
+  double interactiveTargetMs = 100; ///< the interactive scale adapts towards this frame time
   int tileSize = 128;               ///< refinement tile edge in pixels
   double settleMs = 150;            ///< input must have stopped this long before refinement starts
 };

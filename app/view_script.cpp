@@ -67,13 +67,13 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
       } else if (verb == "wait" || verb == "quit") {
         needArg(false);
         a.kind = verb == "wait" ? ViewAction::Kind::Wait : ViewAction::Kind::Quit;
-      } else if (verb == "screenshot") {
+      } else if (verb == "screenshot" || verb == "capture") {
         needArg(true);
-        a.kind = ViewAction::Kind::Screenshot;
+        a.kind = verb == "screenshot" ? ViewAction::Kind::Screenshot : ViewAction::Kind::Capture;
         a.text = arg;
       } else {
         throw std::invalid_argument("unknown action '" + verb +
-                                    "' (camera, iso, gradient, method, size, wait, screenshot, quit)");
+                                    "' (camera, iso, gradient, method, size, wait, screenshot, capture, quit)");
       }
     } catch (const std::exception& e) {
       throw std::invalid_argument(fileName + ":" + std::to_string(lineNo) + ": " + e.what());

@@ -11,9 +11,10 @@ namespace isopoint {
 /// One scripted action. Kinds and their arguments:
 ///   camera azimuth=DEG,elevation=DEG,distance=F[,panx=F,pany=F]  (keys as `render --camera`)
 ///   iso V | gradient T | method predictor|pss|raycast|mesh | size WxH
-///   wait (until the frame is fully refined) | screenshot PATH | quit
+///   wait (until the frame is fully refined) | screenshot PATH (the refined frame)
+///   capture PATH (the whole window with the panel, for documentation) | quit
 struct ViewAction {
-  enum class Kind { Camera, Iso, Gradient, Method, Size, Wait, Screenshot, Quit } kind;
+  enum class Kind { Camera, Iso, Gradient, Method, Size, Wait, Screenshot, Capture, Quit } kind;
   int line = 0;            ///< 1-based line in the script, for messages
   CameraSpec camera;       ///< Camera: the spec with the given keys changed (others as before)
   std::string cameraText;  ///< Camera: the key=value text as written

@@ -19,12 +19,14 @@ for m in predictor pss raycast; do
   run "sphere256_$m" synthetic:sphere,n=256 --method "$m" --size 512x512
 done
 
-# Error against the truth: isopoint's defaults, its projected voxels with the paper's box, and the
-# paper's scheme (voxel centres, box, no distance band).
+# Error against the truth: projected voxels with the smooth window (the default on clean data),
+# with the paper's box (the default under noise: --window auto), and the paper's scheme (voxel
+# centres, box, no distance band).
 for shape in sphere torus; do
   for noise in 0 0.02 0.05 0.1; do
     for m in predictor pss; do
-      run "err_${shape}_${noise}_$m" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count
+      run "err_${shape}_${noise}_$m" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
+        --window smooth
       run "err_${shape}_${noise}_${m}_box" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
         --window box
       run "err_${shape}_${noise}_${m}_paper" "synthetic:$shape,n=64,noise=$noise" --method "$m" --size 256x256 --no-count \
@@ -56,7 +58,7 @@ print("|---|---|---|---|---|---|---|---|---|---|---|")
 for shape in ("sphere", "torus"):
     for noise in ("0", "0.02", "0.05", "0.1"):
         runs = [(m, var, f"err_{shape}_{noise}_{m}{suffix}") for m in ("predictor", "pss")
-                for var, suffix in (("isopoint", ""), ("box window", "_box"), ("paper", "_paper"))]
+                for var, suffix in (("smooth window", ""), ("box window", "_box"), ("paper", "_paper"))]
         runs += [("raycast", "plain", f"err_{shape}_{noise}_raycast"), ("raycast", "--smooth", f"err_{shape}_{noise}_raycast_smooth")]
         for m, var, name in runs:
                 r = load(name); e = r["error"]
