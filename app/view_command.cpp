@@ -511,6 +511,10 @@ class Viewer {
     if (showHelp_) drawHelp();
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    // ImGui 1.86's OpenGL3 backend leaves a GL_INVALID_VALUE behind on Mesa's 4.5 core context
+    // (its state save/restore); drain it here so our own checkGlError calls report only ours.
+    while (glGetError() != GL_NO_ERROR) {
+    }
     if (!capturePath_.empty()) captureWindow();
     glfwSwapBuffers(context_.window());
   }

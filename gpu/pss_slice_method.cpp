@@ -81,6 +81,11 @@ void PssSliceMethod::setCameraUniforms(Program& program, const Camera& camera) c
 }
 
 void PssSliceMethod::uploadSlices(const Camera& camera) {
+  // The slices depend on the view only: tiles of one frame (and the counting pass) reuse them.
+  const glm::dmat4 key = camera.projection() * camera.view();
+  if (haveSlices_ && key == slicesFor_) return;
+  slicesFor_ = key;
+  haveSlices_ = true;
   SlicePlan plan = makeSlicePlan(camera, grid_, constants_.b);
   std::vector<glm::vec3> tris = sliceTriangles(plan, occupancy_);
   vertexCount_ = GLsizei(tris.size());

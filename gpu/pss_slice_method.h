@@ -36,6 +36,8 @@ class PssSliceMethod final : public ExtractionMethod {
   VertexArray vao_;
   Buffer vertices_, counters_;
   GLsizei vertexCount_ = 0;
+  glm::dmat4 slicesFor_{0.0};  // the view-projection the uploaded slices were cut for
+  bool haveSlices_ = false;
 
   void setStaticUniforms(Program& program) const;
   void setCameraUniforms(Program& program, const Camera& camera) const;
