@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -219,4 +221,122 @@ TEST(SharedData, VdbSphereLevelSetDensifiesItsActiveBox) {
   LoadOptions named;
   named.gridName = "nope";
   EXPECT_NE(expectError(data + "/vdb/sphere.vdb", named).find("no float grid named 'nope'"), std::string::npos);
+}
+
+namespace {
+
+// A NIfTI-1 single file (n+1) of u16 samples, written field by field in either byte order.
+std::string niftiBytes(glm::ivec3 dims, glm::vec3 pixdim, const std::vector<std::uint16_t>& samples, bool big,
+                       float slope = 0, float inter = 0, short datatype = 512, short dim0 = 3) {
+  std::string h(352, '\0');
+  auto put = [&](std::size_t off, const void* v, std::size_t n) {
+    std::memcpy(&h[off], v, n);
+    if (big) std::reverse(h.begin() + long(off), h.begin() + long(off + n));
+  };
+  std::int32_t size = 348;
+  put(0, &size, 4);
+  short dim[8] = {dim0, short(dims.x), short(dims.y), short(dims.z), 1, 1, 1, 1};
+  for (int i = 0; i < 8; ++i) put(40 + 2 * i, &dim[i], 2);
+  short bitpix = 16;
+  put(70, &datatype, 2);
+  put(72, &bitpix, 2);
+  float pd[4] = {1, pixdim.x, pixdim.y, pixdim.z};
+  for (int i = 0; i < 4; ++i) put(76 + 4 * i, &pd[i], 4);
+  float voxOffset = 352;
+  put(108, &voxOffset, 4);
+  put(112, &slope, 4);
+  put(116, &inter, 4);
+  short qform = 1;
+  put(252, &qform, 2);
+  float q[3] = {-10.5f, 20.0f, 3.25f};
+  for (int i = 0; i < 3; ++i) put(268 + 4 * i, &q[i], 4);
+  std::memcpy(&h[344], "n+1", 4);
+  return h + u16Bytes(samples, big);
+}
+
+std::string gzipString(const std::string& bytes, const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "wb");
+  gzwrite(f, bytes.data(), unsigned(bytes.size()));
+  gzclose(f);
+  return path;
+}
+
+}  // namespace
+
+TEST(NiftiReader, BothByteOrdersGzipScalingSpacingAndOrigin) {
+  TempDir dir;
+  const glm::ivec3 dims(4, 3, 2);
+  std::vector<std::uint16_t> samples(24);
+  for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = std::uint16_t(100 * i);
+  const std::string le = dir.file("le.nii", niftiBytes(dims, {0.5f, 0.6f, 0.7f}, samples, false, 2.0f, -1024.0f));
+  const std::string be = dir.file("be.nii", niftiBytes(dims, {0.5f, 0.6f, 0.7f}, samples, true, 2.0f, -1024.0f));
+  const std::string gz = gzipString(niftiBytes(dims, {0.5f, 0.6f, 0.7f}, samples, false, 2.0f, -1024.0f), dir.path("gz.nii.gz"));
+  for (const std::string& p : {le, be, gz}) {
+    Grid g = loadVolume(p, {});
+    ASSERT_EQ(g.dims, dims) << p;
+    EXPECT_NEAR(g.spacing.x, 0.5, 1e-6);
+    EXPECT_NEAR(g.spacing.z, 0.7, 1e-6);
+    EXPECT_NEAR(g.origin.x, -10.5, 1e-6);
+    EXPECT_NEAR(g.origin.z, 3.25, 1e-6);
+    for (std::size_t i = 0; i < samples.size(); ++i) ASSERT_FLOAT_EQ(g.values[i], 2.0f * samples[i] - 1024.0f) << p << " " << i;
+  }
+  Grid scaled = loadVolume(le, {});
+  EXPECT_FLOAT_EQ(float(scaled.nominalMin), -1024.0f);  // the range kappa and tau scale with
+  EXPECT_FLOAT_EQ(float(scaled.nominalMax), 2.0f * 2300.0f - 1024.0f);
+  // scl_slope 0 means no scaling.
+  Grid raw = loadVolume(dir.file("noscale.nii", niftiBytes(dims, {1, 1, 1}, samples, false)), {});
+  EXPECT_FLOAT_EQ(raw.values[5], 500.0f);
+}
+
+TEST(NiftiReader, LyingAndBrokenHeadersAreErrorsNamingTheFile) {
+  TempDir dir;
+  std::vector<std::uint16_t> samples(24, 7);
+  const std::string good = niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false);
+  struct Case {
+    std::string name, bytes, reason;
+  } cases[] = {
+      {"empty.nii", "", "too short"},
+      {"short.nii", good.substr(0, 200), "too short"},
+      {"truncated.nii", good.substr(0, good.size() - 3), "truncated"},
+      {"lying.nii", niftiBytes({400, 300, 200}, {1, 1, 1}, samples, false), "truncated"},
+      {"zero.nii", niftiBytes({4, 0, 2}, {1, 1, 1}, samples, false), "must be positive"},
+      {"negative.nii", niftiBytes({4, -3, 2}, {1, 1, 1}, samples, false), "must be positive"},
+      {"nan.nii", niftiBytes({4, 3, 2}, {1, NAN, 1}, samples, false), "pixdim[2]"},
+      {"type.nii", niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false, 0, 0, 1536), "datatype 1536"},
+      {"dim0.nii", niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false, 0, 0, 512, 9), "dim[0]"},
+      {"random.nii", std::string(1000, '\x5a'), "not a NIfTI-1 file"},
+  };
+  for (const Case& c : cases) {
+    std::string path = dir.file(c.name, c.bytes);
+    std::string msg = expectError(path);
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.reason), std::string::npos) << c.name << ": " << msg;
+  }
+  std::string two = good;
+  std::int32_t size2 = 540;
+  std::memcpy(&two[0], &size2, 4);
+  EXPECT_NE(expectError(dir.file("v2.nii", two)).find("NIfTI-2"), std::string::npos);
+  std::string gzTruncated = gzipString(good, dir.path("t.nii.gz"));
+  std::string bytes = fs::exists(gzTruncated) ? std::string() : std::string();
+  {
+    std::ifstream in(gzTruncated, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  EXPECT_FALSE(expectError(dir.file("cut.nii.gz", bytes.substr(0, bytes.size() / 2))).empty());
+}
+
+TEST(SharedData, NiftiFuelAndBigEndianAvg152) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
+  Grid fuel = loadVolume(data + "/volumes/fuel/fuel_crop.nii.gz", {});
+  EXPECT_EQ(fuel.dims, glm::ivec3(64, 33, 32));
+  double sum = 0;
+  for (float v : fuel.values) sum += v;
+  EXPECT_NEAR(sum / double(fuel.values.size()), 7.54, 0.01);
+  Grid avg = loadVolume(data + "/volumes/avg152T1/avg152T1_RL_nifti.nii.gz", {});
+  EXPECT_EQ(avg.dims, glm::ivec3(91, 109, 91));
+  EXPECT_NEAR(avg.spacing.x, 2.0, 1e-9);
+  sum = 0;
+  for (float v : avg.values) sum += v;
+  EXPECT_NEAR(sum / double(avg.values.size()), 82.90, 0.01);
 }

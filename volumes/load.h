@@ -28,13 +28,16 @@ struct LoadOptions {
   std::string gridName;                    ///< vdb: grid to read (default: the first FloatGrid)
 };
 
-/// Reads `input`: `synthetic:NAME[,k=v...]`, a `.nrrd`/`.nhdr`, a `.vdb`, or a raw file (which
+/// Reads `input`: `synthetic:NAME[,k=v...]`, a `.nrrd`/`.nhdr`, a NIfTI-1 `.nii`/`.nii.gz`/`.hdr`,
+/// a `.vdb`, or a raw file (which
 /// needs dims and type). Throws VolumeError naming the input and the reason.
 [[nodiscard]] Grid loadVolume(const std::string& input, const LoadOptions& options);
 
 // Format readers, each throwing VolumeError.
 [[nodiscard]] Grid readRaw(const std::string& path, const LoadOptions& options);
 [[nodiscard]] Grid readNrrd(const std::string& path);
+/// NIfTI-1: .nii, .nii.gz, or a .hdr (+ .img or .img.gz) pair; either byte order.
+[[nodiscard]] Grid readNifti(const std::string& path);
 [[nodiscard]] Grid readVdb(const std::string& path, const std::string& gridName);
 [[nodiscard]] Grid makeSynthetic(const std::string& spec);
 
