@@ -49,7 +49,7 @@ target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- volumes: file formats and synthetic specs -----------------------------------------------
 add_library(isopoint_volumes
-  volumes/load.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/vdb.cpp volumes/synthetic.cpp
+  volumes/load.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp volumes/synthetic.cpp
   volumes/gzip.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)

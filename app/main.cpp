@@ -21,7 +21,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
   cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
   cmd.add_option("--colour", colour, "colour map: none (default) | curvature (red convex, blue concave)")
       ->check(CLI::IsMember({"none", "curvature"}));
-  cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
+  cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .mha .mhd .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
   iso->excludes(grad);

@@ -340,3 +340,56 @@ TEST(SharedData, NiftiFuelAndBigEndianAvg152) {
   for (float v : avg.values) sum += v;
   EXPECT_NEAR(sum / double(avg.values.size()), 82.90, 0.01);
 }
+
+TEST(MetaImageReader, LocalDetachedAndCompressedGiveTheSameGrid) {
+  TempDir dir;
+  std::vector<std::uint16_t> samples(24);
+  for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = std::uint16_t(37 * i);
+  const std::string head = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementSpacing = 0.5 0.6 0.7\n"
+                           "Offset = 1 -2 3\nElementType = MET_USHORT\n";
+  const std::string payload = u16Bytes(samples, true);
+  std::string local = dir.file("a.mha", head + "ElementByteOrderMSB = True\nElementDataFile = LOCAL\n" + payload);
+  dir.file("b.raw", payload);
+  std::string detached = dir.file("b.mhd", head + "BinaryDataByteOrderMSB = True\nElementDataFile = b.raw\n");
+  uLongf zlen = compressBound(uLong(payload.size()));
+  std::string z(zlen, '\0');
+  ASSERT_EQ(compress(reinterpret_cast<Bytef*>(&z[0]), &zlen, reinterpret_cast<const Bytef*>(payload.data()), uLong(payload.size())), Z_OK);
+  z.resize(zlen);
+  std::string packed = dir.file("c.mha", head + "ElementByteOrderMSB = True\nCompressedData = True\nElementDataFile = LOCAL\n" + z);
+  for (const std::string& p : {local, detached, packed}) {
+    Grid g = loadVolume(p, {});
+    ASSERT_EQ(g.dims, glm::ivec3(4, 3, 2)) << p;
+    EXPECT_NEAR(g.spacing.y, 0.6, 1e-12);
+    EXPECT_NEAR(g.origin.y, -2.0, 1e-12);
+    for (std::size_t i = 0; i < samples.size(); ++i) ASSERT_FLOAT_EQ(g.values[i], float(samples[i])) << p;
+  }
+  struct Case {
+    std::string name, bytes, reason;
+  } cases[] = {
+      {"trunc.mha", head + "ElementDataFile = LOCAL\n" + payload.substr(0, 40), "truncated"},
+      {"nodims.mha", "NDims = 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", "missing DimSize"},
+      {"zero.mha", "NDims = 3\nDimSize = 4 0 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", "DimSize"},
+      {"type.mha", "NDims = 3\nDimSize = 1 1 1\nElementType = MET_LONG_LONG\nElementDataFile = LOCAL\nxxxxxxxx", "ElementType"},
+      {"nan.mha", "NDims = 3\nDimSize = 1 1 1\nElementSpacing = 1 nan 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nx", "finite"},
+      {"huge.mha", "NDims = 3\nDimSize = 1000000 1000000 1000000\nElementType = MET_DOUBLE\nElementDataFile = LOCAL\n", "truncated"},
+      {"empty.mha", "", "ElementDataFile"},
+      {"random.mha", std::string(300, '\x01'), "'='"},
+  };
+  for (const Case& c : cases) {
+    std::string path = dir.file(c.name, c.bytes);
+    std::string msg = expectError(path);
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.reason), std::string::npos) << c.name << ": " << msg;
+  }
+}
+
+TEST(SharedData, MetaImageHeadMr) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
+  Grid g = loadVolume(data + "/volumes/mri_head_small/HeadMRVolume.mhd", {});
+  EXPECT_EQ(g.dims, glm::ivec3(48, 62, 42));
+  EXPECT_NEAR(g.spacing.x, 4.0, 1e-9);
+  double sum = 0;
+  for (float v : g.values) sum += v;
+  EXPECT_NEAR(sum / double(g.values.size()), 24.47, 0.01);
+}

@@ -22,6 +22,7 @@ Grid loadVolume(const std::string& input, const LoadOptions& options) {
       if (std::filesystem::is_directory(input, ec)) throw VolumeError(input, "is a directory, not a volume file");
       if (endsWith(input, ".nrrd") || endsWith(input, ".nhdr")) g = readNrrd(input);
       else if (endsWith(input, ".nii") || endsWith(input, ".nii.gz") || endsWith(input, ".hdr")) g = readNifti(input);
+      else if (endsWith(input, ".mha") || endsWith(input, ".mhd")) g = readMetaImage(input);
       else if (endsWith(input, ".vdb")) g = readVdb(input, options.gridName);
       else g = readRaw(input, options);
     }

@@ -38,6 +38,8 @@ struct LoadOptions {
 [[nodiscard]] Grid readNrrd(const std::string& path);
 /// NIfTI-1: .nii, .nii.gz, or a .hdr (+ .img or .img.gz) pair; either byte order.
 [[nodiscard]] Grid readNifti(const std::string& path);
+/// MetaImage: .mha (LOCAL data) or .mhd with its data file; raw or zlib-compressed.
+[[nodiscard]] Grid readMetaImage(const std::string& path);
 [[nodiscard]] Grid readVdb(const std::string& path, const std::string& gridName);
 [[nodiscard]] Grid makeSynthetic(const std::string& spec);
 
