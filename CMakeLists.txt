@@ -16,6 +16,9 @@ find_package(TBB CONFIG REQUIRED)            # must precede OpenVDB's find-modul
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 find_package(ZLIB REQUIRED)
+# GDCM reads DICOM series. Debian's config names the gdcm command-line tools (libgdcm-tools),
+# which isopoint does not need: CMake warns about them and carries on.
+find_package(GDCM REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
@@ -41,7 +44,7 @@ set(ISOPOINT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
 # --- core: math and algorithms, no GL, no files ----------------------------------------------
 add_library(isopoint_core
-  core/grid.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
+  core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
   core/noise.cpp core/occupancy.cpp core/pss.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
@@ -49,9 +52,9 @@ target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- volumes: file formats and synthetic specs -----------------------------------------------
 add_library(isopoint_volumes
-  volumes/load.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp volumes/synthetic.cpp
-  volumes/gzip.cpp)
-target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB)
+  volumes/load.cpp volumes/source.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp
+  volumes/dicom.cpp volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp)
+target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
 
 # --- gpu: the GL backend ---------------------------------------------------------------------
@@ -68,7 +71,7 @@ target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- app: the isopoint executable ------------------------------------------------------------
 add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/options.cpp
-  app/bench_command.cpp app/plot.cpp)
+  app/bench_command.cpp app/plot.cpp app/volume_commands.cpp)
 target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
 target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})
 # The viewer: a GLFW window and a Dear ImGui panel (Debian's libimgui-dev carries the GLFW and

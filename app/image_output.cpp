@@ -20,45 +20,16 @@ std::string lowerExtension(const std::string& path) {
   return ext;
 }
 
-fs::path temporarySibling(const fs::path& target) {
-  std::random_device rd;
-  fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  return dir / ("." + target.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + target.extension().string());
-}
-
-void commit(const fs::path& tmp, const std::string& path) {
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot write file (" + ec.message() + ")");
-  }
-}
+fs::path temporarySibling(const fs::path& target) { return temporarySiblingPath(target.string()); }
+void commit(const fs::path& tmp, const std::string& path) { commitTemporary(tmp.string(), path); }
 
 }  // namespace
-
-std::string temporarySiblingPath(const std::string& path) { return temporarySibling(path).string(); }
-void commitTemporary(const std::string& temporary, const std::string& path) { commit(temporary, path); }
 
 bool isSupportedImagePath(const std::string& path) {
   std::string ext = lowerExtension(path);
   return ext == ".png" || ext == ".exr";
 }
 
-void writeFileAtomically(const std::string& path, const std::string& bytes) {
-  fs::path tmp = temporarySibling(path);
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out || !out.write(bytes.data(), std::streamsize(bytes.size()))) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error(path + ": cannot write file");
-    }
-  }
-  commit(tmp, path);
-}
 
 void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, const HitImage& hits, const Camera& camera) {
   const std::string ext = lowerExtension(path);

@@ -6,18 +6,11 @@
 #include <string>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/ray_extract.h"
 
 namespace isopoint {
-
-/// A temporary path beside `path` (same folder, created if missing, same extension).
-[[nodiscard]] std::string temporarySiblingPath(const std::string& path);
-/// Renames the finished temporary file onto `path`; removes it and throws if that fails.
-void commitTemporary(const std::string& temporary, const std::string& path);
-
-/// Writes `bytes` to `path` atomically; throws std::runtime_error naming the path.
-void writeFileAtomically(const std::string& path, const std::string& bytes);
 
 /// Writes the shaded image (.png: RGB) or all channels (.exr: R,G,B,A,Z,N.x..z,P.x..z with Z the
 /// eye-space depth in mm and P the world position in mm); throws std::runtime_error naming the path.

@@ -10,18 +10,49 @@
 #include "app/bench_command.h"
 #include "app/render_command.h"
 #include "app/view_command.h"
+#include "app/volume_commands.h"
 
 using namespace isopoint;
 
 namespace {
 
-void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::string& spacing, std::string& size,
+constexpr const char* kInputHelp =
+    "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .mha .mhd .vdb, raw), a DICOM series folder, or synthetic:NAME[,k=v...]; "
+    "default: the demo phantom";
+
+// The options that say how to read an input and how much of it to keep (every command that reads one).
+struct LoadText {
+  std::string dims, spacing, crop, maxMemory;
+};
+
+void addLoadOptions(CLI::App& cmd, LoadOptions& o, LoadText& t) {
+  cmd.add_option("--dims", t.dims, "raw input: X,Y,Z");
+  cmd.add_option("--type", o.type, "raw input: u8 | i8 | u16 | i16 | u32 | i32 | f32 | f64");
+  cmd.add_option("--endian", o.endian, "raw input: little | big (default little)");
+  cmd.add_option("--raw-offset", o.rawOffset, "raw input: bytes before the first sample (default 0)");
+  cmd.add_option("--spacing", t.spacing, "voxel spacing a,b,c in mm (raw; overrides a file's)");
+  cmd.add_option("--grid", o.gridName, "vdb input: grid name (default: the first scalar grid)");
+  cmd.add_option("--series", o.series, "DICOM folder: SeriesInstanceUID when it holds several series");
+  cmd.add_option("--crop", t.crop, "keep the voxels x0<=x<x1, y0<=y<y1, z0<=z<z1 of the input: x0,y0,z0,x1,y1,z1");
+  cmd.add_option("--downsample", o.sampling.downsample, "average N x N x N blocks while reading (default 1)")->check(CLI::Range(1, 64));
+  cmd.add_option("--max-memory", t.maxMemory, "refuse inputs needing more than SIZE (512M, 4G; default: half the physical memory)");
+}
+
+void applyLoadText(const LoadText& t, LoadOptions& o) {
+  if (!t.dims.empty()) o.dims = parseDims(t.dims);
+  if (!t.spacing.empty()) o.spacing = parseSpacing(t.spacing);
+  if (!t.crop.empty()) o.sampling.crop = parseCrop(t.crop);
+  if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
+}
+
+void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
                       std::string& light, std::string& colour, bool viewer = false) {
   cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
   cmd.add_option("--colour", colour, "colour map: none (default) | curvature (red convex, blue concave)")
       ->check(CLI::IsMember({"none", "curvature"}));
-  cmd.add_option("input", s.input, "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .mha .mhd .vdb, raw) or synthetic:NAME[,k=v...]; default: the demo phantom");
+  cmd.add_option("input", s.input, kInputHelp);
+  addLoadOptions(cmd, s.load, load);
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
   iso->excludes(grad);
@@ -54,11 +85,6 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, std::string& dims, std::
       ->check(CLI::NonNegativeNumber);
   cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
-  cmd.add_option("--dims", dims, "raw input: X,Y,Z");
-  cmd.add_option("--type", s.load.type, "raw input: u8 | u16 | i16 | f32");
-  cmd.add_option("--endian", s.load.endian, "raw input: little | big (default little)");
-  cmd.add_option("--spacing", spacing, "voxel spacing a,b,c in mm (raw; overrides a file's)");
-  cmd.add_option("--grid", s.load.gridName, "vdb input: grid name (default: the first float grid)");
   if (!viewer) cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
   if (!viewer) cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
 }
@@ -69,12 +95,13 @@ int main(int argc, char** argv) {
   CLI::App app{"isopoint: point set surfaces from volumes (predictor-corrector PSS on the GPU)"};
   app.require_subcommand(1);
   RenderSettings s;
-  std::string dims, spacing, size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
+  LoadText load;
+  std::string size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
-  addRenderOptions(*render, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
+  addRenderOptions(*render, s, load, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
   ViewSettings view;
   CLI::App* viewCmd = app.add_subcommand("view", "the desktop viewer (GLFW window; no INPUT: the demo phantom)");
-  addRenderOptions(*viewCmd, s, dims, spacing, size, camera, method, precision, gl, window, fitPoints, range, light, colour, true);
+  addRenderOptions(*viewCmd, s, load, size, camera, method, precision, gl, window, fitPoints, range, light, colour, true);
   viewCmd->add_option("--script", view.script, "replay actions from FILE, one per line, then exit (README: viewer)");
   viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
   viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
@@ -83,6 +110,19 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--interactive-ms", view.interactiveTargetMs, "frame time the interactive resolution adapts to (default 100)")
       ->check(CLI::Range(10.0, 5000.0));
   viewCmd->add_option("--tile", view.tileSize, "refinement tile size in pixels (default 128)")->check(CLI::Range(16, 4096));
+  InfoSettings info;
+  LoadText infoLoad;
+  CLI::App* infoCmd = app.add_subcommand("info", "what a volume holds: format, dims, type, spacing, orientation, values, memory");
+  infoCmd->add_option("input", info.input, kInputHelp)->required();
+  addLoadOptions(*infoCmd, info.load, infoLoad);
+  ConvertSettings convert;
+  LoadText convertLoad;
+  CLI::App* convertCmd = app.add_subcommand("convert", "write a volume as NRRD, NIfTI or VDB (by OUTPUT's extension)");
+  convertCmd->add_option("input", convert.input, kInputHelp)->required();
+  convertCmd->add_option("output", convert.output, "output: .nrrd, .nii, .nii.gz or .vdb")->required();
+  convertCmd->add_flag("--compress", convert.write.compress, "NRRD: gzip encoding");
+  convertCmd->add_option("--grid-name", convert.write.gridName, "VDB output: grid name (default density)");
+  addLoadOptions(*convertCmd, convert.load, convertLoad);
   BenchSettings bench;
   std::string benchSize;
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
@@ -95,6 +135,22 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  if (infoCmd->parsed() || convertCmd->parsed()) {
+    const char* name = infoCmd->parsed() ? "info" : "convert";
+    try {  // option values that are wrong in themselves: usage errors, exit 2
+      applyLoadText(infoCmd->parsed() ? infoLoad : convertLoad, infoCmd->parsed() ? info.load : convert.load);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint %s: %s\n", name, e.what());
+      return 2;
+    }
+    try {
+      if (infoCmd->parsed()) return runInfo(info, std::cout);
+      return runConvert(convert, std::cout);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint %s: %s\n", name, e.what());
+      return 1;
+    }
   }
   if (benchCmd->parsed()) {
     try {
@@ -112,8 +168,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    if (!dims.empty()) s.load.dims = parseDims(dims);
-    if (!spacing.empty()) s.load.spacing = parseSpacing(spacing);
+    applyLoadText(load, s.load);
     if (!size.empty()) {
       glm::ivec2 wh = parseSize(size);
       s.width = wh.x;

@@ -76,6 +76,21 @@ glm::ivec2 parseSize(const std::string& text) {
   return s;
 }
 
+VoxelBox parseCrop(const std::string& text) {
+  auto parts = split(text, ',');
+  if (parts.size() != 6) throw std::invalid_argument("--crop expects x0,y0,z0,x1,y1,z1 (half-open voxel box), got '" + text + "'");
+  int v[6];
+  for (int a = 0; a < 6; ++a) {
+    double d = number(parts[a], "--crop");
+    if (d < 0 || d != std::floor(d) || d > double(1 << 20)) throw std::invalid_argument("--crop: '" + parts[a] + "' is not a voxel index");
+    v[a] = int(d);
+  }
+  VoxelBox box{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+  for (int a = 0; a < 3; ++a)
+    if (box.lo[a] >= box.hi[a]) throw std::invalid_argument("--crop: each x0 must be below x1 (half-open box), got '" + text + "'");
+  return box;
+}
+
 void parseCamera(const std::string& text, CameraSpec& camera) {
   for (const std::string& item : split(text, ',')) {
     auto eq = item.find('=');

@@ -6,6 +6,7 @@
 #include <glm/glm.hpp>
 
 #include "core/camera.h"
+#include "volumes/source.h"
 
 namespace isopoint {
 
@@ -19,6 +20,10 @@ namespace isopoint {
 [[nodiscard]] glm::ivec2 parseSize(const std::string& text);
 /// "AZ,EL" in degrees (--light).
 [[nodiscard]] glm::dvec2 parseLight(const std::string& text);
+/// "x0,y0,z0,x1,y1,z1": a half-open voxel box (x0 < x1 ...); bounds against the grid are checked
+/// when the volume's dims are known.
+[[nodiscard]] VoxelBox parseCrop(const std::string& text);
+
 /// "azimuth=DEG,elevation=DEG,distance=F" (any subset, any order) applied over `camera`.
 void parseCamera(const std::string& text, CameraSpec& camera);
 

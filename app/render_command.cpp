@@ -234,11 +234,22 @@ RenderRun renderGrid(Grid input, const RenderSettings& s, gpu::Context* sharedCo
   return run;
 }
 
+double renderBytesPerVoxel(const RenderSettings& s) {
+  const double texture = s.precision == gpu::TexturePrecision::F32 ? 16 : s.precision == gpu::TexturePrecision::F16 ? 8 : 4;
+  double bytes = 4 /* grid */ + 12 /* gradient */ + 16 /* staging texels */ + texture;
+  if (s.smooth) bytes += 4;
+  if (s.mesh) bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
+  if (s.backend == "cpu") bytes = 4 + 12 + (s.smooth ? 4 : 0);
+  return bytes;
+}
+
 RenderRun runRender(const RenderSettings& s) {
   if (!s.output.empty() && !isSupportedImagePath(s.output))
     throw std::invalid_argument(s.output + ": unsupported image type (use .png or .exr)");
   auto t0 = Clock::now();
-  Grid grid = loadVolume(s.input, s.load);
+  LoadOptions load = s.load;
+  load.bytesPerVoxel = renderBytesPerVoxel(s);
+  Grid grid = loadVolume(s.input, load);
   double loadMs = msSince(t0);
   RenderRun run = renderGrid(std::move(grid), s);
   run.timingsMs["load"] = loadMs;

@@ -105,6 +105,11 @@ struct PreparedVolume {
 /// Renders an already loaded grid (the load time is the caller's). Throws on GL or shader errors.
 [[nodiscard]] RenderRun renderGrid(Grid grid, const RenderSettings& settings, gpu::Context* context = nullptr);
 
+/// Bytes the render holds per voxel of the grid: the grid, its Sobel gradient, the staging copy
+/// and the RGBA texture at the chosen precision (OSMesa keeps textures in host memory), a smoothed
+/// copy with --smooth; the memory budget is checked against it before the volume is read.
+[[nodiscard]] double renderBytesPerVoxel(const RenderSettings& settings);
+
 /// Loads settings.input, renders, writes settings.output and settings.report. Throws
 /// VolumeError / std::runtime_error with the file and the reason.
 RenderRun runRender(const RenderSettings& settings);

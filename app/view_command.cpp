@@ -133,7 +133,9 @@ class Viewer {
 
   void openInput(const std::string& input) {
     try {
-      Grid grid = loadVolume(input, current_.load);
+      LoadOptions load = current_.load;
+      load.bytesPerVoxel = renderBytesPerVoxel(current_);
+      Grid grid = loadVolume(input, load);
       source_ = std::move(grid);
       current_.input = input;
       auto [lo, hi] = finiteRange(source_.values);

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -18,6 +19,12 @@ struct Grid {
   glm::ivec3 dims{0};
   glm::dvec3 spacing{1.0};
   glm::dvec3 origin{0.0};
+  /// Columns: unit world directions of the index axes (the file's orientation, kept so `convert`
+  /// can write it back). Rendering uses index order with the physical spacing and ignores it.
+  glm::dmat3 directions{1.0};
+  /// "RAS" when origin and directions are patient coordinates (NIfTI's convention; LPS inputs are
+  /// converted), "" when the input names no space.
+  std::string space;
   std::vector<float> values;  ///< x fastest, then y, then z
   /// Analytic ground truth, set for synthetic inputs only.
   std::shared_ptr<const Shape> truth;

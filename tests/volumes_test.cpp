@@ -220,7 +220,7 @@ TEST(SharedData, VdbSphereLevelSetDensifiesItsActiveBox) {
   EXPECT_NEAR(hi, 0.15, 1e-3);
   LoadOptions named;
   named.gridName = "nope";
-  EXPECT_NE(expectError(data + "/vdb/sphere.vdb", named).find("no float grid named 'nope'"), std::string::npos);
+  EXPECT_NE(expectError(data + "/vdb/sphere.vdb", named).find("has no grid named 'nope'"), std::string::npos);
 }
 
 namespace {
@@ -304,7 +304,7 @@ TEST(NiftiReader, LyingAndBrokenHeadersAreErrorsNamingTheFile) {
       {"nan.nii", niftiBytes({4, 3, 2}, {1, NAN, 1}, samples, false), "pixdim[2]"},
       {"type.nii", niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false, 0, 0, 1536), "datatype 1536"},
       {"dim0.nii", niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false, 0, 0, 512, 9), "dim[0]"},
-      {"random.nii", std::string(1000, '\x5a'), "not a NIfTI-1 file"},
+      {"random.nii", std::string(1000, '\x5a'), "not a NIfTI file"},
   };
   for (const Case& c : cases) {
     std::string path = dir.file(c.name, c.bytes);
@@ -360,7 +360,8 @@ TEST(MetaImageReader, LocalDetachedAndCompressedGiveTheSameGrid) {
     Grid g = loadVolume(p, {});
     ASSERT_EQ(g.dims, glm::ivec3(4, 3, 2)) << p;
     EXPECT_NEAR(g.spacing.y, 0.6, 1e-12);
-    EXPECT_NEAR(g.origin.y, -2.0, 1e-12);
+    EXPECT_NEAR(g.origin.y, 2.0, 1e-12);  // Offset y = -2 in ITK's LPS is +2 in RAS
+    EXPECT_EQ(g.space, "RAS");
     for (std::size_t i = 0; i < samples.size(); ++i) ASSERT_FLOAT_EQ(g.values[i], float(samples[i])) << p;
   }
   struct Case {

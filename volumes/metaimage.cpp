@@ -5,7 +5,7 @@
 #include <map>
 #include <sstream>
 
-#include "volumes/load.h"
+#include "volumes/formats.h"
 
 namespace isopoint {
 
@@ -48,20 +48,21 @@ bool isTrue(const std::string& v) { return v == "True" || v == "true" || v == "T
 
 }  // namespace
 
-Grid readMetaImage(const std::string& path) {
-  std::vector<std::uint8_t> file = readFileBytes(path);
+ParsedHeader parseMetaImageHeader(const std::string& path, const std::uint8_t* file, std::size_t size) {
   std::map<std::string, std::string> fields;
   std::size_t pos = 0, dataStart = 0;
   bool sawDataFile = false;
-  while (pos < file.size() && !sawDataFile) {
+  int lines = 0;
+  while (pos < size && !sawDataFile) {
     std::size_t end = pos;
-    while (end < file.size() && file[end] != '\n') ++end;
+    while (end < size && file[end] != '\n') ++end;
     if (end - pos > 4096) throw VolumeError(path, "header line longer than 4096 bytes: not a MetaImage header");
-    std::string line = trim(std::string(file.begin() + long(pos), file.begin() + long(end)));
-    pos = end < file.size() ? end + 1 : end;
+    if (++lines > 1000) throw VolumeError(path, "more than 1000 header lines: not a MetaImage header");
+    std::string line = trim(std::string(reinterpret_cast<const char*>(file) + pos, end - pos));
+    pos = end < size ? end + 1 : end;
     if (line.empty()) continue;
     std::size_t eq = line.find('=');
-    if (eq == std::string::npos) throw VolumeError(path, "header line without '=': '" + line.substr(0, 60) + "'");
+    if (eq == std::string::npos) throw VolumeError(path, "not a MetaImage header: a line without '=': '" + line.substr(0, 60) + "'");
     std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
     fields[key] = value;
     if (key == "ElementDataFile") {
@@ -75,76 +76,99 @@ Grid readMetaImage(const std::string& path) {
     if (it == fields.end()) throw VolumeError(path, "missing " + key);
     return it->second;
   };
+  ParsedHeader out;
+  VolumeHeader& h = out.header;
+  h.format = "MetaImage";
   const std::vector<double> ndims = numbers(need("NDims"), "NDims", path);
   if (ndims.size() != 1 || (ndims[0] != 2 && ndims[0] != 3)) throw VolumeError(path, "NDims must be 2 or 3");
   const int n = int(ndims[0]);
   std::vector<double> dimSize = numbers(need("DimSize"), "DimSize", path);
   if (int(dimSize.size()) != n) throw VolumeError(path, "DimSize needs " + std::to_string(n) + " values");
-  glm::ivec3 dims(1);
   for (int a = 0; a < n; ++a) {
-    if (!(dimSize[a] >= 1 && dimSize[a] <= 1e6) || dimSize[a] != std::floor(dimSize[a]))
-      throw VolumeError(path, "DimSize values must be whole numbers in 1..1000000");
-    dims[a] = int(dimSize[a]);
+    if (!(dimSize[a] >= 1 && dimSize[a] <= double(1 << 20)) || dimSize[a] != std::floor(dimSize[a]))
+      throw VolumeError(path, "DimSize values must be whole numbers in 1..1048576");
+    h.dims[a] = int(dimSize[a]);
   }
-  glm::dvec3 spacing(1.0);
+  if (n == 2) h.dims.z = 1;
   std::string spacingKey = fields.count("ElementSpacing") ? "ElementSpacing" : fields.count("ElementSize") ? "ElementSize" : "";
   if (!spacingKey.empty()) {
     std::vector<double> s = numbers(fields[spacingKey], spacingKey, path);
     if (int(s.size()) != n) throw VolumeError(path, spacingKey + " needs " + std::to_string(n) + " values");
     for (int a = 0; a < n; ++a) {
       if (!(s[a] > 0)) throw VolumeError(path, spacingKey + " values must be positive");
-      spacing[a] = s[a];
+      h.spacing[a] = s[a];
     }
   }
-  glm::dvec3 origin(0.0);
+  // ITK's convention: MetaImage positions and directions are LPS; turned into RAS here.
+  const glm::dvec3 toRas(-1, -1, 1);
+  h.space = "RAS";
   for (const char* key : {"Offset", "Position", "Origin"})
     if (fields.count(key)) {
       std::vector<double> o = numbers(fields[key], key, path);
       if (int(o.size()) != n) throw VolumeError(path, std::string(key) + " needs " + std::to_string(n) + " values");
-      for (int a = 0; a < n; ++a) origin[a] = o[a];
+      for (int a = 0; a < n; ++a) h.origin[a] = o[a];
       break;
     }
+  h.origin *= toRas;
+  for (const char* key : {"TransformMatrix", "Rotation", "Orientation"})
+    if (fields.count(key)) {
+      std::vector<double> m = numbers(fields[key], key, path);
+      if (int(m.size()) != n * n) throw VolumeError(path, std::string(key) + " needs " + std::to_string(n * n) + " values");
+      glm::dmat3 dirs(1.0);
+      for (int a = 0; a < n; ++a) {
+        glm::dvec3 col(0.0);
+        for (int b = 0; b < n; ++b) col[b] = m[std::size_t(a * n + b)];  // axis a's direction (ITK's MetaImageIO)
+        const double len = glm::length(col);
+        if (!(len > 0)) throw VolumeError(path, std::string(key) + ": axis " + std::to_string(a) + " has no direction");
+        dirs[a] = col / len;
+      }
+      h.orientationSource = key;
+      h.directions = dirs;
+      break;
+    }
+  for (int a = 0; a < 3; ++a) h.directions[a] *= toRas;
   if (fields.count("ElementNumberOfChannels") && trim(fields["ElementNumberOfChannels"]) != "1")
     throw VolumeError(path, "only one channel per voxel is supported");
-  const SampleType type = elementType(need("ElementType"), path);
-  const bool big = isTrue(fields.count("ElementByteOrderMSB") ? fields["ElementByteOrderMSB"] : fields["BinaryDataByteOrderMSB"]);
+  out.type = elementType(need("ElementType"), path);
+  h.sampleType = sampleTypeName(out.type);
+  out.bigEndian = isTrue(fields.count("ElementByteOrderMSB") ? fields["ElementByteOrderMSB"] : fields["BinaryDataByteOrderMSB"]);
   const bool compressed = fields.count("CompressedData") && isTrue(fields["CompressedData"]);
-  std::vector<std::uint8_t> data;
-  std::string dataPath = path;
+  h.encoding = compressed ? "zlib" : "raw";
+  out.sampleBytes = checkedSampleBytes(path, std::uint64_t(h.dims.x), std::uint64_t(h.dims.y), std::uint64_t(h.dims.z),
+                                       sampleSize(out.type));
+  DataPart part;
+  part.path = path;
+  part.gzip = compressed;
+  part.length = out.sampleBytes;
   const std::string dataFile = need("ElementDataFile");
   if (dataFile == "LOCAL") {
-    data.assign(file.begin() + long(dataStart), file.end());
+    part.offset = dataStart;
   } else {
     if (dataFile.find(' ') != std::string::npos || dataFile.rfind("LIST", 0) == 0)
       throw VolumeError(path, "ElementDataFile lists and patterns are not supported: '" + dataFile + "'");
     std::filesystem::path p = std::filesystem::path(dataFile).is_absolute() ? std::filesystem::path(dataFile)
                                                                             : std::filesystem::path(path).parent_path() / dataFile;
-    dataPath = p.string();
-    data = readFileBytes(dataPath);
+    part.path = p.string();
+    // HeaderSize (a raw file with a preamble) skips bytes; -1 means "the data is at the end".
+    if (fields.count("HeaderSize")) {
+      std::vector<double> hs = numbers(fields["HeaderSize"], "HeaderSize", path);
+      if (hs.size() != 1 || hs[0] != std::floor(hs[0]) || hs[0] < -1 || hs[0] > 1e15)
+        throw VolumeError(path, "HeaderSize must be -1 or a byte count");
+      if (hs[0] < 0) {
+        if (compressed) throw VolumeError(path, "HeaderSize -1 cannot locate compressed data");
+        part.fromEnd = true;
+      } else {
+        part.offset = std::uint64_t(hs[0]);
+      }
+    }
   }
-  if (compressed) data = gunzip(data, dataPath);
-  const std::uint64_t count = std::uint64_t(dims.x) * std::uint64_t(dims.y) * std::uint64_t(dims.z);
-  const std::uint64_t bytes = count * sampleSize(type);  // dims <= 1e6 each: below 2^63
-  if (data.size() < bytes)
-    throw VolumeError(dataPath, "truncated: DimSize " + std::to_string(dims.x) + " " + std::to_string(dims.y) + " " +
-                                    std::to_string(dims.z) + " needs " + std::to_string(bytes) + " bytes, the data has " +
-                                    std::to_string(data.size()));
-  Grid g;
-  g.dims = dims;
-  g.spacing = spacing;
-  g.origin = origin;
-  // HeaderSize (a raw file with a preamble) skips bytes; -1 means "the data is at the end".
-  std::size_t skip = 0;
-  if (fields.count("HeaderSize") && dataFile != "LOCAL") {
-    double hs = numbers(fields["HeaderSize"], "HeaderSize", path).at(0);
-    skip = hs < 0 ? data.size() - std::size_t(bytes) : std::size_t(hs);
-    if (skip > data.size() - bytes) throw VolumeError(dataPath, "HeaderSize leaves too few bytes for the data");
-  }
-  g.values = decodeSamples(data.data() + skip, std::size_t(count), type, big);
-  auto [lo, hi] = finiteRange(g.values);
-  g.nominalMin = lo;
-  g.nominalMax = hi;
-  return g;
+  out.parts.push_back(part);
+  return out;
+}
+
+OpenedVolume openMetaImage(const std::string& path) {
+  std::vector<std::uint8_t> prefix = readFilePrefix(path, 1 << 20);
+  return openParsed(parseMetaImageHeader(path, prefix.data(), prefix.size()));
 }
 
 }  // namespace isopoint

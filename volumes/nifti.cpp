@@ -1,12 +1,12 @@
-// NIfTI-1 (.nii, .nii.gz, .hdr + .img[.gz]) with a careful parser of the 348-byte header over
-// zlib: the format is one fixed struct, so a library (libnifti2-dev) would add a dependency and a
-// second error path without reading anything more. Every field that sizes a read is checked
-// against the bytes present before anything is allocated.
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz, .hdr + .img[.gz]) with a careful parser of the fixed
+// 348- or 540-byte header over zlib: the format is one fixed struct, so a library (libnifti2-dev)
+// would add a dependency and a second error path without reading anything more. Every field that
+// sizes a read is checked before anything is allocated, and the samples are streamed.
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 
-#include "volumes/load.h"
+#include "volumes/formats.h"
 
 namespace isopoint {
 
@@ -34,12 +34,6 @@ struct HeaderView {
   }
 };
 
-std::vector<std::uint8_t> readMaybeGzipped(const std::string& path) {
-  std::vector<std::uint8_t> bytes = readFileBytes(path);
-  if (bytes.size() >= 2 && bytes[0] == 0x1f && bytes[1] == 0x8b) return gunzip(bytes, path);
-  return bytes;
-}
-
 SampleType sampleTypeOf(int datatype, const std::string& path) {
   switch (datatype) {
     case 2: return SampleType::U8;
@@ -56,85 +50,164 @@ SampleType sampleTypeOf(int datatype, const std::string& path) {
   }
 }
 
+// Direction columns of a NIfTI quaternion (NIfTI-1 standard, method 2): R from (b, c, d) with
+// a = sqrt(1 - b^2 - c^2 - d^2), the k column flipped when qfac = pixdim[0] is -1.
+glm::dmat3 quaternionDirections(double b, double c, double d, double qfac) {
+  double a = 1.0 - (b * b + c * c + d * d);
+  if (a < 1e-7) {  // a 180-degree rotation: (b, c, d) is normalised, a = 0
+    const double n = std::sqrt(b * b + c * c + d * d);
+    if (n > 0) b /= n, c /= n, d /= n;
+    a = 0.0;
+  } else {
+    a = std::sqrt(a);
+  }
+  glm::dmat3 r;  // glm is column-major: r[col][row]
+  r[0] = {a * a + b * b - c * c - d * d, 2 * b * c + 2 * a * d, 2 * b * d - 2 * a * c};
+  r[1] = {2 * b * c - 2 * a * d, a * a + c * c - b * b - d * d, 2 * c * d + 2 * a * b};
+  r[2] = {2 * b * d + 2 * a * c, 2 * c * d - 2 * a * b, a * a + d * d - c * c - b * b};
+  if (qfac < 0) r[2] = -r[2];
+  return r;
+}
+
+bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
 }  // namespace
 
-Grid readNifti(const std::string& path) {
-  const bool pair = endsWith(path, ".hdr") || endsWith(path, ".hdr.gz");
-  std::vector<std::uint8_t> file = readMaybeGzipped(path);
-  if (file.size() < kHeaderSize)
-    throw VolumeError(path, "too short for a NIfTI-1 header (" + std::to_string(file.size()) + " of 348 bytes)");
+ParsedHeader parseNiftiHeader(const std::string& path, const std::uint8_t* bytes, std::size_t size, const std::string& dataPath,
+                              bool gzip) {
+  if (size < 4) throw VolumeError(path, "too short for a NIfTI header (" + std::to_string(size) + " bytes; empty or truncated)");
   std::int32_t sizeofHdr;
-  std::memcpy(&sizeofHdr, file.data(), 4);
-  bool swap = false;
-  if (sizeofHdr != 348) {
-    std::int32_t swapped = std::int32_t(__builtin_bswap32(std::uint32_t(sizeofHdr)));
-    if (swapped == 348) swap = true;
-    else if (sizeofHdr == 540 || swapped == 540) throw VolumeError(path, "NIfTI-2 headers are not supported yet (NIfTI-1 only)");
-    else throw VolumeError(path, "not a NIfTI-1 file (sizeof_hdr " + std::to_string(sizeofHdr) + ", expected 348)");
-  }
-  HeaderView h{file.data(), swap};
-  const std::string magic(reinterpret_cast<const char*>(file.data() + 344), 3);
-  if (magic != "n+1" && magic != "ni1") throw VolumeError(path, "bad NIfTI-1 magic '" + magic + "' (expected n+1 or ni1)");
-  const int ndim = h.at<std::int16_t>(40);
+  std::memcpy(&sizeofHdr, bytes, 4);
+  const std::int32_t swapped = std::int32_t(__builtin_bswap32(std::uint32_t(sizeofHdr)));
+  const bool v2 = sizeofHdr == 540 || swapped == 540;
+  if (sizeofHdr != 348 && sizeofHdr != 540 && swapped != 348 && swapped != 540)
+    throw VolumeError(path, "not a NIfTI file (sizeof_hdr " + std::to_string(sizeofHdr) + ", expected 348 or 540)");
+  const std::size_t headerSize = v2 ? 540 : 348;
+  if (size < headerSize)
+    throw VolumeError(path, std::string("too short for a ") + (v2 ? "NIfTI-2" : "NIfTI-1") + " header: " + std::to_string(size) +
+                                " of " + std::to_string(headerSize) + " bytes (truncated)");
+  HeaderView h{bytes, sizeofHdr != std::int32_t(headerSize)};
+  ParsedHeader out;
+  out.bigEndian = h.swap;
+  VolumeHeader& vh = out.header;
+  vh.format = v2 ? "NIfTI-2" : "NIfTI-1";
+  vh.encoding = gzip ? "gzip" : "raw";
+  const std::string magic(reinterpret_cast<const char*>(bytes + (v2 ? 4 : 344)), 3);
+  const bool single = magic == (v2 ? "n+2" : "n+1");
+  if (!single && magic != (v2 ? "ni2" : "ni1"))
+    throw VolumeError(path, "bad " + vh.format + " magic '" + magic + "' (expected " + (v2 ? "n+2 or ni2" : "n+1 or ni1") + ")");
+  if (!single && dataPath == path) throw VolumeError(path, "magic '" + magic + "' means a .hdr/.img pair; open the .hdr");
+  // Field offsets of the two header layouts.
+  const std::int64_t ndim = v2 ? h.at<std::int64_t>(16) : h.at<std::int16_t>(40);
   if (ndim < 1 || ndim > 7) throw VolumeError(path, "dim[0] = " + std::to_string(ndim) + " (must lie in 1..7)");
-  glm::ivec3 dims(1);
+  std::int64_t dim[3];
   for (int a = 0; a < 3; ++a) {
-    int d = a < ndim ? h.at<std::int16_t>(42 + 2 * a) : 1;
-    if (d < 1) throw VolumeError(path, "dim[" + std::to_string(a + 1) + "] = " + std::to_string(d) + " (must be positive)");
-    dims[a] = d;
+    dim[a] = a < ndim ? (v2 ? h.at<std::int64_t>(24 + 8 * a) : h.at<std::int16_t>(42 + 2 * a)) : 1;
+    if (dim[a] < 1) throw VolumeError(path, "dim[" + std::to_string(a + 1) + "] = " + std::to_string(dim[a]) + " (must be positive)");
   }
-  const SampleType type = sampleTypeOf(h.at<std::int16_t>(70), path);
-  glm::dvec3 spacing;
+  for (int a = 3; a < ndim; ++a) {
+    const std::int64_t extra = v2 ? h.at<std::int64_t>(24 + 8 * a) : h.at<std::int16_t>(42 + 2 * a);
+    if (extra > 1) {
+      vh.notes.push_back("dim[" + std::to_string(a + 1) + "] = " + std::to_string(extra) + ": only the first 3D volume is read");
+      break;
+    }
+  }
+  out.type = sampleTypeOf(v2 ? h.at<std::int16_t>(12) : h.at<std::int16_t>(70), path);
+  vh.sampleType = sampleTypeName(out.type);
+  out.sampleBytes = checkedSampleBytes(path, std::uint64_t(dim[0]), std::uint64_t(dim[1]), std::uint64_t(dim[2]), sampleSize(out.type));
+  vh.dims = glm::ivec3(int(dim[0]), int(dim[1]), int(dim[2]));
+  auto pixdim = [&](int i) { return v2 ? h.at<double>(104 + 8 * i) : double(h.at<float>(76 + 4 * i)); };
   for (int a = 0; a < 3; ++a) {
-    double s = a < ndim ? std::abs(double(h.at<float>(80 + 4 * a))) : 1.0;
+    double s = a < ndim ? std::abs(pixdim(a + 1)) : 1.0;
     if (!std::isfinite(s) || !(s > 0))
       throw VolumeError(path, "pixdim[" + std::to_string(a + 1) + "] = " + std::to_string(s) + " (must be finite and positive)");
-    spacing[a] = s;
+    vh.spacing[a] = s;
   }
-  const double slope = h.at<float>(112), inter = h.at<float>(116);
-  // The first 3D volume only (dims 4..7 are time, components...): int16 dims keep the product of
-  // three below 2^45, so it cannot overflow 64 bits; it is checked against the bytes present.
-  const std::uint64_t count = std::uint64_t(dims.x) * std::uint64_t(dims.y) * std::uint64_t(dims.z);
-  const std::uint64_t need = count * sampleSize(type);
-  std::vector<std::uint8_t> imageFile;
-  const std::vector<std::uint8_t>* data = &file;
-  std::uint64_t offset = 0;
-  std::string dataPath = path;
-  if (magic == "n+1") {
-    const double voxOffset = h.at<float>(108);
-    if (!std::isfinite(voxOffset) || voxOffset < double(kHeaderSize) || voxOffset > 1e15)
-      throw VolumeError(path, "vox_offset " + std::to_string(voxOffset) + " (must be at least 348)");
-    offset = std::uint64_t(voxOffset);
-  } else {
-    if (!pair) throw VolumeError(path, "magic 'ni1' means a .hdr/.img pair; open the .hdr");
-    std::string base = path.substr(0, path.size() - (endsWith(path, ".gz") ? 7 : 4));
-    dataPath = std::filesystem::exists(base + ".img") ? base + ".img" : base + ".img.gz";
-    imageFile = readMaybeGzipped(dataPath);
-    data = &imageFile;
-  }
-  if (offset > data->size() || data->size() - offset < need)
-    throw VolumeError(dataPath, "truncated: " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-                                    std::to_string(dims.z) + " samples need " + std::to_string(need) + " bytes after offset " +
-                                    std::to_string(offset) + ", the file has " + std::to_string(data->size()));
-  Grid g;
-  g.dims = dims;
-  g.spacing = spacing;
-  g.values = decodeSamples(data->data() + offset, std::size_t(count), type, swap);
   // scl_slope 0 (or not finite) means no scaling (NIfTI-1 standard).
-  if (std::isfinite(slope) && slope != 0.0 && std::isfinite(inter) && !(slope == 1.0 && inter == 0.0))
-    for (float& v : g.values) v = float(slope * v + inter);
-  // kappa and tau are fractions of the value range: the file's finite min and max, as for NRRD.
-  auto [lo, hi] = finiteRange(g.values);
-  g.nominalMin = lo;
-  g.nominalMax = hi;
-  // Origin: the qform's offset when a qform is given, else the sform's translation. The grid is
-  // rendered in its own index order with the physical spacing (the rotation is not applied).
-  if (h.at<std::int16_t>(252) > 0)
-    g.origin = glm::dvec3(h.at<float>(268), h.at<float>(272), h.at<float>(276));
-  else if (h.at<std::int16_t>(254) > 0)
-    g.origin = glm::dvec3(h.at<float>(292), h.at<float>(308), h.at<float>(324));
-  if (!std::isfinite(g.origin.x) || !std::isfinite(g.origin.y) || !std::isfinite(g.origin.z)) g.origin = glm::dvec3(0.0);
-  return g;
+  const double slope = v2 ? h.at<double>(176) : h.at<float>(112), inter = v2 ? h.at<double>(184) : h.at<float>(116);
+  if (std::isfinite(slope) && slope != 0.0 && std::isfinite(inter)) {
+    vh.slope = slope;
+    vh.intercept = inter;
+  }
+  const double voxOffset = v2 ? double(h.at<std::int64_t>(168)) : double(h.at<float>(108));
+  std::uint64_t offset = 0;
+  if (single) {
+    if (!std::isfinite(voxOffset) || voxOffset < double(headerSize) || voxOffset > 1e15)
+      throw VolumeError(path, "vox_offset " + std::to_string(voxOffset) + " (must be at least " + std::to_string(headerSize) + ")");
+    offset = std::uint64_t(voxOffset);
+  } else if (std::isfinite(voxOffset) && voxOffset > 0 && voxOffset < 1e15) {
+    offset = std::uint64_t(voxOffset);  // a pair's .img may start after a preamble
+  }
+  // Orientation: the sform (the full affine, as nibabel and ITK read it) when given, else the
+  // qform (rigid). The grid is rendered in its own index order with the physical spacing; the
+  // directions are kept, reported and written back by `convert`.
+  const int qcode = v2 ? h.at<std::int32_t>(344) : h.at<std::int16_t>(252);
+  const int scode = v2 ? h.at<std::int32_t>(348) : h.at<std::int16_t>(254);
+  auto f = [&](std::size_t off1, std::size_t off2) { return v2 ? h.at<double>(off2) : double(h.at<float>(off1)); };
+  static const char* const codes[] = {"unknown", "scanner", "aligned", "Talairach", "MNI", "template"};
+  auto codeName = [](int c) { return c >= 0 && c <= 5 ? codes[c] : "other"; };
+  if (scode > 0) {
+    glm::dmat3 dirs;
+    glm::dvec3 origin;
+    for (int a = 0; a < 3; ++a) dirs[a] = glm::dvec3(f(280 + 4 * a, 400 + 8 * a), f(296 + 4 * a, 432 + 8 * a), f(312 + 4 * a, 464 + 8 * a));
+    origin = glm::dvec3(f(292, 424), f(308, 456), f(324, 488));
+    bool ok = finite3(origin);
+    for (int a = 0; a < 3; ++a) {
+      const double len = glm::length(dirs[a]);
+      ok = ok && std::isfinite(len) && len > 0;
+      if (ok) dirs[a] /= len;
+    }
+    if (ok) {
+      vh.directions = dirs;
+      vh.origin = origin;
+      vh.space = "RAS";
+      vh.orientationSource = std::string("sform (") + codeName(scode) + ")";
+    } else {
+      vh.notes.push_back("the sform is degenerate or not finite: ignored");
+    }
+  }
+  if (vh.space.empty() && qcode > 0) {
+    glm::dmat3 dirs = quaternionDirections(f(256, 352), f(260, 360), f(264, 368), pixdim(0) < 0 ? -1.0 : 1.0);
+    glm::dvec3 origin(f(268, 376), f(272, 384), f(276, 392));
+    if (finite3(dirs[0]) && finite3(dirs[1]) && finite3(dirs[2]) && finite3(origin)) {
+      vh.directions = dirs;
+      vh.origin = origin;
+      vh.space = "RAS";
+      vh.orientationSource = std::string("qform (") + codeName(qcode) + ")";
+    } else {
+      vh.notes.push_back("the qform is not finite: ignored");
+    }
+  }
+  DataPart part;
+  part.path = dataPath;
+  part.gzip = gzip;
+  if (gzip) part.skipDecoded = offset;
+  else part.offset = offset;
+  part.length = out.sampleBytes;
+  out.parts.push_back(part);
+  return out;
+}
+
+OpenedVolume openNifti(const std::string& path) {
+  auto isGzip = [](const std::vector<std::uint8_t>& b) { return b.size() >= 2 && b[0] == 0x1f && b[1] == 0x8b; };
+  std::vector<std::uint8_t> header = readFilePrefix(path, 1 << 16);
+  const bool gzip = isGzip(header);
+  if (gzip) header = gunzip(readFilePrefix(path, 1 << 20), path, 540);
+  // A .hdr whose magic says "single file" (n+1, n+2) holds its own samples.
+  auto magicAt = [&](std::size_t at, const char* m) { return header.size() >= at + 3 && std::memcmp(header.data() + at, m, 3) == 0; };
+  const bool pairMagic = magicAt(344, "ni1") || magicAt(4, "ni2");
+  const bool pair = (endsWith(path, ".hdr") || endsWith(path, ".hdr.gz")) && pairMagic;
+  std::string dataPath = path;
+  bool dataGzip = gzip;
+  if (pair) {
+    const std::string base = path.substr(0, path.size() - (endsWith(path, ".gz") ? 7 : 4));
+    std::error_code ec;
+    if (std::filesystem::exists(base + ".img", ec)) dataPath = base + ".img";
+    else if (std::filesystem::exists(base + ".img.gz", ec)) dataPath = base + ".img.gz";
+    else throw VolumeError(path, "the .img (or .img.gz) beside this .hdr is missing");
+    dataGzip = isGzip(readFilePrefix(dataPath, 2));
+  }
+  return openParsed(parseNiftiHeader(path, header.data(), header.size(), dataPath, dataGzip));
 }
 
 }  // namespace isopoint

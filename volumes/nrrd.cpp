@@ -8,7 +8,7 @@
 #include <map>
 #include <sstream>
 
-#include "volumes/load.h"
+#include "volumes/formats.h"
 
 namespace isopoint {
 
@@ -86,33 +86,37 @@ std::vector<glm::dvec3> parseVectors(const std::string& path, const std::string&
 
 }  // namespace
 
-Grid readNrrd(const std::string& path) {
-  std::vector<std::uint8_t> bytes = readFileBytes(path);
+ParsedHeader parseNrrdHeader(const std::string& path, const std::uint8_t* bytes, std::size_t size) {
   std::size_t pos = 0;
   auto nextLine = [&](std::string& line) {
-    if (pos >= bytes.size()) return false;
+    if (pos >= size) return false;
     std::size_t end = pos;
-    while (end < bytes.size() && bytes[end] != '\n') ++end;
-    line.assign(reinterpret_cast<const char*>(bytes.data()) + pos, end - pos);
+    while (end < size && bytes[end] != '\n') ++end;
+    if (end - pos > 1 << 16) throw VolumeError(path, "malformed NRRD header: a line longer than 64 KiB");
+    line.assign(reinterpret_cast<const char*>(bytes) + pos, end - pos);
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    pos = std::min(end + 1, bytes.size() + 1);
+    pos = end + 1;
     return true;
   };
   std::string line;
   if (!nextLine(line) || line.rfind("NRRD000", 0) != 0) throw VolumeError(path, "not a NRRD file (missing NRRD000x magic)");
   std::map<std::string, std::string> fields;
   std::vector<std::string> listFiles;
-  bool attached = true, inList = false;
+  bool attached = true, inList = false, sawBlank = false;
   while (nextLine(line)) {
     if (inList) {
       if (!trim(line).empty()) listFiles.push_back(trim(line));
+      if (listFiles.size() > 1000000) throw VolumeError(path, "malformed NRRD header: more than a million data files");
       continue;
     }
-    if (line.empty()) break;  // attached data follows the blank line
+    if (line.empty()) {
+      sawBlank = true;
+      break;  // attached data follows the blank line
+    }
     if (line[0] == '#') continue;
     if (line.find(":=") != std::string::npos) continue;  // key/value pairs carry no geometry
     std::size_t colon = line.find(": ");
-    if (colon == std::string::npos) throw VolumeError(path, "malformed NRRD header line '" + line + "'");
+    if (colon == std::string::npos) throw VolumeError(path, "malformed NRRD header line '" + line.substr(0, 80) + "'");
     std::string key = lower(trim(line.substr(0, colon)));
     std::string value = trim(line.substr(colon + 2));
     if (key == "datafile") key = "data file";
@@ -122,62 +126,104 @@ Grid readNrrd(const std::string& path) {
       if (value.rfind("LIST", 0) == 0) inList = true;
     }
   }
+  if (attached && !sawBlank) throw VolumeError(path, "truncated: the NRRD header has no blank line before the data");
   auto need = [&](const std::string& key) -> const std::string& {
     auto it = fields.find(key);
     if (it == fields.end()) throw VolumeError(path, "malformed NRRD header: missing '" + key + "' field");
     return it->second;
   };
-  SampleType type = parseType(path, need("type"));
+  ParsedHeader out;
+  VolumeHeader& h = out.header;
+  h.format = "NRRD";
+  const SampleType type = parseType(path, need("type"));
+  out.type = type;
+  h.sampleType = sampleTypeName(type);
   std::vector<double> dimension = parseNumbers(path, "dimension", need("dimension"));
   std::vector<double> sizes = parseNumbers(path, "sizes", need("sizes"));
   if (dimension.size() != 1 || dimension[0] != double(sizes.size()))
     throw VolumeError(path, "malformed NRRD header: 'dimension' does not match the number of 'sizes'");
   // Leading non-spatial axes of size 1 (a scalar "kind") are dropped; 2D images get z = 1.
-  while (sizes.size() > 3 && sizes.front() == 1) sizes.erase(sizes.begin());
+  const std::size_t droppedAxes = [&] {
+    std::size_t n = 0;
+    while (sizes.size() - n > 3 && sizes[n] == 1) ++n;
+    return n;
+  }();
+  sizes.erase(sizes.begin(), sizes.begin() + long(droppedAxes));
   if (sizes.size() < 2 || sizes.size() > 3)
     throw VolumeError(path, "unsupported NRRD: " + std::to_string(sizes.size()) + " axes (a scalar 3D volume is needed)");
   for (double s : sizes)
-    if (!(s >= 1) || s != std::floor(s) || s > 65536) throw VolumeError(path, "malformed NRRD header: bad size in 'sizes'");
-  glm::ivec3 dims{static_cast<int>(sizes[0]), static_cast<int>(sizes[1]), sizes.size() == 3 ? static_cast<int>(sizes[2]) : 1};
+    if (!(s >= 1) || s != std::floor(s) || s > double(1 << 20))
+      throw VolumeError(path, "malformed NRRD header: bad size in 'sizes' (whole numbers in 1..1048576)");
+  h.dims = glm::ivec3{int(sizes[0]), int(sizes[1]), sizes.size() == 3 ? int(sizes[2]) : 1};
+  out.sampleBytes = checkedSampleBytes(path, std::uint64_t(h.dims.x), std::uint64_t(h.dims.y), std::uint64_t(h.dims.z),
+                                       sampleSize(type));
 
   std::string encoding = lower(fields.count("encoding") ? fields["encoding"] : std::string("raw"));
-  bool gzipped = encoding == "gzip" || encoding == "gz";
+  const bool gzipped = encoding == "gzip" || encoding == "gz";
   if (!gzipped && encoding != "raw")
     throw VolumeError(path, "unsupported NRRD encoding '" + encoding + "' (raw and gzip are read)");
-  bool big = false;
+  h.encoding = gzipped ? "gzip" : "raw";
   if (fields.count("endian")) {
     std::string e = lower(fields["endian"]);
     if (e != "big" && e != "little") throw VolumeError(path, "malformed NRRD header: endian must be big or little");
-    big = e == "big";
+    out.bigEndian = e == "big";
   } else if (sampleSize(type) > 1) {
     throw VolumeError(path, "malformed NRRD header: 'endian' is required for multi-byte types");
   }
 
-  glm::dvec3 spacing(1.0), origin(0.0);
+  // Patient space: RAS is kept, LPS (and its scanner variants) turned into RAS by negating x, y.
+  glm::dvec3 toRas(1.0);
+  if (fields.count("space")) {
+    const std::string sp = lower(fields["space"]);
+    if (sp == "right-anterior-superior" || sp == "ras" || sp == "scanner-xyz") h.space = "RAS";
+    else if (sp == "left-posterior-superior" || sp == "lps") h.space = "RAS", toRas = glm::dvec3(-1, -1, 1);
+    else if (sp == "left-anterior-superior" || sp == "las") h.space = "RAS", toRas = glm::dvec3(-1, 1, 1);
+    else h.notes.push_back("NRRD space '" + fields["space"] + "' is kept as given, not as patient coordinates");
+  }
   if (fields.count("space directions")) {
     std::vector<glm::dvec3> dirs = parseVectors(path, "space directions", fields["space directions"]);
     std::vector<glm::dvec3> spatial;
     for (const glm::dvec3& d : dirs)
       if (!std::isnan(d.x)) spatial.push_back(d);
-    if (spatial.size() != 3 && !(spatial.size() == 2 && dims.z == 1))
+    if (spatial.size() != 3 && !(spatial.size() == 2 && h.dims.z == 1))
       throw VolumeError(path, "malformed NRRD header: 'space directions' needs one vector per spatial axis");
-    for (std::size_t a = 0; a < spatial.size(); ++a) spacing[int(a)] = glm::length(spatial[a]);
+    for (std::size_t a = 0; a < spatial.size(); ++a) {
+      const double len = glm::length(spatial[a]);
+      if (!std::isfinite(len) || !(len > 0)) throw VolumeError(path, "malformed NRRD header: a space direction is zero or not finite");
+      h.spacing[int(a)] = len;
+      h.directions[int(a)] = toRas * spatial[a] / len;
+    }
+    h.orientationSource = "space directions";
   } else if (fields.count("spacings")) {
     std::vector<double> sp = parseNumbers(path, "spacings", fields["spacings"]);
-    std::vector<double> finite;
-    for (double s : sp)
-      if (!std::isnan(s)) finite.push_back(std::abs(s));
-    for (std::size_t a = 0; a < std::min<std::size_t>(3, finite.size()); ++a) spacing[int(a)] = finite[a];
+    std::vector<double> spatial(sp.begin() + long(std::min(droppedAxes, sp.size())), sp.end());
+    for (std::size_t a = 0; a < std::min<std::size_t>(3, spatial.size()); ++a) {
+      if (std::isnan(spatial[a])) throw VolumeError(path, "malformed NRRD header: spacing " + std::to_string(a) + " is NaN");
+      h.spacing[int(a)] = std::abs(spatial[a]);
+    }
   }
   if (fields.count("space origin")) {
     std::vector<glm::dvec3> o = parseVectors(path, "space origin", fields["space origin"]);
-    if (o.size() != 1) throw VolumeError(path, "malformed NRRD header: 'space origin' needs one vector");
-    origin = o[0];
+    if (o.size() != 1 || !std::isfinite(o[0].x) || !std::isfinite(o[0].y) || !std::isfinite(o[0].z))
+      throw VolumeError(path, "malformed NRRD header: 'space origin' needs one finite vector");
+    h.origin = toRas * o[0];
   }
   for (int a = 0; a < 3; ++a)
-    if (!(spacing[a] > 0) || !std::isfinite(spacing[a])) throw VolumeError(path, "malformed NRRD header: spacing must be positive");
+    if (!(h.spacing[a] > 0) || !std::isfinite(h.spacing[a]))
+      throw VolumeError(path, "malformed NRRD header: spacing must be finite and positive");
 
-  // Which files hold the data.
+  auto integerField = [&](const char* key) -> std::int64_t {
+    if (!fields.count(key)) return 0;
+    std::vector<double> v = parseNumbers(path, key, fields[key]);
+    if (v.size() != 1 || v[0] != std::floor(v[0]) || v[0] < -1 || v[0] > 1e15)
+      throw VolumeError(path, std::string("malformed NRRD header: bad '") + key + "'");
+    return std::int64_t(v[0]);
+  };
+  const std::int64_t lineSkip = integerField("line skip"), byteSkip = integerField("byte skip");
+  if (lineSkip < 0) throw VolumeError(path, "malformed NRRD header: 'line skip' must not be negative");
+  if (byteSkip == -1 && gzipped) throw VolumeError(path, "malformed NRRD header: 'byte skip: -1' is only for raw encoding");
+
+  // Which files hold the data: each holds an equal share of the samples.
   std::filesystem::path dir = std::filesystem::path(path).parent_path();
   std::vector<std::string> files;
   if (!attached) {
@@ -190,6 +236,12 @@ Grid readNrrd(const std::string& path) {
       long lo, hi, step;
       if (!(in >> fmt >> lo >> hi >> step) || step == 0 || (hi - lo) / step < 0 || (hi - lo) / step > 100000)
         throw VolumeError(path, "malformed NRRD header: bad 'data file' series '" + df + "'");
+      // One integer conversion, nothing else: a hostile format string must not reach snprintf.
+      std::size_t pct = fmt.find('%');
+      std::size_t conv = fmt.find_first_of("dioux", pct + 1);
+      if (conv == std::string::npos || fmt.find('%', conv) != std::string::npos ||
+          fmt.find_first_not_of("0123456789", pct + 1) != conv)
+        throw VolumeError(path, "malformed NRRD header: 'data file' pattern needs exactly one %d");
       for (long i = lo; step > 0 ? i <= hi : i >= hi; i += step) {
         char buf[4096];
         std::snprintf(buf, sizeof buf, fmt.c_str(), int(i));
@@ -201,49 +253,30 @@ Grid readNrrd(const std::string& path) {
     if (files.empty()) throw VolumeError(path, "malformed NRRD header: 'data file' names no file");
     for (std::string& f : files)
       if (!std::filesystem::path(f).is_absolute()) f = (dir / f).string();
-  }
-  long lineSkip = fields.count("line skip") ? std::stol(fields["line skip"]) : 0;
-  long byteSkip = fields.count("byte skip") ? std::stol(fields["byte skip"]) : 0;
-
-  const std::size_t count = std::size_t(dims.x) * dims.y * dims.z;
-  const std::size_t expected = count * sampleSize(type);
-  std::vector<std::uint8_t> payload;
-  auto appendData = [&](std::vector<std::uint8_t> data, const std::string& source, std::size_t start) {
-    for (long l = 0; l < lineSkip; ++l) {
-      while (start < data.size() && data[start] != '\n') ++start;
-      ++start;
-    }
-    if (start > data.size()) throw VolumeError(source, "NRRD data is truncated (line skip runs past the end)");
-    data.erase(data.begin(), data.begin() + long(start));
-    if (gzipped) data = gunzip(data, source);
-    if (byteSkip == -1) {
-      std::size_t share = expected / (attached ? 1 : files.size());
-      if (data.size() < share) throw VolumeError(source, "NRRD data is truncated");
-      data.erase(data.begin(), data.end() - long(share));
-    } else if (byteSkip > 0) {
-      if (std::size_t(byteSkip) > data.size()) throw VolumeError(source, "NRRD data is truncated (byte skip)");
-      data.erase(data.begin(), data.begin() + byteSkip);
-    }
-    payload.insert(payload.end(), data.begin(), data.end());
-  };
-  if (attached) {
-    appendData(bytes, path, std::min(pos, bytes.size()));
   } else {
-    for (const std::string& f : files) appendData(readFileBytes(f), f, 0);
+    files.push_back(path);
   }
-  if (payload.size() < expected)
-    throw VolumeError(attached || files.size() > 1 ? path : files[0],
-                      "NRRD data is truncated: " + std::to_string(payload.size()) + " bytes, sizes need " +
-                          std::to_string(expected));
-  Grid g;
-  g.dims = dims;
-  g.spacing = spacing;
-  g.origin = origin;
-  g.values = decodeSamples(payload.data(), count, type, big);
-  auto [lo, hi] = finiteRange(g.values);
-  g.nominalMin = lo;
-  g.nominalMax = hi;
-  return g;
+  if (out.sampleBytes % files.size() != 0)
+    throw VolumeError(path, "malformed NRRD header: " + std::to_string(files.size()) + " data files cannot share " +
+                                std::to_string(out.sampleBytes) + " sample bytes equally");
+  const std::uint64_t share = out.sampleBytes / files.size();
+  for (const std::string& f : files) {
+    DataPart part;
+    part.path = f;
+    part.offset = attached ? pos : 0;
+    part.lineSkip = lineSkip;
+    part.gzip = gzipped;
+    part.fromEnd = byteSkip == -1;
+    part.skipDecoded = byteSkip > 0 ? std::uint64_t(byteSkip) : 0;
+    part.length = share;
+    out.parts.push_back(part);
+  }
+  return out;
+}
+
+OpenedVolume openNrrd(const std::string& path) {
+  std::vector<std::uint8_t> prefix = readFilePrefix(path, std::size_t(16) << 20);
+  return openParsed(parseNrrdHeader(path, prefix.data(), prefix.size()));
 }
 
 }  // namespace isopoint

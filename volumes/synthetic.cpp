@@ -19,6 +19,7 @@ namespace {
 struct Spec {
   std::string name;
   std::map<std::string, double> values;
+  int n = 0;
 };
 
 Spec parseSpec(const std::string& spec) {
@@ -47,9 +48,7 @@ Spec parseSpec(const std::string& spec) {
   return out;
 }
 
-}  // namespace
-
-Grid makeSynthetic(const std::string& specText) {
+Spec checkSpec(const std::string& specText) {
   Spec spec = parseSpec(specText);
   static const std::map<std::string, std::set<std::string>> allowed = {
       {"sphere", {"n", "noise", "seed", "blur", "radius", "sx", "sy", "sz"}},
@@ -66,14 +65,50 @@ Grid makeSynthetic(const std::string& specText) {
     auto it = spec.values.find(key);
     return it == spec.values.end() ? fallback : it->second;
   };
-  const int n = int(get("n", spec.name == "ml" ? 41 : spec.name == "phantom" ? 128 : 64));
-  if (n < 4 || n > 1024) throw VolumeError(specText, "n must lie in [4, 1024]");
+  const double nValue = get("n", spec.name == "ml" ? 41 : spec.name == "phantom" ? 128 : 64);
+  if (!(nValue >= 4 && nValue <= 1024) || nValue != std::floor(nValue)) throw VolumeError(specText, "n must be a whole number in [4, 1024]");
+  const int n = int(nValue);
+  const double seed = get("seed", 1.0);
+  if (!(seed >= 0 && seed < 1e18) || seed != std::floor(seed)) throw VolumeError(specText, "seed must be a whole number >= 0");
   const double noise = get("noise", 0.0), blur = get("blur", spec.name == "phantom" ? 0.75 : 1.0);
   if (noise < 0) throw VolumeError(specText, "noise must not be negative");
   if (!(blur > 0)) throw VolumeError(specText, "blur must be positive");
   glm::dvec3 spacing(get("sx", 1.0), get("sy", 1.0), get("sz", 1.0));
   if (!(spacing.x > 0 && spacing.y > 0 && spacing.z > 0)) throw VolumeError(specText, "spacing must be positive");
+  spec.n = n;
+  return spec;
+}
 
+}  // namespace
+
+glm::ivec3 syntheticDims(const std::string& spec) { return glm::ivec3(checkSpec(spec).n); }
+
+OpenedVolume openSynthetic(const std::string& spec) {
+  auto g = std::make_shared<Grid>(makeSynthetic(spec));
+  OpenedVolume v;
+  v.header.format = "synthetic";
+  v.header.dims = g->dims;
+  v.header.sampleType = "f32";
+  v.header.encoding = "generated";
+  v.header.spacing = g->spacing;
+  v.header.origin = g->origin;
+  v.header.suggestedIso = g->suggestedIso;
+  v.header.orientationSource = "generated";
+  v.header.readerBytes = g->voxelCount() * sizeof(float);
+  v.slices = gridSource(g);
+  v.prototype = g;
+  return v;
+}
+
+Grid makeSynthetic(const std::string& specText) {
+  Spec spec = checkSpec(specText);
+  auto get = [&](const std::string& key, double fallback) {
+    auto it = spec.values.find(key);
+    return it == spec.values.end() ? fallback : it->second;
+  };
+  const int n = spec.n;
+  const double noise = get("noise", 0.0), blur = get("blur", spec.name == "phantom" ? 0.75 : 1.0);
+  glm::dvec3 spacing(get("sx", 1.0), get("sy", 1.0), get("sz", 1.0));
   Grid g;
   g.dims = glm::ivec3(n);
   g.spacing = spacing;

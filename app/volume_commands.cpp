@@ -1,0 +1,117 @@
+#include "app/volume_commands.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include "app/render_command.h"
+#include "volumes/formats.h"
+
+namespace isopoint {
+
+namespace {
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string vec3(const glm::dvec3& v) { return "(" + num(v.x + 0.0) + ", " + num(v.y + 0.0) + ", " + num(v.z + 0.0) + ")"; }  // + 0.0: no "-0"
+
+std::string dimsText(const glm::ivec3& d) {
+  return std::to_string(d.x) + " x " + std::to_string(d.y) + " x " + std::to_string(d.z);
+}
+
+}  // namespace
+
+std::string textHistogram(const Grid& grid, int bins, int width) {
+  auto [lo, hi] = finiteRange(grid.values);
+  std::vector<std::size_t> counts(std::size_t(std::max(bins, 1)), 0);
+  for (float v : grid.values) {
+    if (!std::isfinite(v)) continue;
+    int b = hi > lo ? int((v - lo) / (hi - lo) * bins) : 0;
+    ++counts[std::size_t(std::clamp(b, 0, bins - 1))];
+  }
+  std::size_t most = 1;
+  for (std::size_t c : counts) most = std::max(most, c);
+  std::string out;
+  for (int b = 0; b < bins; ++b) {
+    const double from = lo + (hi - lo) * b / bins;
+    // log scale: CT and MR histograms span decades (air dominates)
+    const int bar = counts[std::size_t(b)] ? 1 + int(std::lround((width - 1) * std::log1p(double(counts[std::size_t(b)])) /
+                                                                  std::log1p(double(most))))
+                                           : 0;
+    char line[160];
+    std::snprintf(line, sizeof line, "  %12s  %12zu  ", num(from).c_str(), counts[std::size_t(b)]);
+    out += line + std::string(std::size_t(bar), '#') + "\n";
+  }
+  return out;
+}
+
+int runInfo(const InfoSettings& s, std::ostream& out) {
+  OpenedVolume v = openVolume(s.input, s.load);
+  const VolumeHeader& h = v.header;
+  out << "input        " << s.input << "\n";
+  out << "format       " << h.format << " (" << h.encoding << ")\n";
+  const double voxels = double(h.dims.x) * h.dims.y * h.dims.z;
+  out << "dims         " << dimsText(h.dims) << "  (" << num(voxels / 1e6) << " M voxels)\n";
+  out << "type         " << h.sampleType;
+  if (h.slope != 1.0 || h.intercept != 0.0) out << ", scaled: value = " << num(h.slope) << " * stored + " << num(h.intercept);
+  out << "\n";
+  out << "spacing      " << num(h.spacing.x) << " x " << num(h.spacing.y) << " x " << num(h.spacing.z) << " mm\n";
+  out << "origin       " << vec3(h.origin) << " mm" << (h.space.empty() ? "" : " (" + h.space + ")") << "\n";
+  const std::string code = orientationCode(h.directions, h.space);
+  out << "orientation  " << (code.empty() ? std::string("no patient space") : code) << " (" << h.orientationSource << ")" << "\n";
+  out << "directions   i " << vec3(h.directions[0]) << "  j " << vec3(h.directions[1]) << "  k " << vec3(h.directions[2]) << "\n";
+  out << "rendered     in index order with the physical spacing (directions are reported and kept by convert, not applied)\n";
+  for (const std::string& n : h.notes) out << "note         " << n << "\n";
+
+  RenderSettings defaults;
+  const double renderPerVoxel = renderBytesPerVoxel(defaults);
+  const glm::ivec3 kept = sampledDims(h.dims, s.load.sampling);
+  const double keptVoxels = double(kept.x) * kept.y * kept.z;
+  const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
+  if (s.load.sampling.crop || s.load.sampling.downsample > 1) out << "kept         " << dimsText(kept) << " (after --crop / --downsample)\n";
+  out << "memory       grid " << formatBytes(keptVoxels * 4) << "; render (pss, f32 texture) "
+      << formatBytes(keptVoxels * renderPerVoxel + double(readingBytes(h.dims, s.load.sampling)) + double(h.readerBytes))
+      << "; budget " << formatBytes(double(budget)) << "\n";
+  LoadOptions load = s.load;
+  load.bytesPerVoxel = 4.0;
+  Grid g;
+  try {
+    g = loadVolume(s.input, load);
+  } catch (const VolumeError& e) {
+    out << "values       not read: " << e.what() << "\n";
+    return 1;
+  }
+  auto [lo, hi] = finiteRange(g.values);
+  double sum = 0;
+  std::size_t finite = 0;
+  for (float x : g.values)
+    if (std::isfinite(x)) sum += x, ++finite;
+  out << "values       min " << num(lo) << "  max " << num(hi) << "  mean " << num(finite ? sum / double(finite) : 0.0);
+  if (finite != g.values.size()) out << "  (" << g.values.size() - finite << " NaN/Inf)";
+  out << "\n";
+  out << "default iso  " << num(defaultIso(g)) << (g.suggestedIso ? " (the input's suggestion)" : " (Otsu's threshold)") << "\n";
+  out << "histogram    (16 bins from min to max, bars on a log scale)\n" << textHistogram(g, 16, 40);
+  return 0;
+}
+
+int runConvert(const ConvertSettings& s, std::ostream& out) {
+  if (writableFormatOf(s.output).empty())
+    throw std::invalid_argument(s.output + ": cannot write this format (by extension: .nrrd, .nii, .nii.gz, .vdb)");
+  std::error_code ec;
+  if (std::filesystem::exists(s.output, ec) && std::filesystem::equivalent(s.input, s.output, ec))
+    throw std::invalid_argument(s.output + ": is the input; convert never writes onto its input");
+  LoadOptions load = s.load;
+  load.bytesPerVoxel = writableFormatOf(s.output) == "VDB" ? 12.0 : 4.0;  // the VDB tree holds a second copy
+  Grid g = loadVolume(s.input, load);
+  writeVolume(g, s.output, s.write);
+  out << s.input << " -> " << s.output << ": " << dimsText(g.dims) << " voxels, spacing " << num(g.spacing.x) << " x "
+      << num(g.spacing.y) << " x " << num(g.spacing.z) << " mm, origin " << vec3(g.origin) << "\n";
+  return 0;
+}
+
+}  // namespace isopoint
