@@ -9,6 +9,17 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(ISOPOINT_BUILD_TESTS "Build the test suite" ON)
+# The sanitizer build (share/sanitize.sh): AddressSanitizer + UndefinedBehaviorSanitizer on all of
+# isopoint's code; with clang also coverage for libFuzzer and the fuzz targets in tests/fuzz.
+option(ISOPOINT_SANITIZE "Build with ASan + UBSan (and, with clang, the libFuzzer targets)" OFF)
+set(ISOPOINT_FUZZ_SECONDS 30 CACHE STRING "How long each fuzz target runs as a test")
+if(ISOPOINT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
 
 # --- dependencies (Debian 12 packages; see README "Dependencies") -----------------------------
 find_package(glm REQUIRED)
@@ -56,6 +67,11 @@ add_library(isopoint_volumes
   volumes/dicom.cpp volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
+if(ISOPOINT_SANITIZE)
+  # OpenVDB's trees hold TBB concurrent_hash_maps, whose iterators cast tagged pointers (0x3):
+  # UBSan's alignment check fires inside TBB's header. Off for the one file that instantiates them.
+  set_source_files_properties(volumes/vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
+endif()
 
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu

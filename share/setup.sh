@@ -14,7 +14,9 @@ packages=(
   python3-glad                            # generates the GL 4.5 core loader at build time
   libopenimageio-dev                      # PNG and multi-channel EXR output
   fonts-dejavu-core                       # the text of the bench plot
-  zlib1g-dev                              # gzip-encoded NRRD
+  zlib1g-dev                              # gzip NRRD, .nii.gz, compressed MetaImage (streamed, bounded)
+  libgdcm-dev                             # DICOM series (GDCM decodes the compressed transfer syntaxes)
+  clang libclang-rt-14-dev                # the sanitizer build and the libFuzzer targets (share/sanitize.sh)
   libcli11-dev                            # command line
   libgtest-dev                            # tests
   xvfb xauth                              # viewer tests under a virtual display

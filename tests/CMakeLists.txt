@@ -10,7 +10,7 @@ function(isopoint_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ISOPOINT_TEST_DATA="${ISOPOINT_TEST_DATA}"
                                              ISOPOINT_EXE="$<TARGET_FILE:isopoint>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
 isopoint_test(solvers_test)
@@ -27,6 +27,9 @@ target_link_libraries(isopoint_test_fixtures PUBLIC isopoint_core PRIVATE gdcmMS
 target_include_directories(isopoint_test_fixtures PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(isopoint_test_fixtures PRIVATE ISOPOINT_EXE="$<TARGET_FILE:isopoint>")
 target_compile_options(isopoint_test_fixtures PRIVATE -Wno-deprecated-declarations)
+if(ISOPOINT_SANITIZE)
+  set_source_files_properties(fixtures.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)  # TBB inside OpenVDB, as vdb.cpp
+endif()
 isopoint_test(formats_test)
 target_link_libraries(formats_test PRIVATE isopoint_test_fixtures)
 add_dependencies(formats_test isopoint)
@@ -36,3 +39,23 @@ add_dependencies(hostile_test isopoint)
 isopoint_test(view_test)
 target_link_libraries(view_test PRIVATE isopoint_view_lib)
 add_dependencies(view_test isopoint)
+
+# libFuzzer targets, in the sanitizer build with clang: each runs as a test for a bounded time over
+# the seed corpus in fuzz/corpus (new inputs it finds go to the build folder, not the repository).
+if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  foreach(target nrrd metaimage nifti raw synthetic)
+    add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE isopoint_volumes)
+    target_include_directories(fuzz_${target} PRIVATE ${CMAKE_SOURCE_DIR})
+    target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    set(work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus/${target})
+    file(MAKE_DIRECTORY ${work})
+    add_test(NAME fuzz.${target}
+             COMMAND fuzz_${target} -max_total_time=${ISOPOINT_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
+                     -print_final_stats=1 ${work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target})
+    set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endforeach()
+elseif(ISOPOINT_SANITIZE)
+  message(STATUS "isopoint: fuzz targets need clang (CXX=clang++); this sanitizer build has none")
+endif()
