@@ -9,13 +9,12 @@ command -v clang++ >/dev/null || { echo "sanitize: clang++ is missing (share/set
 seconds="${ISOPOINT_FUZZ_SECONDS:-30}"
 CC=clang CXX=clang++ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DISOPOINT_SANITIZE=ON \
   -DISOPOINT_FUZZ_SECONDS="$seconds" >/dev/null
-targets=(isopoint solvers_test fields_test pss_test occupancy_test volumes_test formats_test hostile_test cli_test
-         fuzz_nrrd fuzz_metaimage fuzz_nifti fuzz_raw fuzz_synthetic)
-cmake --build build-asan -j2 --target "${targets[@]}"
+cmake --build build-asan -j2 --target sanitize_targets  # tests/CMakeLists.txt: the executables below
 # Mesa's llvmpipe (the renders in formats_test and cli_test) keeps allocations until exit: its
 # leaks, and only its, are suppressed. Any sanitizer report fails the test that caused it.
 export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|formats_test|hostile_test|cli_test|fuzz"
-ctest --test-dir build-asan --output-on-failure -L "^($labels)\$"
+# The bench test is a throughput run of the code the render tests cover: left to the release run.
+ctest --test-dir build-asan --output-on-failure -L "^($labels)\$" -E '^Cli\.Bench'

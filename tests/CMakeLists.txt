@@ -59,3 +59,14 @@ if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 elseif(ISOPOINT_SANITIZE)
   message(STATUS "isopoint: fuzz targets need clang (CXX=clang++); this sanitizer build has none")
 endif()
+
+# share/sanitize.sh builds this one target, so make can run its parts in parallel (a list of
+# --target names is built one after the other).
+if(ISOPOINT_SANITIZE)
+  add_custom_target(sanitize_targets)
+  add_dependencies(sanitize_targets isopoint solvers_test fields_test pss_test occupancy_test volumes_test formats_test
+                   hostile_test cli_test)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_dependencies(sanitize_targets fuzz_nrrd fuzz_metaimage fuzz_nifti fuzz_raw fuzz_synthetic)
+  endif()
+endif()

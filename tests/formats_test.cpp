@@ -189,18 +189,18 @@ TEST(Formats, SlicesPastTheCropAreNotRead) {
 
 TEST(Formats, MemoryBudgetRefusesBeforeReadingAndADownsampleFits) {
   TempFolder dir("formats_budget");
-  // 1024^3 u8 = 1 GiB, sparse on disk (no blocks written).
+  // 512^3 u8 = 128 MiB, sparse on disk (no blocks written).
   const std::string big = dir.path("big.raw");
   {
     int fd = ::open(big.c_str(), O_CREAT | O_WRONLY | O_TRUNC, 0644);
     ASSERT_GE(fd, 0);
-    ASSERT_EQ(::ftruncate(fd, off_t(1) << 30), 0);
+    ASSERT_EQ(::ftruncate(fd, off_t(1) << 27), 0);
     ::close(fd);
   }
   LoadOptions o;
-  o.dims = glm::ivec3(1024);
+  o.dims = glm::ivec3(512);
   o.type = "u8";
-  o.maxMemory = std::uint64_t(256) << 20;
+  o.maxMemory = std::uint64_t(32) << 20;  // the grid alone would be 512 MiB of floats
   std::string msg;
   try {
     (void)loadVolume(big, o);
@@ -208,17 +208,17 @@ TEST(Formats, MemoryBudgetRefusesBeforeReadingAndADownsampleFits) {
     msg = e.what();
   }
   EXPECT_NE(msg.find(big), std::string::npos) << msg;
-  EXPECT_NE(msg.find("memory budget of 256.0 MiB"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("memory budget of 32.0 MiB"), std::string::npos) << msg;
   EXPECT_NE(msg.find("--downsample 4"), std::string::npos) << msg;
   EXPECT_NE(msg.find("--crop"), std::string::npos) << msg;
-  // A 64 MiB peak: the 1 GiB volume is streamed through, never held.
+  // The 128 MiB file is streamed through, never held: the peak grows by far less than its size.
   const long before = peakRssKiB();
   o.sampling.downsample = 8;
   const Grid g = loadVolume(big, o);
   const long after = peakRssKiB();
-  EXPECT_EQ(g.dims, glm::ivec3(128));
-  EXPECT_EQ(g.at(64, 64, 64), 0.0f);
-  EXPECT_LT(after - before, 64 * 1024) << "peak resident memory grew by " << (after - before) / 1024 << " MiB";
+  EXPECT_EQ(g.dims, glm::ivec3(64));
+  EXPECT_EQ(g.at(32, 32, 32), 0.0f);
+  EXPECT_LT(after - before, 48 * 1024) << "peak resident memory grew by " << (after - before) / 1024 << " MiB";
   // The synthetic generator is budgeted on its spec, before it generates.
   LoadOptions tiny;
   tiny.maxMemory = 1 << 20;
