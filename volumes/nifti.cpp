@@ -146,6 +146,12 @@ ParsedHeader parseNiftiHeader(const std::string& path, const std::uint8_t* bytes
   auto f = [&](std::size_t off1, std::size_t off2) { return v2 ? h.at<double>(off2) : double(h.at<float>(off1)); };
   static const char* const codes[] = {"unknown", "scanner", "aligned", "Talairach", "MNI", "template"};
   auto codeName = [](int c) { return c >= 0 && c <= 5 ? codes[c] : "other"; };
+  auto adopt = [&](const glm::dmat3& dirs, const glm::dvec3& origin, const std::string& source) {
+    vh.directions = dirs;
+    vh.origin = origin;
+    vh.space = "RAS";
+    vh.orientationSource = source;
+  };
   if (scode > 0) {
     glm::dmat3 dirs;
     glm::dvec3 origin;
@@ -157,26 +163,16 @@ ParsedHeader parseNiftiHeader(const std::string& path, const std::uint8_t* bytes
       ok = ok && std::isfinite(len) && len > 0;
       if (ok) dirs[a] /= len;
     }
-    if (ok) {
-      vh.directions = dirs;
-      vh.origin = origin;
-      vh.space = "RAS";
-      vh.orientationSource = std::string("sform (") + codeName(scode) + ")";
-    } else {
-      vh.notes.push_back("the sform is degenerate or not finite: ignored");
-    }
+    if (ok) adopt(dirs, origin, std::string("sform (") + codeName(scode) + ")");
+    else vh.notes.push_back("the sform is degenerate or not finite: ignored");
   }
   if (vh.space.empty() && qcode > 0) {
     glm::dmat3 dirs = quaternionDirections(f(256, 352), f(260, 360), f(264, 368), pixdim(0) < 0 ? -1.0 : 1.0);
     glm::dvec3 origin(f(268, 376), f(272, 384), f(276, 392));
-    if (finite3(dirs[0]) && finite3(dirs[1]) && finite3(dirs[2]) && finite3(origin)) {
-      vh.directions = dirs;
-      vh.origin = origin;
-      vh.space = "RAS";
-      vh.orientationSource = std::string("qform (") + codeName(qcode) + ")";
-    } else {
+    if (finite3(dirs[0]) && finite3(dirs[1]) && finite3(dirs[2]) && finite3(origin))
+      adopt(dirs, origin, std::string("qform (") + codeName(qcode) + ")");
+    else
       vh.notes.push_back("the qform is not finite: ignored");
-    }
   }
   DataPart part;
   part.path = dataPath;
