@@ -10,6 +10,7 @@
 #include "core/shapes.h"
 #include "test_support.h"
 #include "volumes/load.h"
+#include "volumes/writers.h"
 
 using namespace isopoint;
 namespace fs = std::filesystem;
@@ -393,4 +394,39 @@ TEST(SharedData, MetaImageHeadMr) {
   double sum = 0;
   for (float v : g.values) sum += v;
   EXPECT_NEAR(sum / double(g.values.size()), 24.47, 0.01);
+}
+
+TEST(SharedData, DicomMrSeriesSortedWithSpacingFromPositions) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
+  const std::string folder = data + "/volumes/dicom_mr_3slices";
+  OpenedVolume v = openVolume(folder, {});
+  EXPECT_EQ(v.header.format, "DICOM");
+  EXPECT_EQ(v.header.dims, glm::ivec3(512, 512, 3));
+  EXPECT_NEAR(v.header.spacing.x, 0.41015625, 1e-6);
+  EXPECT_NEAR(v.header.spacing.z, 1.5, 1e-3);  // from ImagePositionPatient z = -92, -90.5, -89
+  EXPECT_NEAR(v.header.origin.z, -92.0, 0.01);
+  Grid g = loadVolume(folder, {});
+  double sum = 0;
+  for (float x : g.values) sum += x;
+  EXPECT_NEAR(sum / double(g.values.size()), 79.454, 0.01);
+  // One file of the series names the series.
+  EXPECT_EQ(loadVolume(folder + "/1-002.dcm", {}).dims, glm::ivec3(512, 512, 3));
+}
+
+TEST(SharedData, ObliqueFlairKeepsItsDirectionsThroughNifti) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
+  TempDir dir;
+  Grid g = loadVolume(data + "/volumes/mri_flair/FLAIR.nrrd", {});
+  EXPECT_EQ(g.dims, glm::ivec3(124, 160, 140));
+  EXPECT_EQ(g.space, "RAS");
+  EXPECT_NEAR(g.directions[1].y, 0.950937, 1e-5);
+  writeVolume(g, dir.path("flair.nii.gz"));
+  Grid back = loadVolume(dir.path("flair.nii.gz"), {});
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(back.origin[c], g.origin[c], 1e-4);
+    for (int r = 0; r < 3; ++r) EXPECT_NEAR(back.directions[c][r], g.directions[c][r], 1e-6);
+  }
+  EXPECT_EQ(back.values, g.values);
 }
