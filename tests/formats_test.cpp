@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <zlib.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -336,4 +337,23 @@ TEST(Formats, InfoAndConvertFromTheCommandLine) {
   r = runIsopoint("convert " + out + " " + dir.path("x.png"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("cannot write this format"), std::string::npos) << r.output;
+}
+
+TEST(Formats, MultiMemberGzipIsReadAcrossItsMembers) {
+  // A .nii.gz made of two gzip members (header, then samples), as pigz and bgzip write them.
+  TempFolder dir("formats_members");
+  const Grid ref = referenceGrid();
+  writeVolume(ref, dir.path("plain.nii"));
+  std::ifstream in(dir.path("plain.nii"), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto gz = [&](const std::string& part, const std::string& name) {
+    gzFile f = gzopen(dir.path(name).c_str(), "wb");
+    gzwrite(f, part.data(), unsigned(part.size()));
+    gzclose(f);
+    std::ifstream back(dir.path(name), std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(back)), std::istreambuf_iterator<char>());
+  };
+  const std::string two = gz(bytes.substr(0, 352), "a.gz") + gz(bytes.substr(352), "b.gz");
+  const Grid g = loadVolume(dir.file("two.nii.gz", two), {});
+  expectSameGrid(ref, g, "two members");
 }

@@ -86,7 +86,13 @@ class GzipRegion final : public ByteStream {
       int rc = inflate(&zs_, Z_NO_FLUSH);
       const std::size_t produced = step - zs_.avail_out;
       n -= produced;
-      if (rc == Z_STREAM_END) ended_ = true;
+      if (rc == Z_STREAM_END) {
+        // A gzip file may hold several members one after the other (pigz, bgzip, cat a.gz b.gz):
+        // go on with the next one while input remains.
+        if (zs_.avail_in == 0) refill();
+        if (zs_.avail_in > 0) inflateReset(&zs_);
+        else ended_ = true;
+      }
       else if (rc == Z_BUF_ERROR && produced == 0 && before == zs_.avail_in && eof_)
         throw VolumeError(path_, "truncated: the compressed (gzip/zlib) stream ends before the samples do");
       else if (rc != Z_OK && rc != Z_BUF_ERROR)
