@@ -138,7 +138,11 @@ void writeVdbFixture(const std::string& path, const std::string& type) {
   if (type == "double") fill(openvdb::DoubleGrid::create(0.0), 2.5);
   else if (type == "int32") fill(openvdb::Int32Grid::create(0), 7);
   else if (type == "vec3s") fill(openvdb::Vec3SGrid::create(), openvdb::Vec3s(1, 2, 3));
-  else if (type == "fog") {
+  else if (type == "half") {  // a float grid saved at half precision (OpenVDB's saveFloatAsHalf)
+    auto g = openvdb::FloatGrid::create(0.0f);
+    g->setSaveFloatAsHalf(true);
+    fill(g, 0.375f);
+  } else if (type == "fog") {
     auto g = openvdb::FloatGrid::create(0.0f);
     g->setGridClass(openvdb::GRID_FOG_VOLUME);
     fill(g, 0.5f);

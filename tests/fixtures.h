@@ -31,7 +31,7 @@ void writeMetaImageFixture(const Grid& grid, const std::string& path);
 /// (the grid's values must be whole numbers in [intercept, intercept + 65535]). File names run
 /// against the slice order so a reader that sorts by name gets it wrong.
 void writeDicomSeriesFixture(const Grid& grid, const std::string& folder, double intercept);
-/// A .vdb with one grid of `type`: "double", "int32", "vec3s", "levelset", "fog", "empty".
+/// A .vdb with one grid of `type`: "double", "int32", "half", "vec3s", "levelset", "fog", "empty".
 void writeVdbFixture(const std::string& path, const std::string& type);
 
 /// Runs the isopoint executable with `args`; stdout and stderr together.

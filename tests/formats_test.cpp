@@ -266,11 +266,11 @@ TEST(Formats, WritersKeepObliqueOrientationAndUseNifti2ForLongAxes) {
 
 TEST(Formats, VdbValueTypesAreReadOrRefusedClearly) {
   TempFolder dir("formats_vdb");
-  for (const std::string t : {"double", "int32", "fog"}) {
+  for (const std::string t : {"double", "int32", "half", "fog"}) {
     writeVdbFixture(dir.path(t + ".vdb"), t);
     const Grid g = loadVolume(dir.path(t + ".vdb"), {});
     EXPECT_EQ(g.dims, glm::ivec3(6, 5, 4)) << t;
-    EXPECT_EQ(g.at(2, 2, 2), t == "double" ? 2.5f : t == "int32" ? 7.0f : 0.5f) << t;
+    EXPECT_EQ(g.at(2, 2, 2), t == "double" ? 2.5f : t == "int32" ? 7.0f : t == "half" ? 0.375f : 0.5f) << t;
   }
   writeVdbFixture(dir.path("ls.vdb"), "levelset");
   const Grid ls = loadVolume(dir.path("ls.vdb"), {});
