@@ -177,7 +177,9 @@ TEST(Hostile, VdbFilesThatAreBroken) {
   std::vector<Case> cases = {
       {"empty.vdb", "", "not a VDB file"},
       {"random.vdb", randomBytes(5000, 8), "not a VDB file"},
-      {"flipped.vdb", [&] { std::string b = good; for (std::size_t i = 60; i < b.size(); i += 97) b[i] = char(~b[i]); return b; }(), "VDB"},
+      {"flipped.vdb", [&] { std::string b = good; for (std::size_t i = 60; i < b.size(); i += 97) b[i] = char(~b[i]); return b; }(), "corrupt VDB file"},
+      // The first grid's name claims 4 GiB: OpenVDB would allocate it; the framing check refuses.
+      {"huge_name.vdb", [&] { std::string b = good; put<std::uint32_t>(b, 65, 0xffffff00u); return b; }(), "a name of 4294967040 bytes"},
       {"truncated.vdb", good.substr(0, good.size() / 2), "truncated"},
       {"header.vdb", good.substr(0, 40), "truncated"},
       {"vec.vdb", slurp(dir.path("vec.vdb")), "no scalar grid"},
