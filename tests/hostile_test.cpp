@@ -196,7 +196,6 @@ TEST(Hostile, DicomFoldersThatAreNotASeries) {
   g.spacing = {0.5, 0.5, 2.0};
   g.values.assign(g.voxelCount(), 100.0f);
   writeDicomSeriesFixture(g, dir.path("series"), 0.0);
-  const std::string slice = slurp(dir.path("series/IM0002.dcm"));
   std::filesystem::create_directories(dir.path("junk"));
   dir.file("junk/a", "");
   dir.file("junk/b", randomBytes(2000, 9));
@@ -221,5 +220,4 @@ TEST(Hostile, DicomFoldersThatAreNotASeries) {
       {"dup", "<folder>", "same position"},
   };
   expectRefusals(dir, cases);
-  (void)slice;
 }

@@ -55,6 +55,19 @@ std::string expectError(const std::string& input, const LoadOptions& o = {}) {
   return {};
 }
 
+// Each case written to a file must be refused with its path and its reason in the message.
+struct RefusalCase {
+  std::string name, bytes, reason;
+};
+void expectRefused(const TempDir& dir, const std::vector<RefusalCase>& cases) {
+  for (const RefusalCase& c : cases) {
+    std::string path = dir.file(c.name, c.bytes);
+    std::string msg = expectError(path);
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.reason), std::string::npos) << c.name << ": " << msg;
+  }
+}
+
 }  // namespace
 
 TEST(RawReader, ReadsTypesAndByteOrders) {
@@ -293,9 +306,7 @@ TEST(NiftiReader, LyingAndBrokenHeadersAreErrorsNamingTheFile) {
   TempDir dir;
   std::vector<std::uint16_t> samples(24, 7);
   const std::string good = niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false);
-  struct Case {
-    std::string name, bytes, reason;
-  } cases[] = {
+  const std::vector<RefusalCase> cases = {
       {"empty.nii", "", "too short"},
       {"short.nii", good.substr(0, 200), "too short"},
       {"truncated.nii", good.substr(0, good.size() - 3), "truncated"},
@@ -307,12 +318,7 @@ TEST(NiftiReader, LyingAndBrokenHeadersAreErrorsNamingTheFile) {
       {"dim0.nii", niftiBytes({4, 3, 2}, {1, 1, 1}, samples, false, 0, 0, 512, 9), "dim[0]"},
       {"random.nii", std::string(1000, '\x5a'), "not a NIfTI file"},
   };
-  for (const Case& c : cases) {
-    std::string path = dir.file(c.name, c.bytes);
-    std::string msg = expectError(path);
-    EXPECT_NE(msg.find(path), std::string::npos) << msg;
-    EXPECT_NE(msg.find(c.reason), std::string::npos) << c.name << ": " << msg;
-  }
+  expectRefused(dir, cases);
   std::string two = good;
   std::int32_t size2 = 540;
   std::memcpy(&two[0], &size2, 4);
@@ -365,9 +371,7 @@ TEST(MetaImageReader, LocalDetachedAndCompressedGiveTheSameGrid) {
     EXPECT_EQ(g.space, "RAS");
     for (std::size_t i = 0; i < samples.size(); ++i) ASSERT_FLOAT_EQ(g.values[i], float(samples[i])) << p;
   }
-  struct Case {
-    std::string name, bytes, reason;
-  } cases[] = {
+  const std::vector<RefusalCase> cases = {
       {"trunc.mha", head + "ElementDataFile = LOCAL\n" + payload.substr(0, 40), "truncated"},
       {"nodims.mha", "NDims = 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", "missing DimSize"},
       {"zero.mha", "NDims = 3\nDimSize = 4 0 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", "DimSize"},
@@ -377,12 +381,7 @@ TEST(MetaImageReader, LocalDetachedAndCompressedGiveTheSameGrid) {
       {"empty.mha", "", "ElementDataFile"},
       {"random.mha", std::string(300, '\x01'), "'='"},
   };
-  for (const Case& c : cases) {
-    std::string path = dir.file(c.name, c.bytes);
-    std::string msg = expectError(path);
-    EXPECT_NE(msg.find(path), std::string::npos) << msg;
-    EXPECT_NE(msg.find(c.reason), std::string::npos) << c.name << ": " << msg;
-  }
+  expectRefused(dir, cases);
 }
 
 TEST(SharedData, MetaImageHeadMr) {

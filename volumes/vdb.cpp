@@ -88,12 +88,10 @@ class VdbFraming {
       if (!(gridPos <= blockPos && blockPos <= endPos && endPos <= size_))
         throw VolumeError(path_, "truncated: grid " + std::to_string(g) + " ends at byte " + std::to_string(endPos) +
                                      ", the file has " + std::to_string(size_));
-      const std::uint64_t next = pos_;
       seek(gridPos);
       (void)u32();  // the grid's compression flags
       metadata(blockPos);
       seek(endPos);
-      (void)next;
     }
   }
 
