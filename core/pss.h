@@ -1,6 +1,6 @@
-// The point-set-surface projection of paper 001 (section 4 and 5.1) in double precision: the CPU
-// reference and oracle for the GPU shader share/shaders/pss.glsl, which mirrors these functions
-// by name, argument order and constants.
+// The point-set-surface projection of paper 001 (sections 4 and 5.1) in double precision: the CPU
+// reference and oracle for the GPU. Both run one source, share/shaders/kernel/pss_lattice.glsl
+// (compiled as C++ here through core/kernel_dialect.h); this header is its C++ face.
 #pragma once
 
 #include <cstdint>
@@ -10,13 +10,14 @@
 
 #include "core/fields.h"
 #include "core/grid.h"
+#include "core/kernel_constants.h"
 #include "core/solvers.h"
 
 namespace isopoint {
 
 /// Bound on the iterations of each Brent minimisation of eq. 4 (the GLSL twin uses the same);
 /// one minimisation evaluates the energy at most kBrentIterations + 1 times.
-inline constexpr int kBrentIterations = 20;
+inline constexpr int kBrentIterations = kernel::BRENT_MAX_ITERATIONS;
 
 /// Which projection runs per fragment.
 enum class PssMethod { Predictor, PredictorCorrector };
@@ -62,7 +63,6 @@ struct PssVolume {
 /// Absolute (mm, value-unit) constants derived once from PssParams and the grid.
 struct PssConstants {
   double h, b, epsilon, kappa, guard, band, a1, a2;
-  double tolT;
   int radius;
   double windowRadius;  ///< voxel indices; 0 for the box
   bool projectVoxels;
@@ -81,15 +81,15 @@ struct LocalPolynomial {
   [[nodiscard]] glm::dvec3 normalAt(double x, double y) const;
 };
 
-/// Why a projection or a ray step ended.
+/// Why a projection or a ray step ended (the kernels' STATUS_* values).
 enum class PssStatus : std::uint8_t {
-  Hit,
-  ZeroGradient,   ///< no initial normal: |grad f(r)| vanished
-  NoWeight,       ///< all neighbour weights underflowed
-  LeftBall,       ///< the ray-polynomial intersection left the ball of radius b
-  NoIntersection, ///< the ray missed the local polynomial
-  GuardRejected,  ///< accepted by epsilon but failed the consistency test (not in the paper)
-  Exhausted,      ///< the bound on restarts ran out
+  Hit = kernel::STATUS_HIT,
+  ZeroGradient = kernel::STATUS_ZERO_GRADIENT,      ///< no initial normal: |grad f(r)| vanished
+  NoWeight = kernel::STATUS_NO_WEIGHT,              ///< all neighbour weights underflowed
+  LeftBall = kernel::STATUS_LEFT_BALL,              ///< the ray-polynomial intersection left the ball of radius b
+  NoIntersection = kernel::STATUS_NO_INTERSECTION,  ///< the ray missed the local polynomial
+  GuardRejected = kernel::STATUS_GUARD_REJECTED,    ///< accepted by epsilon but failed the consistency test (not in the paper)
+  Exhausted = kernel::STATUS_EXHAUSTED,             ///< the bound on restarts ran out
 };
 
 /// Work one projection did, so tests can assert that no loop ran past its bound.
@@ -97,6 +97,7 @@ struct IterationCounts {
   int predictor = 0;         ///< t / normal iterations of the predictor (<= predictorIterations)
   int corrector = 0;         ///< inner iterations over all corrector passes
   int brentEvaluations = 0;  ///< energy evaluations over all Brent minimisations
+  int events = 0;            ///< kernel::EVENT_* bits: what the fits noticed on the way
   void takeMax(const IterationCounts& o);
 };
 
@@ -126,7 +127,7 @@ struct RayStep {
   glm::dvec3 hit{0.0};
   glm::dvec3 normal{0.0};
   int projections = 0;  ///< projections that completed (restarts included)
-  IterationCounts worst;  ///< the largest counts of any one projection of this step
+  IterationCounts worst;  ///< the largest counts of any one projection of this step (events: of all)
 };
 
 /// The per-fragment ray logic of paper 001, section 5.1, at a candidate r on the ray with unit
@@ -134,6 +135,10 @@ struct RayStep {
 /// intersection while it stays inside the ball of radius b around r (bounded), then the guard.
 [[nodiscard]] RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConstants& c,
                                  const glm::dvec3& r, const glm::dvec3& dir);
+
+/// The candidate test of the slice passes: the feature threshold of paper 001 (section 5.1) and,
+/// for iso-surfaces, the distance band |v - f(r)| / |grad f(r)| <= band.
+[[nodiscard]] bool isCandidate(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r);
 
 /// Parameter s of the ray r + s dir nearest to 0 where it meets the polynomial; false if none.
 [[nodiscard]] bool intersectRayPolynomial(const LocalPolynomial& poly, const glm::dvec3& r, const glm::dvec3& dir,

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <mutex>
 
 #include <tbb/parallel_for.h>
 
@@ -13,17 +14,29 @@ std::size_t HitImage::hitCount() const {
   return n;
 }
 
-bool isCandidate(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r) {
-  glm::dvec3 idx = vol.grid.toIndex(r);
-  glm::dvec3 grad;
-  for (int a = 0; a < 3; ++a)
-    grad[a] = trilinearAt(vol.grid.dims, idx, [&](int i, int j, int k) { return double(vol.gradient[vol.grid.index(i, j, k)][a]); });
-  if (vol.surface.kind == SurfaceKind::Gradient) return featurePasses(featureAt(vol.surface, 0.0, grad, vol.maxGradient), vol.surface);
-  double dv = std::abs(vol.surface.iso - vol.grid.trilinear(r));
-  if (!(dv <= vol.surface.threshold)) return false;
-  // Distance band (not in paper 001): the first-order distance to the iso-surface must lie within
-  // c.band; in flat regions whose values sit within tau of the iso this skips the projection.
-  return !(c.band > 0) || dv <= c.band * glm::length(grad);
+void ExtractStats::add(const ExtractStats& o) {
+  fragments += o.fragments;
+  candidates += o.candidates;
+  projected += o.projected;
+  projections += o.projections;
+  hits += o.hits;
+  guardRejected += o.guardRejected;
+  for (std::size_t i = 0; i < outcomes.size(); ++i) outcomes[i] += o.outcomes[i];
+  for (std::size_t i = 0; i < events.size(); ++i) events[i] += o.events[i];
+}
+
+std::vector<std::pair<std::string, std::uint64_t>> ExtractStats::named() const {
+  std::vector<std::pair<std::string, std::uint64_t>> out = {{"generated", fragments},  {"candidates", candidates},
+                                                            {"projected", projected},  {"projections", projections},
+                                                            {"hits", hits},            {"guard_rejected", guardRejected}};
+  static const char* const outcomeNames[kernel::STATUS_COUNT] = {"",          "zero_gradient",   "no_weight", "left_ball",
+                                                                 "no_intersection", "",          "exhausted"};
+  for (int i = 0; i < kernel::STATUS_COUNT; ++i)
+    if (*outcomeNames[i]) out.emplace_back(outcomeNames[i], outcomes[std::size_t(i)]);
+  static const char* const eventNames[kernel::EVENT_COUNT] = {"polynomial_singular", "predictor_unsettled",
+                                                              "corrector_unsettled", "brent_unconverged"};
+  for (int i = 0; i < kernel::EVENT_COUNT; ++i) out.emplace_back(eventNames[i], events[std::size_t(i)]);
+  return out;
 }
 
 HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera& camera,
@@ -35,10 +48,11 @@ HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera&
   img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
   img.normal.assign(img.position.size(), glm::vec4(0.0f));
   const PssConstants c = pssConstants(params, vol.grid);
-  std::atomic<std::uint64_t> fragments{0}, candidates{0}, projected{0}, projections{0}, hits{0}, guard{0};
+  stats = ExtractStats{};
+  std::mutex statsMutex;
   std::atomic<int> rowsDone{0};
   tbb::parallel_for(0, img.height, [&](int y) {
-    std::uint64_t f = 0, cand = 0, proj = 0, projs = 0, h = 0, g = 0;
+    ExtractStats row;
     for (int x = 0; x < img.width; ++x) {
       Ray ray = camera.ray(x, y);
       double along = glm::dot(ray.dir, plan.forward);
@@ -47,36 +61,30 @@ HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera&
       for (int k = 0; k < plan.count; ++k) {
         glm::dvec3 r = ray.origin + ((plan.depth(k) - base) / along) * ray.dir;
         if (!occupancy.occupiedAt(r)) continue;
-        ++f;
+        ++row.fragments;
         if (!isCandidate(vol, c, r)) continue;
-        ++cand;
+        ++row.candidates;
         RayStep step = pssRayStep(vol, params, c, r, ray.dir);
-        proj += step.projections > 0;
-        projs += std::uint64_t(step.projections);
-        if (step.status == PssStatus::GuardRejected) ++g;
+        row.projected += step.projections > 0;
+        row.projections += std::uint64_t(step.projections);
+        ++row.outcomes[std::size_t(step.status)];
+        for (int e = 0; e < kernel::EVENT_COUNT; ++e) row.events[std::size_t(e)] += (step.worst.events >> e) & 1;
+        if (step.status == PssStatus::GuardRejected) ++row.guardRejected;
         if (step.status != PssStatus::Hit) continue;
-        ++h;
+        ++row.hits;
         std::size_t id = std::size_t(y) * img.width + x;
         img.position[id] = glm::vec4(glm::vec3(step.hit), 1.0f);
         img.normal[id] = glm::vec4(glm::vec3(step.normal), 0.0f);
         break;
       }
     }
-    fragments += f;
-    candidates += cand;
-    projected += proj;
-    projections += projs;
-    hits += h;
-    guard += g;
+    {
+      std::lock_guard<std::mutex> lock(statsMutex);
+      stats.add(row);
+    }
     int done = ++rowsDone;
     if (progress && (done % 16 == 0 || done == img.height)) progress(double(done) / img.height);
   });
-  stats.fragments = fragments;
-  stats.candidates = candidates;
-  stats.projected = projected;
-  stats.projections = projections;
-  stats.hits = hits;
-  stats.guardRejected = guard;
   return img;
 }
 

@@ -2,8 +2,11 @@
 // the GPU image is compared against, and `--backend cpu`.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -22,6 +25,15 @@ struct ExtractStats {
   std::uint64_t projections = 0;    ///< projections run in all (restarts included)
   std::uint64_t hits = 0;           ///< accepted intersections
   std::uint64_t guardRejected = 0;  ///< accepted by epsilon, rejected by the consistency guard
+  /// Ray steps ended by each kernel::STATUS_* (hits and guard rejections included).
+  std::array<std::uint64_t, kernel::STATUS_COUNT> outcomes{};
+  /// Ray steps that noticed each kernel::EVENT_* (bit e counted in events[e]).
+  std::array<std::uint64_t, kernel::EVENT_COUNT> events{};
+  /// Adds another extraction's counts (tiles, threads).
+  void add(const ExtractStats& o);
+  /// Every count under its report name: generated, candidates, projected, projections, hits,
+  /// guard_rejected, then one per other outcome and per event.
+  [[nodiscard]] std::vector<std::pair<std::string, std::uint64_t>> named() const;
 };
 
 /// Per-pixel result of an extraction; row 0 is the top row of the image.
@@ -32,10 +44,6 @@ struct HitImage {
   [[nodiscard]] bool hit(int x, int y) const { return position[std::size_t(y) * width + x].w > 0.5f; }
   [[nodiscard]] std::size_t hitCount() const;
 };
-
-/// The per-fragment candidate test of the slice passes: the feature threshold of paper 001
-/// (section 5.1) and, for iso-surfaces, the distance band |v - f(r)| / |grad f(r)| <= band.
-[[nodiscard]] bool isCandidate(const PssVolume& vol, const PssConstants& c, const glm::dvec3& r);
 
 /// Called with the fraction done; may be empty.
 using ProgressFn = std::function<void(double)>;

@@ -5,7 +5,7 @@ namespace isopoint::gpu {
 namespace {
 
 std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& p, const SurfaceSpec& s, bool counting) {
-  return {{"NB_RADIUS", std::to_string(std::clamp(p.radius, 1, 4))},
+  return {{"NB_RADIUS", std::to_string(std::clamp(p.radius, 1, kernel::PSS_MAX_RADIUS))},
           {"SURFACE_GRADIENT", s.kind == SurfaceKind::Gradient ? "1" : "0"},
           {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"},
           {"COUNT_FRAGMENTS", counting ? "1" : "0"}};
@@ -14,17 +14,29 @@ std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& 
 std::vector<std::string> uniforms() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
   for (const char* n : {"uViewProj", "uEye", "uForward", "uOrtho", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon",
-                        "uGuard", "uA1", "uTolT", "uPredictorIterations", "uCorrectorIterations",
+                        "uGuard", "uA1", "uRadius", "uPredictorIterations", "uCorrectorIterations",
                         "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift",
                         "uPolish", "uBand"})
     u.emplace_back(n);
   return u;
 }
 
-const std::vector<ShaderStage> kStages = {{GL_VERTEX_SHADER, {"slice.vert"}},
-                                          {GL_FRAGMENT_SHADER, {"pss.glsl", "pss_slice.frag"}}};
+const std::vector<ShaderStage> kStages = {
+    {GL_VERTEX_SHADER, {"slice.vert"}},
+    {GL_FRAGMENT_SHADER,
+     {"kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
+      "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl", "pss_slice.frag"}}};
 
-enum Counter { kFragments, kCandidates, kProjected, kProjections, kHits, kGuardRejected, kCounterCount };
+// The counting pass's buffer, as pss_slice.frag declares it.
+enum Counter {
+  kFragments,
+  kCandidates,
+  kProjected,
+  kProjections,
+  kOutcomes,
+  kEvents = kOutcomes + kernel::STATUS_COUNT,
+  kCounterCount = kEvents + kernel::EVENT_COUNT
+};
 
 }  // namespace
 
@@ -60,7 +72,7 @@ void PssSliceMethod::setStaticUniforms(Program& program) const {
   program.set("uEpsilon", float(constants_.epsilon));
   program.set("uGuard", float(constants_.guard));
   program.set("uA1", float(constants_.a1));
-  program.set("uTolT", float(constants_.tolT));
+  program.set("uRadius", constants_.radius);
   program.set("uPredictorIterations", constants_.predictorIterations);
   program.set("uCorrectorIterations", std::max(params_.correctorIterations, 0));
   program.set("uCorrectorInnerIterations", constants_.correctorInnerIterations);
@@ -150,8 +162,10 @@ ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& c
   stats.candidates = c[kCandidates];
   stats.projected = c[kProjected];
   stats.projections = c[kProjections];
-  stats.hits = c[kHits];
-  stats.guardRejected = c[kGuardRejected];
+  for (int i = 0; i < kernel::STATUS_COUNT; ++i) stats.outcomes[std::size_t(i)] = c[kOutcomes + i];
+  for (int i = 0; i < kernel::EVENT_COUNT; ++i) stats.events[std::size_t(i)] = c[kEvents + i];
+  stats.hits = stats.outcomes[kernel::STATUS_HIT];
+  stats.guardRejected = stats.outcomes[kernel::STATUS_GUARD_REJECTED];
   return stats;
 }
 

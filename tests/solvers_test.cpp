@@ -30,33 +30,46 @@ TEST(SmallestEigenvector, IsotropicAndZeroMatricesReturnTheGuess) {
   EXPECT_EQ(zero, guess);
 }
 
+namespace {
+glm::dmat4 symmetric(const double (&a)[4][4]) {
+  glm::dmat4 m;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) m[j][i] = a[i][j];
+  return m;
+}
+}  // namespace
+
 TEST(SolveSymmetric, SolvesAWellPosedSystem) {
   double a[4][4] = {{4, 1, 0, 0}, {1, 3, 1, 0}, {0, 1, 2, 0.5}, {0, 0, 0.5, 1}};
-  double x0[4] = {1, -2, 0.5, 3};
-  double b[4] = {};
+  glm::dvec4 x0(1, -2, 0.5, 3), b(0.0), x;
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) b[i] += a[i][j] * x0[j];
-  double x[4];
-  EXPECT_EQ(solveSymmetric<4>(a, b, x), FitStatus::Ok);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(x[i], x0[i], 1e-7);
+  EXPECT_EQ(solveSymmetric4(symmetric(a), b, x), FitStatus::Ok);
+  // The Tikhonov shift (1e-6 of the mean diagonal) moves the solution by about that much.
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(x[i], x0[i], 2e-5);
 }
 
 TEST(SolveSymmetric, SingularSystemGivesFiniteSolutionAndSaysSo) {
   // Collinear samples: the x^2 and xy columns coincide with nothing to tell them apart.
   double a[4][4] = {{1, 1, 0, 0}, {1, 1, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 2}};
-  double b[4] = {2, 2, 0, 4};
-  double x[4];
-  EXPECT_EQ(solveSymmetric<4>(a, b, x), FitStatus::Singular);
-  for (double v : x) EXPECT_TRUE(std::isfinite(v));
-  EXPECT_NEAR(x[0] + x[1], 2.0, 1e-6);
-  EXPECT_NEAR(x[3], 2.0, 1e-6);
+  glm::dvec4 b(2, 2, 0, 4), x;
+  EXPECT_EQ(solveSymmetric4(symmetric(a), b, x), FitStatus::Singular);
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(std::isfinite(x[i]));
+  // The small-norm solution of x0 + x1 = 2: both 1; x3 = 2.
+  EXPECT_NEAR(x[0], 1.0, 1e-5);
+  EXPECT_NEAR(x[1], 1.0, 1e-5);
+  EXPECT_NEAR(x[2], 0.0, 1e-9);
+  EXPECT_NEAR(x[3], 2.0, 1e-5);
 }
 
 TEST(SolveSymmetric, ZeroOrNanMatrixIsSingularNotNan) {
-  double a[4][4] = {};
-  double b[4] = {1, 1, 1, 1}, x[4];
-  EXPECT_EQ(solveSymmetric<4>(a, b, x), FitStatus::Singular);
-  for (double v : x) EXPECT_EQ(v, 0.0);
+  glm::dvec4 b(1, 1, 1, 1), x(7.0);
+  EXPECT_EQ(solveSymmetric4(glm::dmat4(0.0), b, x), FitStatus::Singular);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(x[i], 0.0);
+  glm::dmat4 nan(1.0);
+  nan[1][1] = std::nan("");
+  EXPECT_EQ(solveSymmetric4(nan, b, x), FitStatus::Singular);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(x[i], 0.0);
 }
 
 TEST(BrentWithDerivative, FindsTheMinimumOfAQuartic) {

@@ -1,11 +1,10 @@
-// One fragment of one slice: threshold, then the PSS ray step (paper 001, section 5.1). The hit
-// goes to float colour attachments; gl_FragDepth is never written, so early depth rejection keeps
-// skipping pixels already hit by a nearer slice.
+// One fragment of one slice: the candidate test, then the PSS ray step (paper 001, section 5.1;
+// kernel/pss_lattice.glsl). The hit goes to float colour attachments; gl_FragDepth is never
+// written, so early depth rejection keeps skipping pixels already hit by a nearer slice.
 in vec3 vWorld;
 uniform vec3 uEye;
 uniform vec3 uForward;
 uniform int uOrtho;
-uniform float uBand;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 
@@ -13,10 +12,13 @@ layout(location = 1) out vec4 outNormal;
 // The counting pass runs after the timed pass against its final depth (GL_LEQUAL, no depth
 // writes), so the depth test may run before the shader: exactly the fragments the timed pass
 // shaded are counted, and the timed pass itself carries no atomics (atomics would turn its early
-// depth test into a late one: measured 2.5x slower on llvmpipe).
+// depth test into a late one: measured 2.5x slower on llvmpipe). The layout is
+// gpu/pss_slice_method.cpp's Counter table.
 layout(early_fragment_tests) in;
 layout(std430, binding = 0) buffer Counters {
-  uint fragments, candidates, projected, projections, hits, guardRejected;
+  uint fragments, candidates, projected, projections;
+  uint outcomes[STATUS_COUNT];
+  uint events[EVENT_COUNT];
 } counters;
 #define COUNT(field, n) atomicAdd(counters.field, uint(n))
 #else
@@ -26,26 +28,18 @@ layout(std430, binding = 0) buffer Counters {
 void main() {
   vec3 r = vWorld;
   COUNT(fragments, 1);
-  vec4 s = sampleVolume(r);
-#if SURFACE_GRADIENT
-  vec3 gn = s.gba * uGradScale + uGradBias;
-  if (!(dot(gn, gn) >= uThreshold)) discard;
-#else
-  float dv = abs(uIso - decodeValue(s.r));
-  if (!(dv <= uThreshold)) discard;
-  // Distance band (core/ray_extract.cpp isCandidate; not in paper 001).
-  if (uBand > 0.0 && !(dv <= uBand * length(decodeGradient(s.gba)))) discard;
-#endif
+  if (!pssIsCandidate(r)) discard;
   COUNT(candidates, 1);
   vec3 dir = uOrtho != 0 ? uForward : normalize(r - uEye);
-  vec3 hit, normal;
-  int projections;
-  int status = pssRayStep(r, dir, hit, normal, projections);
-  COUNT(projected, projections > 0 ? 1 : 0);
-  COUNT(projections, projections);
-  if (status == STATUS_GUARD_REJECTED) COUNT(guardRejected, 1);
-  if (status != STATUS_HIT) discard;
-  COUNT(hits, 1);
-  outPosition = vec4(hit, 1.0);
-  outNormal = vec4(normal, 0.0);
+  RayStepResult step = pssRayStep(r, dir);
+  COUNT(projected, step.projections > 0 ? 1 : 0);
+  COUNT(projections, step.projections);
+#if COUNT_FRAGMENTS
+  COUNT(outcomes[step.status], 1);
+  for (int e = 0; e < EVENT_COUNT; ++e)
+    if ((step.worst.events & (1 << e)) != 0) COUNT(events[e], 1);
+#endif
+  if (step.status != STATUS_HIT) discard;
+  outPosition = vec4(step.hit, 1.0);
+  outNormal = vec4(step.normal, 0.0);
 }

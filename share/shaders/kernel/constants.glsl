@@ -1,0 +1,58 @@
+// Every constant and bound the CPU reference and the shaders share: one table, compiled into both
+// (kernel/dialect.glsl). Lengths relative to h are multiplied by h at the point of use.
+
+// Neighbourhoods: the lattice radius is at most PSS_MAX_RADIUS voxels; a shader variant sizes its
+// arrays for NB_RADIUS (a define; the C++ reference takes the largest).
+KCONST int PSS_MAX_RADIUS = 4;
+#ifndef NB_RADIUS
+#define NB_RADIUS 4
+#endif
+KCONST int NB_SIDE = 2 * NB_RADIUS + 2;  // the smooth window of radius r + 1/2 spans 2 r + 2 voxels
+KCONST int NB_MAX = NB_SIDE * NB_SIDE * NB_SIDE;
+
+// Solvers.
+KCONST int EIGEN_ITERATIONS = 8;            // inverse power iterations for the smallest eigenvector
+KCONST real EIGEN_SHIFT = 1e-6;             // of the trace: keeps an exactly planar covariance invertible
+KCONST real EIGEN_DETERMINANT_FLOOR = 1e-30;  // of trace^3: below it the matrix counts as singular
+KCONST real TIKHONOV_SHIFT = 1e-6;          // of the mean diagonal, added to every normal-equation solve
+KCONST real SINGULAR_PIVOT = 1e-5;          // of the mean diagonal: a pivot this small was lost to cancellation
+KCONST int BRENT_MAX_ITERATIONS = 20;       // per minimisation of eq. 4: at most 21 energy evaluations
+KCONST real BRENT_ZEPS = 1e-12;             // Numerical Recipes' guard against a zero tolerance
+KCONST real BRENT_TOLERANCE = 1e-4;         // of h, absolute in t
+KCONST real RAY_QUADRATIC_DEGENERACY = 1e-6;  // |a2| <= this |a1|: the ray meets the polynomial linearly
+
+// Fits.
+KCONST real WEIGHT_FLOOR = 1e-12;           // total weight below it: no neighbours worth fitting
+KCONST real ZERO_GRADIENT = 1e-9;           // of max |grad f|: no initial normal
+KCONST real SETTLE_TOLERANCE = 1e-3;        // of h: the predictor and corrector iterations stop when t moves less
+KCONST real GUARD_GRADIENT_FRACTION = 0.5;  // gradient surfaces: the hit needs half the threshold
+
+// Fit statuses (Ponca's), the same on both backends.
+KCONST int FIT_OK = 0;
+KCONST int FIT_TOO_FEW = 1;           // total weight under WEIGHT_FLOOR or fewer points than unknowns
+KCONST int FIT_SINGULAR = 2;          // a pivot vanished: the regularised solution is used
+KCONST int FIT_NO_CONVERGENCE = 3;    // an iteration ran out of its bound
+KCONST int FIT_NEED_ANOTHER_PASS = 4; // an iterated fit has not settled yet
+
+// Outcomes of one projection or ray step (core/pss.h PssStatus has the same values).
+KCONST int STATUS_HIT = 0;
+KCONST int STATUS_ZERO_GRADIENT = 1;
+KCONST int STATUS_NO_WEIGHT = 2;
+KCONST int STATUS_LEFT_BALL = 3;
+KCONST int STATUS_NO_INTERSECTION = 4;
+KCONST int STATUS_GUARD_REJECTED = 5;
+KCONST int STATUS_EXHAUSTED = 6;
+KCONST int STATUS_COUNT = 7;
+
+// What a ray step noticed on the way, whatever its outcome (bits, counted in the report).
+KCONST int EVENT_POLYNOMIAL_SINGULAR = 1;  // a height-quadric system lost a pivot
+KCONST int EVENT_PREDICTOR_UNSETTLED = 2;  // the predictor's t / normal iteration hit its bound
+KCONST int EVENT_CORRECTOR_UNSETTLED = 4;  // the corrector's inner iteration hit its bound
+KCONST int EVENT_BRENT_UNCONVERGED = 8;    // a Brent minimisation hit BRENT_MAX_ITERATIONS
+KCONST int EVENT_COUNT = 4;
+
+// What one pass over a lattice neighbourhood feeds (bits; constant at every call site, so the
+// compiler keeps only the work asked for).
+KCONST int GATHER_PLANE = 1;    // the weighted plane / covariance fit
+KCONST int GATHER_QUADRIC = 2;  // the height quadric
+KCONST int GATHER_STORE = 4;    // the neighbour arrays (the corrector evaluates eq. 4 many times)

@@ -1,0 +1,370 @@
+// The point-set-surface projection of paper 001 (sections 4 and 5.1) on the voxel lattice, in the
+// kernel dialect: the GPU's per-fragment projection and, compiled as C++ in double, the CPU
+// reference it is tested against. It needs a lattice provider declared before it:
+//   ivec3 uDims; vec3 uOrigin, uSpacing; real uMaxGradient;   the grid (world mm)
+//   bool kSurfaceGradient, kMethodCorrector;                  the variant
+//   vec4 latticeTexel(ivec3 v)   value and gradient (world units) of a voxel
+//   vec4 latticeSample(vec3 p)   trilinear value and gradient at a world point
+// (share/shaders/kernel/lattice_texture.glsl on the GPU, core/pss_kernel.h on the CPU).
+
+UNIFORM real uIso;          // iso-value v
+UNIFORM real uThreshold;    // |v - f| <= it (iso) or |grad f|^2 / max^2 >= it (gradient)
+UNIFORM real uKappa;        // g1 = exp(-(v - f)^2 / kappa)
+UNIFORM real uH;            // smoothing length (mm)
+UNIFORM real uB;            // slice spacing and the ball of re-intersection (mm)
+UNIFORM real uEpsilon;      // acceptance ||P(r) - r|| <= epsilon (mm)
+UNIFORM real uGuard;        // hit consistency |f(r) - v| / |grad f(r)| <= guard (mm)
+UNIFORM real uBand;         // candidates need |v - f| / |grad f| <= band (mm; 0: off)
+UNIFORM real uA1;           // corrector weights Q = a1 g + (1 - a1) g3
+UNIFORM real uWindowRadius; // smooth window radius in voxel indices; 0: the paper's box
+UNIFORM real uMaxShift;     // bound on a projected voxel's shift (mm)
+UNIFORM int uRadius;        // the box's radius in voxels
+UNIFORM int uProjectVoxels; // fits see first-order projections of voxels (1) or their centres (0)
+UNIFORM int uPredictorIterations;
+UNIFORM int uCorrectorIterations;
+UNIFORM int uCorrectorInnerIterations;
+UNIFORM int uReintersections;
+UNIFORM int uPolish;
+
+// Work one projection did: tests assert that no loop ran past its bound.
+struct KernelCounts {
+  int predictor;         // t / normal iterations of the predictor
+  int corrector;         // inner iterations over all corrector passes
+  int brentEvaluations;  // energy evaluations over all Brent minimisations
+  int events;            // EVENT_* bits
+};
+
+void countsInit(OUT(KernelCounts) c) {
+  c.predictor = 0;
+  c.corrector = 0;
+  c.brentEvaluations = 0;
+  c.events = 0;
+}
+
+void countsTakeMax(INOUT(KernelCounts) worst, IN(KernelCounts) c) {
+  worst.predictor = max(worst.predictor, c.predictor);
+  worst.corrector = max(worst.corrector, c.corrector);
+  worst.brentEvaluations = max(worst.brentEvaluations, c.brentEvaluations);
+  worst.events = worst.events | c.events;
+}
+
+// ---- the lattice as a neighbour provider ------------------------------------------------------
+
+// g1 = exp(-(v - f)^2 / kappa) for iso-surfaces, g2 = |grad f|^2 / max |grad f|^2 for gradient
+// surfaces (paper 001, section 4).
+real featureWeight(vec4 texel) {
+  if (kSurfaceGradient) {
+    vec3 g = vec3(texel.y, texel.z, texel.w) / uMaxGradient;
+    return dot(g, g);
+  }
+  real dv = uIso - texel.x;
+  return exp(-dv * dv / uKappa);
+}
+
+// Where a voxel enters the fits: its centre (paper 001), or, for iso-surfaces with projected
+// voxels (not in the paper, the default), its first-order projection onto the iso-surface
+// p - (f(p) - v) grad f / |grad f|^2, shifted at most uMaxShift: voxel centres lie in a band
+// around the surface and the lattice shows through the fits as terraces; their projections lie on it.
+vec3 fitPoint(vec3 p, vec4 texel) {
+  if (kSurfaceGradient || uProjectVoxels == 0) return p;
+  vec3 g = vec3(texel.y, texel.z, texel.w);
+  real g2 = dot(g, g);
+  if (!(g2 > 0.0)) return p;
+  vec3 shift = (texel.x - uIso) / g2 * g;
+  real len = length(shift);
+  if (len > uMaxShift) shift *= uMaxShift / len;
+  return p - shift;
+}
+
+// The voxels around `centre` (no spatial search, paper 001, section 5.1). The paper's box is the
+// (2 r + 1)^3 voxels around the nearest voxel; it jumps as the centre crosses a voxel boundary,
+// and so do the fits (contour rings in the shading). The smooth window (not in the paper, the
+// default) takes every voxel within rho = r + 1/2 voxel indices of the centre (so anisotropic
+// grids keep the same count per axis), weighted (1 - d^2/rho^2)^2, which vanishes where voxels
+// enter or leave.
+void neighbourRange(vec3 centre, OUT(ivec3) lo, OUT(ivec3) hi) {
+  vec3 idx = (centre - uOrigin) / uSpacing;
+  if (uWindowRadius > 0.0) {
+    lo = ivec3(ceil(idx - uWindowRadius));
+    hi = ivec3(floor(idx + uWindowRadius));
+  } else {
+    ivec3 ci = ivec3(floor(idx + 0.5));
+    lo = ci - uRadius;
+    hi = ci + uRadius;
+  }
+  lo = max(lo, ivec3(0));
+  hi = min(hi, uDims - 1);
+}
+
+real windowWeight(vec3 fromCentre) {
+  if (!(uWindowRadius > 0.0)) return 1.0;
+  vec3 di = fromCentre / uSpacing;
+  real u = 1.0 - dot(di, di) / (uWindowRadius * uWindowRadius);
+  return u > 0.0 ? u * u : 0.0;
+}
+
+// The neighbours stored for the corrector: positions relative to the gather origin, feature
+// weight times window, window, and squared length.
+vec3 nbD[NB_MAX];
+real nbG[NB_MAX];
+real nbW[NB_MAX];
+real nbSqLen[NB_MAX];
+int nbCount;
+
+// The one loop over a lattice neighbourhood: every voxel of the window around `centre`, as a fit
+// point relative to `relativeTo` with weight window x feature, fed to what `what` asks for.
+void gatherLattice(vec3 centre, vec3 relativeTo, int what, INOUT(PlaneFit) plane, INOUT(QuadricFit) quadric) {
+  ivec3 lo, hi;
+  neighbourRange(centre, lo, hi);
+  if ((what & GATHER_STORE) != 0) nbCount = 0;
+  for (int z = lo.z; z <= hi.z; ++z)
+    for (int y = lo.y; y <= hi.y; ++y)
+      for (int x = lo.x; x <= hi.x; ++x) {
+        ivec3 v = ivec3(x, y, z);
+        vec3 p = uOrigin + vec3(v) * uSpacing;
+        real w = windowWeight(p - centre);
+        if (!(w > 0.0)) continue;
+        vec4 texel = latticeTexel(v);
+        vec3 d = fitPoint(p, texel) - relativeTo;
+        real g = w * featureWeight(texel);
+        if ((what & GATHER_PLANE) != 0) planeFitAdd(plane, d, g);
+        if ((what & GATHER_QUADRIC) != 0) quadricFitAdd(quadric, d, g);
+        if ((what & GATHER_STORE) != 0) {
+          nbD[nbCount] = d;
+          nbG[nbCount] = g;
+          nbW[nbCount] = w;
+          nbCount += 1;
+        }
+      }
+}
+
+// ---- predictor ------------------------------------------------------------------------------
+
+// Predictor (WLS), paper 001 section 5.1: t minimising eq. 3 with weights g_j about r (closed
+// form), the normal from the covariance about q = r + t n (inverse power), iterated until t
+// settles; then the height quadric with weights g_j at q.
+int predictorProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
+  vec4 s = latticeSample(r);
+  vec3 g = vec3(s.y, s.z, s.w);
+  real glen = length(g);
+  poly.q = r;
+  poly.n = vec3(0.0, 0.0, 1.0);
+  poly.u = vec3(1.0, 0.0, 0.0);
+  poly.w = vec3(0.0, 1.0, 0.0);
+  poly.coeff = vec4(0.0);
+  if (!(uMaxGradient > 0.0) || !(glen > ZERO_GRADIENT * uMaxGradient)) return STATUS_ZERO_GRADIENT;
+  vec3 n = g / glen;
+  vec3 q = r;
+  real t = 0.0;
+  PlaneFit plane;
+  QuadricFit quadric;
+  int fit = FIT_NEED_ANOTHER_PASS;
+  for (int it = 0; it < uPredictorIterations && fit == FIT_NEED_ANOTHER_PASS; ++it) {
+    counts.predictor += 1;
+    planeFitInit(plane);
+    gatherLattice(q, r, GATHER_PLANE, plane, quadric);
+    if (planeFitFinalize(plane) != FIT_OK) return STATUS_NO_WEIGHT;
+    real tNew = planeFitOffset(plane, n);
+    vec3 nNew = smallestEigenvector(planeFitCovarianceAbout(plane, tNew * n), n);
+    if (dot(nNew, n) < 0.0) nNew = -nNew;
+    q = r + tNew * n;
+    fit = abs(tNew - t) < SETTLE_TOLERANCE * uH ? FIT_OK : FIT_NEED_ANOTHER_PASS;
+    t = tNew;
+    n = nNew;
+  }
+  if (fit != FIT_OK) counts.events = counts.events | EVENT_PREDICTOR_UNSETTLED;
+  quadricFitInit(quadric, q, n, uH);
+  gatherLattice(q, q, GATHER_QUADRIC, plane, quadric);
+  int status = quadricFitFinalize(quadric);
+  poly = quadric.poly;
+  if (status == FIT_TOO_FEW) return STATUS_NO_WEIGHT;
+  if (status == FIT_SINGULAR) counts.events = counts.events | EVENT_POLYNOMIAL_SINGULAR;
+  return STATUS_HIT;
+}
+
+// ---- corrector ------------------------------------------------------------------------------
+
+// Eq. 4 of paper 001 and its derivative in t: E(t) = sum Q_i(t) (<n, p_i - P> - t)^2 with
+// Q_i = a1 g_i + a2 exp(-|p_i - (P + t n)|^2 / h^2), over the stored neighbours.
+real correctorEnergy(real t, vec3 n, OUT(real) dE) {
+  real invH2 = 1.0 / (uH * uH);
+  real a2 = 1.0 - uA1;
+  real E = 0.0;
+  dE = 0.0;
+  for (int i = 0; i < nbCount; ++i) {
+    real delta = dot(n, nbD[i]);
+    real e = delta - t;
+    real g3 = exp(-(nbSqLen[i] - 2.0 * t * delta + t * t) * invH2);
+    real Q = uA1 * nbG[i] + a2 * nbW[i] * g3;
+    real dQ = a2 * nbW[i] * g3 * 2.0 * e * invH2;
+    E += Q * e * e;
+    dE += dQ * e * e - 2.0 * Q * e;
+  }
+  return E;
+}
+
+// Corrector (MLS), paper 001 section 5.1: t minimising eq. 4 by Brent with derivatives on
+// [-b, b], the normal from the Q-weighted covariance about P(r) (as Amenta & Kil), iterated; the
+// final height quadric with weights Q.
+int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
+  vec3 P = polynomialProjection(poly);
+  vec3 n = poly.n;
+  PlaneFit plane;
+  QuadricFit quadric;
+  gatherLattice(P, P, GATHER_STORE, plane, quadric);
+  real invH2 = 1.0 / (uH * uH);
+  real a2 = 1.0 - uA1;
+  for (int i = 0; i < nbCount; ++i) nbSqLen[i] = dot(nbD[i], nbD[i]);
+  real t = 0.0;
+  bool settled = false;
+  for (int it = 0; it < uCorrectorInnerIterations && !settled; ++it) {
+    counts.corrector += 1;
+    BrentSearch search;
+    real x0 = clamp(t, -uB, uB);
+    real d0;
+    real f0 = correctorEnergy(x0, n, d0);
+    brentStart(search, -uB, uB, x0, f0, d0, BRENT_TOLERANCE * uH, BRENT_MAX_ITERATIONS);
+    while (brentPropose(search)) {
+      real du;
+      real fu = correctorEnergy(search.u, n, du);
+      brentTell(search, fu, du);
+    }
+    counts.brentEvaluations += search.evaluations;
+    if (!search.converged) counts.events = counts.events | EVENT_BRENT_UNCONVERGED;
+    real tNew = search.x;
+    planeFitInit(plane);
+    for (int i = 0; i < nbCount; ++i) {
+      real delta = dot(n, nbD[i]);
+      real Q = uA1 * nbG[i] + a2 * nbW[i] * exp(-(nbSqLen[i] - 2.0 * tNew * delta + tNew * tNew) * invH2);
+      planeFitAdd(plane, nbD[i], Q);
+    }
+    if (planeFitFinalize(plane) != FIT_OK) return STATUS_NO_WEIGHT;
+    vec3 nNew = smallestEigenvector(plane.S2, n);  // the covariance about P itself
+    if (dot(nNew, n) < 0.0) nNew = -nNew;
+    settled = abs(tNew - t) < SETTLE_TOLERANCE * uH;
+    t = tNew;
+    n = nNew;
+  }
+  if (!settled) counts.events = counts.events | EVENT_CORRECTOR_UNSETTLED;
+  vec3 q = P + t * n;
+  quadricFitInit(quadric, q, n, uH);
+  for (int i = 0; i < nbCount; ++i) {
+    vec3 dq = nbD[i] - t * n;
+    quadricFitAdd(quadric, dq, uA1 * nbG[i] + a2 * nbW[i] * exp(-dot(dq, dq) * invH2));
+  }
+  int status = quadricFitFinalize(quadric);
+  poly = quadric.poly;
+  if (status == FIT_TOO_FEW) return STATUS_NO_WEIGHT;
+  if (status == FIT_SINGULAR) counts.events = counts.events | EVENT_POLYNOMIAL_SINGULAR;
+  return STATUS_HIT;
+}
+
+// The predictor, then the corrector's passes when the variant has them.
+int pssProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
+  int status = predictorProject(r, poly, counts);
+  if (kMethodCorrector)
+    for (int i = 0; i < uCorrectorIterations && status == STATUS_HIT; ++i) status = correctorProject(poly, counts);
+  return status;
+}
+
+// ---- the ray ----------------------------------------------------------------------------------
+
+// The candidate test of the slice passes: the feature threshold of paper 001 (section 5.1) and,
+// for iso-surfaces, the distance band |v - f(r)| / |grad f(r)| <= band (not in the paper: in flat
+// regions whose values sit within tau of the iso it skips the projection).
+bool pssIsCandidate(vec3 r) {
+  vec4 s = latticeSample(r);
+  vec3 g = vec3(s.y, s.z, s.w);
+  if (kSurfaceGradient) {
+    if (!(uMaxGradient > 0.0)) return false;
+    vec3 gn = g / uMaxGradient;
+    return dot(gn, gn) >= uThreshold;
+  }
+  real dv = abs(uIso - s.x);
+  if (!(dv <= uThreshold)) return false;
+  return !(uBand > 0.0) || dv <= uBand * length(g);
+}
+
+// The consistency guard (not in paper 001): a fit through a few noise voxels in empty space can
+// pass epsilon, so the volume itself must agree that r is near the surface.
+bool pssGuardAccepts(vec3 r) {
+  vec4 s = latticeSample(r);
+  vec3 g = vec3(s.y, s.z, s.w);
+  if (kSurfaceGradient) {
+    if (!(uMaxGradient > 0.0)) return false;
+    vec3 gn = g / uMaxGradient;
+    return dot(gn, gn) >= GUARD_GRADIENT_FRACTION * uThreshold;
+  }
+  return abs(s.x - uIso) <= uGuard * length(g);
+}
+
+struct RayStepResult {
+  int status;
+  vec3 hit;
+  vec3 normal;       // unit, facing the ray
+  int projections;   // projections that completed (restarts included)
+  KernelCounts worst;  // the largest counts of any one projection; events of all of them
+};
+
+// The per-fragment ray logic of paper 001, section 5.1, at a candidate r on the ray with unit
+// direction dir: accept r when ||P(r) - r|| <= epsilon, else restart from the ray-polynomial
+// intersection while it stays inside the ball of radius b around r (bounded), then the guard.
+RayStepResult pssRayStep(vec3 r, vec3 dir) {
+  RayStepResult res;
+  res.status = STATUS_EXHAUSTED;
+  res.hit = vec3(0.0);
+  res.normal = vec3(0.0);
+  res.projections = 0;
+  countsInit(res.worst);
+  for (int attempt = 0; attempt <= uReintersections; ++attempt) {
+    LocalPolynomial poly;
+    KernelCounts counts;
+    countsInit(counts);
+    int status = pssProject(r, poly, counts);
+    countsTakeMax(res.worst, counts);
+    if (status != STATUS_HIT) {
+      res.status = status;
+      return res;
+    }
+    res.projections += 1;
+    if (length(polynomialProjection(poly) - r) <= uEpsilon) {
+      if (!pssGuardAccepts(r)) {
+        res.status = STATUS_GUARD_REJECTED;
+        return res;
+      }
+      // Polish (not in paper 001): the accepted r lies on a slice, and a fit depends a little on
+      // where it started, so hits and normals taken at r follow the slice phase (contour rings in
+      // the shading). Move r onto the ray-polynomial intersection and fit once more there.
+      real sPolish;
+      if (uPolish != 0 && intersectRayPolynomial(poly, r, dir, sPolish) && abs(sPolish) <= uEpsilon) {
+        LocalPolynomial again;
+        KernelCounts againCounts;
+        countsInit(againCounts);
+        int againStatus = pssProject(r + sPolish * dir, again, againCounts);
+        countsTakeMax(res.worst, againCounts);
+        if (againStatus == STATUS_HIT) {
+          res.projections += 1;
+          r += sPolish * dir;
+          poly = again;
+        }
+      }
+      vec3 o = r - poly.q;
+      vec3 nrm = polynomialNormalAt(poly, dot(o, poly.u), dot(o, poly.w));
+      res.normal = dot(nrm, dir) > 0.0 ? -nrm : nrm;
+      res.hit = r;
+      res.status = STATUS_HIT;
+      return res;
+    }
+    real s;
+    if (!intersectRayPolynomial(poly, r, dir, s)) {
+      res.status = STATUS_NO_INTERSECTION;
+      return res;
+    }
+    if (abs(s) > uB) {
+      res.status = STATUS_LEFT_BALL;
+      return res;
+    }
+    r += s * dir;
+  }
+  return res;
+}
