@@ -57,7 +57,7 @@ set(ISOPOINT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
   core/noise.cpp core/occupancy.cpp core/pss.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
-  core/point_cloud.cpp core/solvers.cpp)
+  core/point_cloud.cpp core/solvers.cpp core/scene.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
 target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
@@ -65,7 +65,7 @@ target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
 # --- volumes: file formats and synthetic specs -----------------------------------------------
 add_library(isopoint_volumes
   volumes/load.cpp volumes/source.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp
-  volumes/dicom.cpp volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp)
+  volumes/dicom.cpp volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp volumes/scenes.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
 if(ISOPOINT_SANITIZE)
@@ -77,8 +77,9 @@ endif()
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu
   gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
-  gpu/pss_slice_method.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp)
-target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_volumes isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
+  gpu/pss_slice_method.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp
+  gpu/camera_block.cpp gpu/frame_passes.cpp gpu/point_splat_method.cpp)
+target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
 if(EGL_FOUND)
   target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)
   target_compile_definitions(isopoint_gpu PRIVATE ISOPOINT_HAVE_EGL=1)
@@ -87,7 +88,7 @@ target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURC
 target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- app: the isopoint executable ------------------------------------------------------------
-add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/options.cpp
+add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/method_registry.cpp app/options.cpp
   app/bench_command.cpp app/plot.cpp app/volume_commands.cpp)
 target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
 target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})

@@ -34,7 +34,7 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   };
   // "pss" is the default: the window chosen from the estimated noise.
   add("pss", [](RenderSettings&) {});
-  add("predictor", [](RenderSettings& s) { s.pss.method = PssMethod::Predictor; });
+  add("predictor", [](RenderSettings& s) { s.method = "predictor"; });
   auto box = [](RenderSettings& s) {
     s.autoWindow = false;
     s.pss.window = NeighbourWindow::Box;
@@ -45,12 +45,12 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     s.pss.fitPoints = FitPoints::Centres;
     s.pss.band = 0;
   });
-  add("raycast", [](RenderSettings& s) { s.raycast = true; });
+  add("raycast", [](RenderSettings& s) { s.method = "raycast"; });
   add("raycast-smooth", [](RenderSettings& s) {
-    s.raycast = true;
+    s.method = "raycast";
     s.smooth = true;
   });
-  add("mesh", [](RenderSettings& s) { s.mesh = true; });
+  add("mesh", [](RenderSettings& s) { s.method = "mesh"; });
   if (!full) return v;
   add("pss-smooth", [](RenderSettings& s) {
     s.autoWindow = false;
@@ -84,10 +84,8 @@ double timing(const RenderRun& r, const char* key) {
   return it == r.timingsMs.end() ? 0.0 : it->second;
 }
 
-// A fragment count, or empty (CSV) when the run kept none.
-std::string counted(const RenderSettings& s, std::uint64_t n) {
-  return s.countFragments && !s.raycast && !s.mesh ? std::to_string(n) : std::string();
-}
+// A count, or empty (CSV) when the run kept none.
+std::string counted(const RenderRun& r, const char* name) { return r.counted ? std::to_string(r.counter(name)) : std::string(); }
 
 }  // namespace
 
@@ -155,20 +153,20 @@ int runBench(const BenchSettings& b) {
     const ImageError e = run.error.value_or(ImageError{});
     // Inputs hold commas (synthetic specs): the field is quoted, as RFC 4180 has it.
     std::snprintf(line, sizeof line, "\"%s\",%s,%s,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.4f,%.6f,%.6f,%s,%s,%zu,%zu\n",
-                  c.input.c_str(), c.variant.c_str(), methodName(s), w, h, timing(run, "extract"), timing(run, "shade"),
+                  c.input.c_str(), c.variant.c_str(), run.method.c_str(), w, h, timing(run, "extract"), timing(run, "shade"),
                   timing(run, "total"), run.error ? e.rmsVox : NAN, run.error ? e.p95Vox : NAN, run.error ? e.maxVox : NAN,
                   run.error ? e.normalMeanDeg : NAN, run.error ? e.coverage : NAN, run.error ? e.falseHitRate : NAN,
-                  counted(s, run.stats.candidates).c_str(), counted(s, run.stats.hits).c_str(), run.hitPixels, run.nanPixels);
+                  counted(run, "candidates").c_str(), counted(run, "hits").c_str(), run.hitPixels, run.nanPixels);
     csv << line;
     if (run.error)
       std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.0f | %.4f | %.4f | %.3f | %.2f | %.4f | %.4f | %s | %s |\n",
                     c.input.c_str(), c.variant.c_str(), timing(run, "extract"), timing(run, "total"), e.rmsVox, e.p95Vox,
-                    e.maxVox, e.normalMeanDeg, e.coverage, e.falseHitRate, counted(s, run.stats.candidates).c_str(),
-                    counted(s, run.stats.hits).c_str());
+                    e.maxVox, e.normalMeanDeg, e.coverage, e.falseHitRate, counted(run, "candidates").c_str(),
+                    counted(run, "hits").c_str());
     else
       std::snprintf(line, sizeof line, "| %s | %s | %.0f | %.0f | – | – | – | – | – | – | %s | %s |\n", c.input.c_str(),
-                    c.variant.c_str(), timing(run, "extract"), timing(run, "total"), counted(s, run.stats.candidates).c_str(),
-                    counted(s, run.stats.hits).c_str());
+                    c.variant.c_str(), timing(run, "extract"), timing(run, "total"), counted(run, "candidates").c_str(),
+                    counted(run, "hits").c_str());
     md << line;
     if (run.error) {
       int series = int(std::find(seriesNames.begin(), seriesNames.end(), c.variant) - seriesNames.begin());

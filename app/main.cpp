@@ -8,6 +8,7 @@
 
 #include "app/options.h"
 #include "app/bench_command.h"
+#include "app/method_registry.h"
 #include "app/render_command.h"
 #include "app/view_command.h"
 #include "app/volume_commands.h"
@@ -56,8 +57,11 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
   iso->excludes(grad);
-  cmd.add_option("--method", method, "predictor | pss (predictor + corrector) | raycast | mesh (the baselines)")
-      ->check(CLI::IsMember({"predictor", "pss", "raycast", "mesh"}));
+  std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds):";
+  for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
+  cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
+  cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
+      ->check(CLI::Range(0.1, 20.0));
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0));
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
@@ -96,7 +100,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   RenderSettings s;
   LoadText load;
-  std::string size, camera, method = "pss", precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
+  std::string size, camera, method, precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, load, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
   ViewSettings view;
@@ -182,9 +186,7 @@ int main(int argc, char** argv) {
       s.shading.lightElevationDeg = azEl.y;
     }
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : ColourMap::None;
-    s.pss.method = method == "predictor" ? PssMethod::Predictor : PssMethod::PredictorCorrector;
-    s.raycast = method == "raycast";
-    s.mesh = method == "mesh";
+    s.method = method;
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
     s.autoWindow = window == "auto";
@@ -208,13 +210,16 @@ int main(int argc, char** argv) {
   try {
     RenderRun run = runRender(s);
     for (const std::string& n : run.notes) std::fprintf(stderr, "isopoint: %s\n", n.c_str());
-    std::printf("%s %s %dx%d: %zu hit pixels, extract %.1f ms, total %.1f ms%s%s\n", methodName(s), s.backend.c_str(),
+    std::printf("%s %s %dx%d: %zu hit pixels, extract %.1f ms, total %.1f ms%s%s\n", run.method.c_str(), s.backend.c_str(),
                 s.width, s.height, run.hitPixels, run.timingsMs["extract"], run.timingsMs["total"],
                 s.output.empty() ? "" : " -> ", s.output.c_str());
     if (run.error)
       std::printf("error vs truth: rms %.4f vox, p95 %.4f, max %.4f, normal %.2f deg, coverage %.4f, false hits %.4f\n",
                   run.error->rmsVox, run.error->p95Vox, run.error->maxVox, run.error->normalMeanDeg, run.error->coverage,
                   run.error->falseHitRate);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "isopoint render: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "isopoint render: %s\n", e.what());
     return 1;

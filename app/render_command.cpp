@@ -1,22 +1,17 @@
 #include "app/render_command.h"
 
-#include "core/noise.h"
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <iostream>
 
 #include "app/image_output.h"
+#include "core/noise.h"
 #include "core/occupancy.h"
 #include "core/shading.h"
-#include "gpu/pss_slice_method.h"
-#include "gpu/raycast_method.h"
-#include "gpu/mesh_method.h"
-#include "volumes/mesh.h"
 #include "gpu/renderer.h"
+#include "volumes/scenes.h"
 
 namespace isopoint {
 
@@ -53,52 +48,7 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-}  // namespace
-
-ShadingOptions shadingFor(const RenderSettings& s, const Grid& grid) {
-  ShadingOptions o = s.shading;
-  o.curvatureScale = 4.0 * grid.minSpacing();
-  return o;
-}
-
-const char* methodName(const RenderSettings& s) {
-  if (s.raycast) return "raycast";
-  if (s.mesh) return "mesh";
-  return s.pss.method == PssMethod::Predictor ? "predictor" : "pss";
-}
-
-double defaultIso(const Grid& grid) {
-  if (grid.suggestedIso) return *grid.suggestedIso;
-  auto [lo, hi] = finiteRange(grid.values);
-  if (!(hi > lo)) return lo;
-  const int bins = 256;
-  std::vector<double> hist(bins, 0.0);
-  for (float v : grid.values)
-    if (std::isfinite(v)) hist[std::min(bins - 1, int((v - lo) / (hi - lo) * bins))] += 1;
-  double total = 0, sumAll = 0;
-  for (int i = 0; i < bins; ++i) {
-    total += hist[i];
-    sumAll += i * hist[i];
-  }
-  double wB = 0, sumB = 0, best = -1;
-  int bestBin = bins / 2;
-  for (int i = 0; i < bins; ++i) {
-    wB += hist[i];
-    if (wB == 0) continue;
-    double wF = total - wB;
-    if (wF == 0) break;
-    sumB += i * hist[i];
-    double mB = sumB / wB, mF = (sumAll - sumB) / wF;
-    double between = wB * wF * (mB - mF) * (mB - mF);
-    if (between > best) {
-      best = between;
-      bestBin = i;
-    }
-  }
-  return lo + (bestBin + 1.0) / bins * (hi - lo);
-}
-
-std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s, RenderRun& run) {
+std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s, const MethodEntry& method, RenderRun& run) {
   run.nonFiniteVoxels = sanitizeNonFinite(grid);
   if (run.nonFiniteVoxels)
     run.notes.push_back(std::to_string(run.nonFiniteVoxels) + " NaN/Inf voxels were replaced by the nearest finite bound");
@@ -112,6 +62,7 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   run.valueRange = {grid.nominalMin, grid.nominalMin + range};
   auto [vmin, vmax] = finiteRange(grid.values);
   if (s.gradientThreshold) {
+    if (method.isoOnly) throw UsageError("--method " + method.name + " renders iso-surfaces only (not --gradient)");
     run.surface.kind = SurfaceKind::Gradient;
     run.surface.threshold = *s.gradientThreshold;
   } else {
@@ -125,133 +76,178 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
       run.notes.emplace_back(buf);
     }
   }
-
   auto t0 = Clock::now();
   run.noiseEstimate = estimateNoise(grid);
   run.pss = s.pss;
   if (s.autoWindow)
     run.pss.window = run.noiseEstimate >= kBoxWindowNoiseFraction * range ? NeighbourWindow::Box : NeighbourWindow::Smooth;
   if (s.smooth) grid = binomialSmooth(grid);
-  if ((s.raycast || s.mesh) && run.surface.kind != SurfaceKind::Iso)
-    throw std::invalid_argument(std::string("--method ") + methodName(s) + " renders iso-surfaces only");
-  if (s.mesh && s.backend == "cpu") throw std::invalid_argument("--method mesh draws with GL: use --backend gpu");
   auto out = std::make_unique<PreparedVolume>();
   out->grid = std::move(grid);
   out->gradient = sobelGradient(out->grid);
   out->maxGradient = maxGradientNorm(out->gradient);
+  out->surface = run.surface;
   out->occupancy = std::make_unique<BrickOccupancy>(out->grid, out->gradient, run.surface, out->maxGradient);
-  auto& occupancy = out->occupancy;
   run.timingsMs["fields"] = msSince(t0);
-  run.bricks = occupancy->brickCount();
-  run.occupiedBricks = occupancy->occupiedCount();
-
+  run.bricks = out->occupancy->brickCount();
+  run.occupiedBricks = out->occupancy->occupiedCount();
   return out;
 }
 
-std::unique_ptr<gpu::ExtractionMethod> makeExtractionMethod(gpu::Context& ctx, const PreparedVolume& prepared,
-                                                            const RenderSettings& s, RenderRun& run) {
-  PssVolume vol = prepared.volume(run.surface);
-  if (s.mesh) {
-    // The extraction is the mesh's own stage ("mesh" in timings); "extract" is then its draw.
-    auto tm = Clock::now();
-    TriangleMesh mesh = extractIsoMesh(prepared.grid, run.surface.iso);
-    run.timingsMs["mesh"] = msSince(tm);
-    run.meshTriangles = mesh.triangles.size();
-    return std::make_unique<gpu::MeshMethod>(ctx, vol, mesh);
-  }
-  if (s.raycast) return std::make_unique<gpu::RaycastMethod>(ctx, vol, *prepared.occupancy, s.raycastParams, s.precision);
-  return std::make_unique<gpu::PssSliceMethod>(ctx, vol, *prepared.occupancy, run.pss, s.precision);
+}  // namespace
+
+std::uint64_t RenderRun::counter(const std::string& name) const {
+  for (const auto& [n, v] : counters)
+    if (n == name) return v;
+  return 0;
 }
 
-RenderRun renderGrid(Grid input, const RenderSettings& s, gpu::Context* sharedContext) {
+double defaultIso(const Grid& grid) { return grid.suggestedIso ? *grid.suggestedIso : otsuThreshold(grid); }
+
+Bounds PreparedScene::truthBox() const {
+  if (kind == SceneKind::Volume) return bounds;
+  // Sampled points stop short of the surface's extremes: widen by two spacings.
+  Bounds b = bounds;
+  b.lo -= glm::dvec3(2.0 * pointSpacing);
+  b.hi += glm::dvec3(2.0 * pointSpacing);
+  return b;
+}
+
+Camera PreparedScene::camera(const CameraSpec& spec, int width, int height) const {
+  return Camera(spec, bounds.lo, bounds.hi, width, height);
+}
+
+ShadingOptions shadingFor(const RenderSettings& s, const PreparedScene& scene) {
+  ShadingOptions o = s.shading;
+  o.curvatureScale = 4.0 * (scene.kind == SceneKind::Volume ? scene.volume->grid.minSpacing() : scene.pointSpacing);
+  return o;
+}
+
+std::string methodName(const RenderSettings& s, SceneKind kind) { return s.method.empty() ? defaultMethod(kind) : s.method; }
+
+std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s, RenderRun& run) {
+  const MethodEntry& method = resolveMethod(s.method, scene.kind());
+  run.method = method.name;
+  run.sceneKind = scene.kind();
+  if (s.backend == "cpu" && !method.hasCpuTwin())
+    throw UsageError("--method " + method.name + " has no CPU twin: use --backend gpu");
+  auto out = std::make_unique<PreparedScene>();
+  out->kind = scene.kind();
+  out->bounds = scene.bounds();
+  out->lengthUnit = scene.lengthUnit();
+  if (scene.kind() == SceneKind::Volume) {
+    out->truth = scene.grid().truth;
+    out->volume = prepareVolume(std::move(scene.grid()), s, method, run);
+  } else {
+    auto t0 = Clock::now();
+    out->truth = scene.cloud().truth;
+    out->pointSpacing = scene.defaults().pointSpacing;
+    run.points = scene.cloud().size();
+    run.normals = scene.cloud().hasNormals();
+    run.pointSpacing = out->pointSpacing;
+    out->cloud = std::make_shared<const PointCloud>(std::move(scene.cloud()));
+    run.timingsMs["fields"] = msSince(t0);
+  }
+  return out;
+}
+
+std::unique_ptr<gpu::SceneMethod> makeSceneMethod(const PreparedScene& prepared, const RenderSettings& s, RenderRun& run) {
+  return resolveMethod(s.method, prepared.kind).makeGpu(prepared, s, run);
+}
+
+RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* sharedContext) {
+  if (s.backend != "gpu" && s.backend != "cpu")
+    throw UsageError("unknown backend '" + s.backend + "' (expected gpu or cpu)");
   RenderRun run;
   auto tTotal = Clock::now();
-  std::unique_ptr<PreparedVolume> prepared = prepareVolume(std::move(input), s, run);
-  const Grid& grid = prepared->grid;
-  const std::vector<glm::vec3>& gradient = prepared->gradient;
-  const BrickOccupancy& occupancy = *prepared->occupancy;
-  const PssParams& params = run.pss;
-  Camera camera(s.camera, grid.boxMin(), grid.boxMax(), s.width, s.height);
+  std::unique_ptr<PreparedScene> prepared = prepareScene(std::move(scene), s, run);
+  const MethodEntry& entry = resolveMethod(s.method, prepared->kind);
+  Camera camera = prepared->camera(s.camera, s.width, s.height);
   run.camera = camera;
-  PssVolume vol = prepared->volume(run.surface);
-  const PssConstants constants = pssConstants(params, grid);
-  SlicePlan plan = makeSlicePlan(camera, grid, constants.b);
-  run.slices = plan.count;
+  if (prepared->kind == SceneKind::Volume)
+    run.slices = makeSlicePlan(camera, prepared->volume->grid, pssConstants(run.pss, prepared->volume->grid).b).count;
   ProgressPrinter printer(s.progress);
 
   if (s.backend == "cpu") {
     run.renderer = "cpu";
     run.timingsMs["upload"] = 0.0;
     auto t1 = Clock::now();
-    if (s.raycast)
-      run.hits = raycastCpu(grid, gradient, occupancy, run.surface.iso, s.raycastParams, camera);
-    else
-      run.hits = extractCpu(vol, params, camera, occupancy, plan, run.stats, printer.callback("extract"));
+    run.hits = entry.runCpu(*prepared, s, camera, run, printer.callback("extract"));
     run.timingsMs["extract"] = msSince(t1);
     auto t2 = Clock::now();
-    run.rgba = shadeCpu(run.hits, camera, shadingFor(s, grid));
+    run.rgba = shadeCpu(run.hits, camera, shadingFor(s, *prepared));
     run.timingsMs["shade"] = msSince(t2);
-  } else if (s.backend == "gpu") {
+  } else {
     std::unique_ptr<gpu::Context> own;
     if (!sharedContext) own = gpu::createHeadlessContext(s.gl);
     gpu::Context& ctx = sharedContext ? *sharedContext : *own;
     run.renderer = ctx.renderer();
     auto t1 = Clock::now();
-    std::unique_ptr<gpu::ExtractionMethod> methodPtr = makeExtractionMethod(ctx, *prepared, s, run);
-    gpu::ExtractionMethod& method = *methodPtr;
-    glFinish();
-    run.timingsMs["upload"] = msSince(t1) - (s.mesh ? run.timingsMs["mesh"] : 0.0);
-    gpu::Renderer renderer(ctx, s.width, s.height);
-    renderer.setShading(shadingFor(s, grid));
-    gpu::FrameResult frame = renderer.render(method, camera, printer.callback("extract"));
+    std::unique_ptr<gpu::SceneMethod> method = entry.makeGpu(*prepared, s, run);
+    ctx.finish();
+    run.timingsMs["upload"] = msSince(t1) - (run.timingsMs.count("mesh") ? run.timingsMs["mesh"] : 0.0);
+    gpu::Renderer renderer(s.width, s.height);
+    renderer.setShading(shadingFor(s, *prepared));
+    gpu::FrameResult frame = renderer.render(*method, camera, printer.callback("extract"));
     run.timingsMs["compile"] = frame.compileMs;
     // With frames > 1 the first frame is the warm-up and the stage times are medians of the rest.
-    std::vector<double> extract{frame.extractMs}, shade{frame.shadeMs};
+    std::vector<double> prepare{frame.prepareMs}, extract{frame.extractMs}, shade{frame.shadeMs};
     for (int f = 1; f < s.frames; ++f) {
-      if (f == 1) extract.clear(), shade.clear();
-      gpu::FrameResult again = renderer.render(method, camera);
+      if (f == 1) prepare.clear(), extract.clear(), shade.clear();
+      gpu::FrameResult again = renderer.render(*method, camera);
+      prepare.push_back(again.prepareMs);
       extract.push_back(again.extractMs);
       shade.push_back(again.shadeMs);
     }
+    run.timingsMs["prepare"] = median(prepare);
     run.timingsMs["extract"] = median(extract);
     run.timingsMs["shade"] = median(shade);
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
     run.timingsMs["total"] = msSince(tTotal);
-    if (s.countFragments && !s.raycast && !s.mesh) {
-      // Not part of the frame: a second pass that counts what the timed pass shaded.
+    if (s.countFragments && !entry.counters.empty()) {
+      // Not part of the frame: a second pass that counts what the timed pass drew.
       auto tc = Clock::now();
-      run.stats = renderer.countFragments(method, camera);
+      run.counters = renderer.countFragments(*method, camera);
+      run.counted = true;
       run.timingsMs["count"] = msSince(tc);
     }
-  } else {
-    throw std::invalid_argument("unknown backend '" + s.backend + "' (expected gpu or cpu)");
   }
   if (!run.timingsMs.count("total")) run.timingsMs["total"] = msSince(tTotal);
   run.hitPixels = run.hits.hitCount();
   run.nanPixels = countNonFinite(run.hits);
-  if (grid.truth) run.error = measureError(run.hits, camera, grid, *grid.truth);
+  if (prepared->truth) run.error = measureError(run.hits, camera, prepared->truthBox(), prepared->lengthUnit, *prepared->truth);
   return run;
+}
+
+RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* context) {
+  return renderScene(Scene::volume(std::move(grid)), s, context);
 }
 
 double renderBytesPerVoxel(const RenderSettings& s) {
   const double texture = s.precision == gpu::TexturePrecision::F32 ? 16 : s.precision == gpu::TexturePrecision::F16 ? 8 : 4;
   double bytes = 4 /* grid */ + 12 /* gradient */ + 16 /* staging texels */ + texture;
   if (s.smooth) bytes += 4;
-  if (s.mesh) bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
+  if (s.method == "mesh") bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
   if (s.backend == "cpu") bytes = 4 + 12 + (s.smooth ? 4 : 0);
   return bytes;
 }
 
+double renderBytesPerPoint(const RenderSettings& s) {
+  const double cloud = 12 + 12 + 4;  // position, normal, value
+  return s.backend == "cpu" ? cloud : cloud + 24;  // + the GPU's copies of positions and normals
+}
+
 RenderRun runRender(const RenderSettings& s) {
   if (!s.output.empty() && !isSupportedImagePath(s.output))
-    throw std::invalid_argument(s.output + ": unsupported image type (use .png or .exr)");
+    throw UsageError(s.output + ": unsupported image type (use .png or .exr)");
+  if (!s.method.empty() && !findMethod(s.method)) (void)resolveMethod(s.method, SceneKind::Volume);  // names the methods
   auto t0 = Clock::now();
   LoadOptions load = s.load;
   load.bytesPerVoxel = renderBytesPerVoxel(s);
-  Grid grid = loadVolume(s.input, load);
+  Scene scene = loadScene(s.input, load, renderBytesPerPoint(s));
   double loadMs = msSince(t0);
-  RenderRun run = renderGrid(std::move(grid), s);
+  RenderRun run = renderScene(std::move(scene), s);
   run.timingsMs["load"] = loadMs;
   run.timingsMs["total"] += loadMs;
   if (!s.output.empty()) writeImage(s.output, run.rgba, run.hits, *run.camera);

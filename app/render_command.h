@@ -1,4 +1,5 @@
-// `isopoint render`: volume -> fields -> upload -> slice passes -> shading -> image and report.
+// `isopoint render`: scene -> preparation (fields, occupancy) -> method (from the registry) ->
+// frame (gpu::Renderer) -> shading -> image and report.
 #pragma once
 
 #include <map>
@@ -7,16 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "app/method_registry.h"
 #include "core/camera.h"
 #include "core/fields.h"
 #include "core/metrics.h"
+#include "core/occupancy.h"
 #include "core/pss.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
+#include "core/scene.h"
 #include "core/shading.h"
-#include "core/occupancy.h"
 #include "gpu/context.h"
-#include "gpu/extraction_method.h"
+#include "gpu/scene_method.h"
 #include "gpu/volume_textures.h"
 #include "volumes/load.h"
 
@@ -31,15 +34,16 @@ struct RenderSettings {
   LoadOptions load;
   std::optional<double> iso;                ///< --iso V (absolute units)
   std::optional<double> gradientThreshold;  ///< --gradient T (on |grad f|^2 / max^2)
-  PssParams pss;
+  /// --method: a registry name; empty: the scene kind's default (volume pss, points points).
+  std::string method;
+  PssParams pss;  ///< pss.method follows `method` (predictor or pss)
   /// --window auto (the default): pss.window is chosen from the estimated noise, box from
   /// kBoxWindowNoiseFraction of the value range, else smooth (README, "Beyond the paper").
   bool autoWindow = true;
-  bool raycast = false;       ///< --method raycast: the baseline instead of the PSS
-  bool mesh = false;          ///< --method mesh: OpenVDB volumeToMesh drawn by GL
   RaycastParams raycastParams;
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
-  ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the grid: 4 voxels)
+  double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
+  ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
   std::optional<glm::dvec2> valueRange;
@@ -59,8 +63,11 @@ struct RenderSettings {
 struct RenderRun {
   HitImage hits;
   std::vector<std::uint8_t> rgba;
-  ExtractStats stats;
-  std::map<std::string, double> timingsMs;  ///< load, fields, upload, compile, extract, shade, total; count
+  std::string method;                       ///< the registry name that rendered
+  SceneKind sceneKind = SceneKind::Volume;
+  gpu::Counters counters;                   ///< the method's counts (empty when not counted)
+  bool counted = false;                     ///< whether counters hold a counted frame
+  std::map<std::string, double> timingsMs;  ///< load, fields, upload, compile, prepare, extract, shade, total; count
   PssParams pss;                            ///< the parameters used, the window resolved
   double noiseEstimate = 0;                 ///< estimated noise deviation, value units (core/noise.h)
   SurfaceSpec surface;
@@ -70,57 +77,80 @@ struct RenderRun {
   std::size_t bricks = 0, occupiedBricks = 0;
   int slices = 0;
   std::size_t meshTriangles = 0;
-  glm::ivec3 dims{0};
-  glm::dvec3 spacing{1.0};
+  glm::ivec3 dims{0};                       ///< volumes
+  glm::dvec3 spacing{1.0};                  ///< volumes
+  std::size_t points = 0;                   ///< point clouds
+  double pointSpacing = 0;                  ///< point clouds: mean nearest-neighbour distance (mm)
+  bool normals = false;                     ///< point clouds: whether the points carry normals
   std::string renderer;                     ///< GL_RENDERER or "cpu"
   std::vector<std::string> notes;           ///< messages for the user (e.g. iso outside the range)
   std::optional<Camera> camera;
+  /// A counter by name, 0 when the method has none of that name.
+  [[nodiscard]] std::uint64_t counter(const std::string& name) const;
 };
 
-/// The iso-value used when none is given: the grid's suggestion, else Otsu's threshold of its
-/// 256-bin histogram (separates air from tissue on CT).
+/// The iso-value used when none is given: the grid's suggestion, else Otsu's threshold.
 [[nodiscard]] double defaultIso(const Grid& grid);
 
 /// A grid made ready for extraction exactly as `render` does it: NaN/Inf replaced, the value range
 /// and surface chosen, the window resolved from the noise, the optional smoothing, the Sobel
-/// gradient and the brick occupancy. The viewer keeps one per surface and renders many frames.
+/// gradient and the brick occupancy.
 struct PreparedVolume {
   Grid grid;
   std::vector<glm::vec3> gradient;
   double maxGradient = 0;
   std::unique_ptr<BrickOccupancy> occupancy;
-  [[nodiscard]] PssVolume volume(const SurfaceSpec& surface) const { return {grid, gradient, maxGradient, surface}; }
+  SurfaceSpec surface;
+  [[nodiscard]] PssVolume volume() const { return {grid, gradient, maxGradient, surface}; }
 };
 
-/// Fills run's surface, value range, parameters, notes and the "fields" time; throws
-/// std::invalid_argument for settings the method cannot honour.
-[[nodiscard]] std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& settings, RenderRun& run);
+/// A scene made ready for its methods. The viewer keeps one per surface and renders many frames.
+struct PreparedScene {
+  SceneKind kind = SceneKind::Volume;
+  std::unique_ptr<PreparedVolume> volume;     ///< volume scenes
+  std::shared_ptr<const PointCloud> cloud;    ///< point scenes
+  double pointSpacing = 0;                    ///< point scenes: mean nearest-neighbour distance (mm)
+  Bounds bounds;                              ///< what the camera frames
+  std::shared_ptr<const Shape> truth;         ///< analytic truth, or null
+  double lengthUnit = 1.0;                    ///< error metrics' length unit (Scene::lengthUnit)
+  /// The box inside which the truth's ray crossings count for coverage.
+  [[nodiscard]] Bounds truthBox() const;
+  /// A camera framing the scene.
+  [[nodiscard]] Camera camera(const CameraSpec& spec, int width, int height) const;
+};
 
-/// The GPU extraction method the settings ask for (pss, predictor, raycast or mesh), uploaded;
-/// run's "mesh" time and triangle count are filled for the mesh.
-[[nodiscard]] std::unique_ptr<gpu::ExtractionMethod> makeExtractionMethod(gpu::Context& context,
-                                                                          const PreparedVolume& prepared,
-                                                                          const RenderSettings& settings, RenderRun& run);
+/// Prepares a scene for settings.method (resolved from the registry): fills run's surface, value
+/// range, parameters, notes and the "fields" time. Throws UsageError for settings the method
+/// cannot honour.
+[[nodiscard]] std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& settings, RenderRun& run);
 
-/// Renders an already loaded grid (the load time is the caller's). Throws on GL or shader errors.
+/// The GPU method the settings ask for, uploaded (the context must be current).
+[[nodiscard]] std::unique_ptr<gpu::SceneMethod> makeSceneMethod(const PreparedScene& prepared,
+                                                               const RenderSettings& settings, RenderRun& run);
+
+/// Renders an already loaded scene (the load time is the caller's). Throws on GL or shader errors.
+[[nodiscard]] RenderRun renderScene(Scene scene, const RenderSettings& settings, gpu::Context* context = nullptr);
+/// renderScene of a volume.
 [[nodiscard]] RenderRun renderGrid(Grid grid, const RenderSettings& settings, gpu::Context* context = nullptr);
 
 /// Bytes the render holds per voxel of the grid: the grid, its Sobel gradient, the staging copy
 /// and the RGBA texture at the chosen precision (OSMesa keeps textures in host memory), a smoothed
 /// copy with --smooth; the memory budget is checked against it before the volume is read.
 [[nodiscard]] double renderBytesPerVoxel(const RenderSettings& settings);
+/// Bytes the render holds per point: positions and normals, and their GPU copies.
+[[nodiscard]] double renderBytesPerPoint(const RenderSettings& settings);
 
 /// Loads settings.input, renders, writes settings.output and settings.report. Throws
-/// VolumeError / std::runtime_error with the file and the reason.
+/// VolumeError / std::runtime_error with the file and the reason, UsageError for bad requests.
 RenderRun runRender(const RenderSettings& settings);
 
 /// The report as JSON text.
 [[nodiscard]] std::string renderReportJson(const RenderSettings& settings, const RenderRun& run);
 
-/// The settings' shading with the curvature scale of the grid (4 voxels of its smallest spacing).
-[[nodiscard]] ShadingOptions shadingFor(const RenderSettings& settings, const Grid& grid);
+/// The settings' shading with the curvature scale of the scene (4 of its length units).
+[[nodiscard]] ShadingOptions shadingFor(const RenderSettings& settings, const PreparedScene& scene);
 
-/// predictor | pss | raycast
-[[nodiscard]] const char* methodName(const RenderSettings& settings);
+/// The registry name the settings render a scene kind with.
+[[nodiscard]] std::string methodName(const RenderSettings& settings, SceneKind kind = SceneKind::Volume);
 
 }  // namespace isopoint

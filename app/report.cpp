@@ -7,18 +7,24 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   JsonWriter j;
   j.beginObject();
   j.value("input", s.input);
-  j.value("method", methodName(s));
+  j.value("method", run.method);
+  j.value("scene", sceneKindName(run.sceneKind));
   j.value("smooth", s.smooth);
   j.value("backend", s.backend);
   j.value("gl_renderer", run.renderer);
   j.value("precision", gpu::precisionName(s.precision));
   j.value("width", s.width).value("height", s.height);
-  j.beginArray("dims");
-  for (int a = 0; a < 3; ++a) j.value("", run.dims[a]);
-  j.endArray();
-  j.beginArray("spacing");
-  for (int a = 0; a < 3; ++a) j.value("", run.spacing[a]);
-  j.endArray();
+  if (run.sceneKind == SceneKind::Volume) {
+    j.beginArray("dims");
+    for (int a = 0; a < 3; ++a) j.value("", run.dims[a]);
+    j.endArray();
+    j.beginArray("spacing");
+    for (int a = 0; a < 3; ++a) j.value("", run.spacing[a]);
+    j.endArray();
+  } else {
+    j.value("points", std::uint64_t(run.points)).value("normals", run.normals).value("point_spacing", run.pointSpacing);
+    j.value("point_radius", s.pointRadius * run.pointSpacing);
+  }
   j.beginObject("surface");
   j.value("kind", run.surface.kind == SurfaceKind::Iso ? "iso" : "gradient");
   if (run.surface.kind == SurfaceKind::Iso) j.value("iso", run.surface.iso);
@@ -30,7 +36,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.beginObject("parameters");
   j.value("h", run.pss.h).value("k", run.pss.k).value("epsilon", run.pss.epsilon).value("kappa", run.pss.kappa);
   j.value("tau", run.pss.tau).value("a1", run.pss.a1).value("radius", run.pss.radius);
-  j.value("corrector_iterations", run.pss.method == PssMethod::Predictor ? 0 : run.pss.correctorIterations);
+  j.value("corrector_iterations", run.method == "predictor" ? 0 : run.pss.correctorIterations);
   j.value("guard", run.pss.guard);
   j.value("raycast_step", s.raycastParams.step);
   j.value("band", run.pss.band);
@@ -45,20 +51,21 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
   j.endObject();
   j.beginObject("timings_ms");
-  for (const char* k : {"load", "fields", "mesh", "upload", "compile", "extract", "shade", "total", "count"}) {
+  for (const char* k : {"load", "fields", "mesh", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
     auto it = run.timingsMs.find(k);
     j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
   }
   j.endObject();
   j.beginObject("fragments");
-  j.value("counted", !s.raycast && !s.mesh && (s.backend == "cpu" || s.countFragments));
-  j.value("generated", run.stats.fragments).value("candidates", run.stats.candidates);
-  j.value("projected", run.stats.projected).value("projections", run.stats.projections);
-  j.value("hits", run.stats.hits).value("guard_rejected", run.stats.guardRejected);
+  j.value("counted", run.counted);
+  const MethodEntry* entry = findMethod(run.method);
+  if (entry)
+    for (const std::string& name : entry->counters) j.value(name, run.counter(name));
   j.endObject();
-  j.value("projected_per_hit_pixel", run.hitPixels ? double(run.stats.projected) / double(run.hitPixels) : 0.0);
+  if (entry && entry->pssParameters)
+    j.value("projected_per_hit_pixel", run.hitPixels ? double(run.counter("projected")) / double(run.hitPixels) : 0.0);
   j.value("slices", run.slices);
-  if (s.mesh) j.value("mesh_triangles", std::uint64_t(run.meshTriangles));
+  if (run.method == "mesh") j.value("mesh_triangles", std::uint64_t(run.meshTriangles));
   j.beginObject("bricks");
   j.value("total", std::uint64_t(run.bricks)).value("occupied", std::uint64_t(run.occupiedBricks));
   j.endObject();

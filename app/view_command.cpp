@@ -34,20 +34,6 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-const char* const kMethods[] = {"predictor", "pss", "raycast", "mesh"};
-
-int methodIndex(const RenderSettings& s) {
-  if (s.mesh) return 3;
-  if (s.raycast) return 2;
-  return s.pss.method == PssMethod::Predictor ? 0 : 1;
-}
-
-void setMethod(RenderSettings& s, const std::string& name) {
-  s.raycast = name == "raycast";
-  s.mesh = name == "mesh";
-  if (name == "predictor") s.pss.method = PssMethod::Predictor;
-  if (name == "pss") s.pss.method = PssMethod::PredictorCorrector;
-}
 
 std::string cameraText(const CameraSpec& c) {
   char buf[160];
@@ -159,15 +145,16 @@ class Viewer {
     auto t0 = Clock::now();
     try {
       RenderRun info;
-      auto prepared = prepareVolume(source_, current_, info);
-      auto refined = makeExtractionMethod(context_, *prepared, current_, info);
-      RenderSettings fast = current_;
-      if (!fast.raycast && !fast.mesh) fast.pss.method = PssMethod::Predictor;
-      RenderRun fastInfo;
-      fastInfo.surface = info.surface;
-      fastInfo.pss = info.pss;
-      fastInfo.pss.method = fast.pss.method;
-      auto interactive = (fast.raycast || fast.mesh) ? nullptr : makeExtractionMethod(context_, *prepared, fast, fastInfo);
+      auto prepared = prepareScene(Scene::volume(source_), current_, info);
+      const MethodEntry& entry = resolveMethod(current_.method, prepared->kind);
+      auto refined = entry.makeGpu(*prepared, current_, info);
+      std::unique_ptr<gpu::SceneMethod> interactive;
+      if (!entry.interactive.empty() && entry.interactive != entry.name) {
+        RenderSettings fast = current_;
+        fast.method = entry.interactive;
+        RenderRun fastInfo = info;
+        interactive = resolveMethod(fast.method, prepared->kind).makeGpu(*prepared, fast, fastInfo);
+      }
       refinedMethod_ = std::move(refined);
       interactiveMethod_ = std::move(interactive);
       prepared_ = std::move(prepared);
@@ -190,8 +177,8 @@ class Viewer {
     for (auto [renderer, method] : {std::pair{interactiveRenderer_.get(), interactiveMethod_.get()},
                                     std::pair{refinedRenderer_.get(), refinedMethod_.get()}}) {
       if (!method) continue;
-      renderer->beginTiles();
-      (void)renderer->extractTile(*method, cameraFor(renderer->targets().width(), renderer->targets().height()), 0, 0, 1, 1);
+      (void)renderer->beginTiles(*method, cameraFor(renderer->targets().width(), renderer->targets().height()));
+      (void)renderer->drawTile(*method, 0, 0, 1, 1);
     }
     compileMs_ = msSince(t0);
   }
@@ -204,7 +191,7 @@ class Viewer {
     if (refinedRenderer_ && fw == fbWidth_ && fh == fbHeight_) return;
     fbWidth_ = fw;
     fbHeight_ = fh;
-    refinedRenderer_ = std::make_unique<gpu::Renderer>(context_, fw, fh);
+    refinedRenderer_ = std::make_unique<gpu::Renderer>(fw, fh);
     makeInteractiveRenderer();
     restart();
   }
@@ -212,7 +199,7 @@ class Viewer {
   void makeInteractiveRenderer() {
     int iw = std::max(1, int(std::lround(fbWidth_ * scale_)));
     int ih = std::max(1, int(std::lround(fbHeight_ * scale_)));
-    interactiveRenderer_ = std::make_unique<gpu::Renderer>(context_, iw, ih);
+    interactiveRenderer_ = std::make_unique<gpu::Renderer>(iw, ih);
     applyShading();
   }
 
@@ -230,7 +217,7 @@ class Viewer {
   // Light and colour map: only the shading pass reruns, on whatever frames are there.
   void applyShading() {
     if (!prepared_ || !refinedRenderer_) return;
-    ShadingOptions o = shadingFor(current_, prepared_->grid);
+    ShadingOptions o = shadingFor(current_, *prepared_);
     refinedRenderer_->setShading(o);
     interactiveRenderer_->setShading(o);
   }
@@ -238,10 +225,10 @@ class Viewer {
   void reshade() {
     applyShading();
     if (!prepared_) return;
-    if (haveRefined_) refinedRenderer_->shadeTiles(cameraFor(fbWidth_, fbHeight_));
+    if (haveRefined_) refinedRenderer_->reshade(cameraFor(fbWidth_, fbHeight_));
     if (interactiveDrawn_) {
       const gpu::FrameTargets& t = interactiveRenderer_->targets();
-      interactiveRenderer_->shadeTiles(cameraFor(t.width(), t.height()));
+      interactiveRenderer_->reshade(cameraFor(t.width(), t.height()));
     }
   }
 
@@ -254,21 +241,21 @@ class Viewer {
   }
 
   [[nodiscard]] Camera cameraFor(int w, int h) const {
-    return Camera(current_.camera, prepared_->grid.boxMin(), prepared_->grid.boxMax(), w, h);
+    return prepared_->camera(current_.camera, w, h);
   }
 
   // One step of progressive refinement, bounded in time so events keep flowing.
   void step() {
     if (!prepared_ || !refinedMethod_) return;
-    gpu::ExtractionMethod& fast = interactiveMethod_ ? *interactiveMethod_ : *refinedMethod_;
+    gpu::SceneMethod& fast = interactiveMethod_ ? *interactiveMethod_ : *refinedMethod_;
     if (phase_ == Phase::Interactive) {
       if (!interactiveDrawn_) {
         gpu::Renderer& r = *interactiveRenderer_;
         Camera cam = cameraFor(r.targets().width(), r.targets().height());
         auto t0 = Clock::now();
-        r.beginTiles();
-        lastInteractiveExtractMs_ = r.extractTile(fast, cam, 0, 0, r.targets().width(), r.targets().height());
-        lastInteractiveShadeMs_ = r.shadeTiles(cam);
+        double prepareMs = r.beginTiles(fast, cam);
+        lastInteractiveExtractMs_ = prepareMs + r.drawTile(fast, 0, 0, r.targets().width(), r.targets().height());
+        lastInteractiveShadeMs_ = r.finishTiles(fast, cam);
         lastInteractiveMs_ = msSince(t0);
         lastInteractiveWidth_ = r.targets().width();
         lastInteractiveHeight_ = r.targets().height();
@@ -288,13 +275,13 @@ class Viewer {
     // At least one tile per step; more while the step stays under ~30 ms.
     do {
       const Tile& t = tiles_[nextTile_++];
-      refineExtractMs_ += r.extractTile(*refinedMethod_, cam, t.x0, t.y0, t.x1, t.y1);
+      refineExtractMs_ += r.drawTile(*refinedMethod_, t.x0, t.y0, t.x1, t.y1);
     } while (nextTile_ < tiles_.size() && msSince(t0) < 30.0);
     if (nextTile_ == tiles_.size()) {
-      refineShadeMs_ = r.shadeTiles(cam);
+      refineShadeMs_ = r.finishTiles(*refinedMethod_, cam);
       lastRefinedMs_ = msSince(refineStart_);
       refinedTimes_.push_back(refineExtractMs_ + refineShadeMs_);
-      if (countFragments_ && !current_.raycast && !current_.mesh) stats_ = r.countFragments(*refinedMethod_, cam);
+      if (countFragments_) counters_ = r.countFragments(*refinedMethod_, cam);
       phase_ = Phase::Refined;
       haveRefined_ = true;
     }
@@ -309,7 +296,7 @@ class Viewer {
     for (int y = 0; y < fbHeight_; y += ts)
       for (int x = 0; x < fbWidth_; x += ts) tiles_.push_back({x, y, std::min(x + ts, fbWidth_), std::min(y + ts, fbHeight_)});
     nextTile_ = 0;
-    refinedRenderer_->beginTiles();
+    refineExtractMs_ = refinedRenderer_->beginTiles(*refinedMethod_, cameraFor(fbWidth_, fbHeight_));
   }
 
   // ---- input -------------------------------------------------------------------------------
@@ -376,7 +363,7 @@ class Viewer {
   }
 
   void changeMethod(const std::string& name) {
-    setMethod(current_, name);
+    current_.method = name;
     rebuild_ = true;
   }
 
@@ -579,10 +566,17 @@ class Viewer {
       if (ImGui::SliderFloat("threshold", &t, 0.001f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic))
         current_.gradientThreshold = t, changed = true;
     }
-    int m = methodIndex(current_);
-    if (ImGui::Combo("method", &m, kMethods, 4)) setMethod(current_, kMethods[m]), changed = true;
-    if (m == 2) changed |= ImGui::Checkbox("smooth (3x3x3 binomial)", &current_.smooth);
-    if (m < 2) {
+    const std::vector<std::string> methods = methodsFor(prepared_ ? prepared_->kind : SceneKind::Volume);
+    const std::string currentMethod = methodName(current_, prepared_ ? prepared_->kind : SceneKind::Volume);
+    if (ImGui::BeginCombo("method", currentMethod.c_str())) {
+      for (const std::string& name : methods)
+        if (ImGui::Selectable(name.c_str(), name == currentMethod)) current_.method = name, changed = true;
+      ImGui::EndCombo();
+    }
+    const MethodEntry* entry = findMethod(methodName(current_, prepared_ ? prepared_->kind : SceneKind::Volume));
+    if (entry && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", entry->summary.c_str());
+    if (entry && entry->kinds.front() == SceneKind::Volume) changed |= ImGui::Checkbox("smooth (3x3x3 binomial)", &current_.smooth);
+    if (entry && entry->pssParameters) {
       changed |= ImGui::SliderInt("corrector its", &current_.pss.correctorIterations, 1, 4);
       float h = float(current_.pss.h), k = float(current_.pss.k);
       if (ImGui::SliderFloat("h (voxels)", &h, 0.5f, 3.0f)) current_.pss.h = h, changed = true;
@@ -631,7 +625,7 @@ class Viewer {
     ImGui::SetNextWindowBgAlpha(0.6f);
     ImGui::Begin("hud", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoInputs);
     const char* phase = phase_ == Phase::Interactive ? "interactive" : phase_ == Phase::Refining ? "refining" : "refined";
-    ImGui::Text("%s  %s", methodName(current_), phase);
+    ImGui::Text("%s  %s", methodName(current_).c_str(), phase);
     ImGui::Text("interactive %dx%d: %.0f ms (extract %.0f, shade %.0f)", interactiveRenderer_->targets().width(),
                 interactiveRenderer_->targets().height(), lastInteractiveMs_, lastInteractiveExtractMs_, lastInteractiveShadeMs_);
     if (phase_ == Phase::Refining) {
@@ -642,9 +636,12 @@ class Viewer {
     }
     ImGui::Text("scene %.0f ms, shader compile %.0f ms; bricks %zu of %zu occupied", sceneMs_, compileMs_,
                 info_.occupiedBricks, info_.bricks);
-    if (countFragments_ && haveRefined_)
-      ImGui::Text("fragments %llu, candidates %llu, hits %llu", (unsigned long long)stats_.fragments,
-                  (unsigned long long)stats_.candidates, (unsigned long long)stats_.hits);
+    if (countFragments_ && haveRefined_ && !counters_.empty()) {
+      std::string text;
+      for (std::size_t i = 0; i < counters_.size() && i < 5; ++i)
+        text += (i ? ", " : "") + counters_[i].first + " " + std::to_string(counters_[i].second);
+      ImGui::TextWrapped("%s", text.c_str());
+    }
     ImGui::TextDisabled("press ? for keys");
     ImGui::End();
   }
@@ -677,9 +674,9 @@ class Viewer {
   Grid source_;
   double valueLo_ = 0, valueHi_ = 1;
   std::vector<float> histogram_;
-  std::unique_ptr<PreparedVolume> prepared_;
+  std::unique_ptr<PreparedScene> prepared_;
   RenderRun info_;
-  std::unique_ptr<gpu::ExtractionMethod> refinedMethod_, interactiveMethod_;
+  std::unique_ptr<gpu::SceneMethod> refinedMethod_, interactiveMethod_;
   std::unique_ptr<gpu::Renderer> refinedRenderer_, interactiveRenderer_;
   int fbWidth_ = 0, fbHeight_ = 0;
   double scale_ = 0.25;  // current interactive scale (adapted to the frame-time target)
@@ -693,7 +690,7 @@ class Viewer {
   double lastInteractiveMs_ = 0, lastInteractiveExtractMs_ = 0, lastInteractiveShadeMs_ = 0;
   double refineExtractMs_ = 0, refineShadeMs_ = 0, lastRefinedMs_ = 0, sceneMs_ = 0, compileMs_ = 0;
   std::vector<double> interactiveTimes_, refinedTimes_;
-  ExtractStats stats_;
+  gpu::Counters counters_;
   std::vector<ViewAction> script_;
   std::size_t nextAction_ = 0;
   std::string message_, inputField_, capturePath_;

@@ -25,6 +25,15 @@ struct SurfaceSpec {
 /// [1,2,1]/4 across it), in value units per mm; borders clamp.
 [[nodiscard]] std::vector<glm::vec3> sobelGradient(const Grid& grid);
 
+/// The volume smoothed by the 3x3x3 binomial filter ([1 2 1]/4 per axis, borders clamp): the fair
+/// ray-cast competitor on noisy data (`--smooth`, any method).
+[[nodiscard]] Grid binomialSmooth(const Grid& grid);
+
+/// Otsu's threshold of the finite values' 256-bin histogram (the value between the two classes
+/// that maximises the between-class variance: air against tissue on CT); the minimum for a
+/// constant grid.
+[[nodiscard]] double otsuThreshold(const Grid& grid);
+
 /// Largest gradient magnitude in the field (0 for a constant grid).
 [[nodiscard]] double maxGradientNorm(const std::vector<glm::vec3>& gradient);
 

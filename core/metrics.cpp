@@ -25,8 +25,14 @@ bool rayBox(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi, double& 
 }
 
 ImageError measureError(const HitImage& image, const Camera& camera, const Grid& grid, const Shape& truth) {
+  Bounds box;
+  box.add(grid.boxMin());
+  box.add(grid.boxMax());
+  return measureError(image, camera, box, grid.minSpacing(), truth);
+}
+
+ImageError measureError(const HitImage& image, const Camera& camera, const Bounds& box, double unit, const Shape& truth) {
   const std::size_t n = std::size_t(image.width) * image.height;
-  const double unit = grid.minSpacing();
   std::vector<double> dist(n, -1.0), angle(n, 0.0);
   std::vector<char> truthHit(n, 0);
   tbb::parallel_for(0, image.height, [&](int y) {
@@ -34,7 +40,7 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Grid&
       std::size_t id = std::size_t(y) * image.width + x;
       Ray ray = camera.ray(x, y);
       double t0, t1;
-      if (rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1))
+      if (rayBox(ray, box.lo, box.hi, t0, t1))
         truthHit[id] = firstSurfaceCrossing(truth, ray.origin, ray.dir, t0, t1, 0.25 * unit).has_value();
       if (image.position[id].w > 0.5f) {
         glm::dvec3 p(image.position[id]);

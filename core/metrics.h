@@ -1,16 +1,18 @@
-// Error of an extracted image against the analytic truth of a synthetic volume.
+// Error of an extracted image against the analytic truth of a synthetic scene.
 #pragma once
 
 #include <cstddef>
 
 #include "core/camera.h"
 #include "core/grid.h"
+#include "core/point_cloud.h"
 #include "core/ray_extract.h"
 #include "core/shapes.h"
 
 namespace isopoint {
 
-/// Accuracy of one image; distances in voxels of the smallest spacing.
+/// Accuracy of one image; distances in the scene's length unit (voxels of the smallest spacing for
+/// volumes, mm for point clouds).
 struct ImageError {
   double rmsVox = 0, p95Vox = 0, maxVox = 0;
   double normalMeanDeg = 0;
@@ -21,6 +23,10 @@ struct ImageError {
 
 /// Compares every hit with the truth: distance to the surface, angle between normals (unsigned),
 /// and per-pixel coverage from the true ray-surface crossing inside the volume box.
+/// Lengths are divided by `unit`; coverage counts true crossings inside `box`.
+[[nodiscard]] ImageError measureError(const HitImage& image, const Camera& camera, const Bounds& box, double unit,
+                                      const Shape& truth);
+/// The same for a volume: its voxel centres' box, its smallest spacing.
 [[nodiscard]] ImageError measureError(const HitImage& image, const Camera& camera, const Grid& grid, const Shape& truth);
 
 /// Count of pixels with a non-finite value in any channel of the hit image.

@@ -86,28 +86,4 @@ HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, co
   return img;
 }
 
-Grid binomialSmooth(const Grid& grid) {
-  Grid out = grid;
-  std::vector<float> tmp(grid.values.size());
-  const float w[3] = {0.25f, 0.5f, 0.25f};
-  const glm::ivec3 n = grid.dims;
-  for (int axis = 0; axis < 3; ++axis) {
-    const std::vector<float>& src = axis == 0 ? grid.values : out.values;
-    tbb::parallel_for(0, n.z, [&](int k) {
-      for (int j = 0; j < n.y; ++j)
-        for (int i = 0; i < n.x; ++i) {
-          float s = 0;
-          for (int d = -1; d <= 1; ++d) {
-            glm::ivec3 v(i, j, k);
-            v[axis] = std::clamp(v[axis] + d, 0, n[axis] - 1);
-            s += w[d + 1] * src[grid.index(v.x, v.y, v.z)];
-          }
-          tmp[grid.index(i, j, k)] = s;
-        }
-    });
-    out.values.swap(tmp);
-  }
-  return out;
-}
-
 }  // namespace isopoint

@@ -30,8 +30,4 @@ struct RaycastParams {
 [[nodiscard]] HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy,
                                   double iso, const RaycastParams& params, const Camera& camera);
 
-/// The volume smoothed by the 3x3x3 binomial filter ([1 2 1]/4 per axis, borders clamp): the fair
-/// ray-cast competitor on noisy data (`--smooth`).
-[[nodiscard]] Grid binomialSmooth(const Grid& grid);
-
 }  // namespace isopoint

@@ -4,7 +4,9 @@
 
 #include "gpu/gl.h"
 // glad's header must come first; then stop GL/gl.h from being pulled in by osmesa.h.
+#ifndef __gl_h_
 #define __gl_h_
+#endif
 #include <GL/osmesa.h>
 #ifdef ISOPOINT_HAVE_EGL
 #include <EGL/egl.h>
@@ -33,6 +35,8 @@ void Context::loadFunctions(void* (*getProcAddress)(const char*), const char* wh
   renderer_ = str(GL_RENDERER);
   version_ = str(GL_VERSION);
 }
+
+void Context::finish() const { glFinish(); }
 
 namespace {
 

@@ -30,6 +30,8 @@ class Context {
   [[nodiscard]] const std::string& version() const { return version_; }
   /// "osmesa" or "egl".
   [[nodiscard]] virtual const char* kindName() const = 0;
+  /// Waits until the GPU has finished all the work given to this context (glFinish).
+  void finish() const;
 
  protected:
   Context() = default;

@@ -28,8 +28,12 @@ FrameTargets::FrameTargets(int width, int height)
       normal_(makeTarget(GL_RGBA32F, width, height)),
       depth_(makeTarget(GL_DEPTH_COMPONENT32F, width, height)),
       colour_(makeTarget(GL_RGBA8, width, height)),
+      accumPosition_(makeTarget(GL_RGBA32F, width, height)),
+      accumNormal_(makeTarget(GL_RGBA32F, width, height)),
       extract_(Framebuffer::create()),
-      shade_(Framebuffer::create()) {
+      shade_(Framebuffer::create()),
+      accumulate_(Framebuffer::create()),
+      depthOnly_(Framebuffer::create()) {
   glNamedFramebufferTexture(extract_.id(), GL_COLOR_ATTACHMENT0, position_.id(), 0);
   glNamedFramebufferTexture(extract_.id(), GL_COLOR_ATTACHMENT1, normal_.id(), 0);
   glNamedFramebufferTexture(extract_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
@@ -37,7 +41,13 @@ FrameTargets::FrameTargets(int width, int height)
   glNamedFramebufferDrawBuffers(extract_.id(), 2, bufs);
   glNamedFramebufferTexture(shade_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
   glNamedFramebufferDrawBuffer(shade_.id(), GL_COLOR_ATTACHMENT0);
-  for (GLuint fb : {extract_.id(), shade_.id()})
+  glNamedFramebufferTexture(accumulate_.id(), GL_COLOR_ATTACHMENT0, accumPosition_.id(), 0);
+  glNamedFramebufferTexture(accumulate_.id(), GL_COLOR_ATTACHMENT1, accumNormal_.id(), 0);
+  glNamedFramebufferTexture(accumulate_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+  glNamedFramebufferDrawBuffers(accumulate_.id(), 2, bufs);
+  glNamedFramebufferTexture(depthOnly_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+  glNamedFramebufferDrawBuffer(depthOnly_.id(), GL_NONE);
+  for (GLuint fb : {extract_.id(), shade_.id(), accumulate_.id(), depthOnly_.id()})
     if (glCheckNamedFramebufferStatus(fb, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("render targets are incomplete (framebuffer status check failed)");
   checkGlError("render targets");
@@ -59,6 +69,22 @@ void FrameTargets::bindExtraction() const {
 
 void FrameTargets::beginShading() const {
   glBindFramebuffer(GL_FRAMEBUFFER, shade_.id());
+  glViewport(0, 0, width_, height_);
+}
+
+void FrameTargets::clearAccumulation() const {
+  const float zero[4] = {0, 0, 0, 0};
+  glClearNamedFramebufferfv(accumulate_.id(), GL_COLOR, 0, zero);
+  glClearNamedFramebufferfv(accumulate_.id(), GL_COLOR, 1, zero);
+}
+
+void FrameTargets::bindAccumulation() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, accumulate_.id());
+  glViewport(0, 0, width_, height_);
+}
+
+void FrameTargets::bindDepthOnly() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, depthOnly_.id());
   glViewport(0, 0, width_, height_);
 }
 

@@ -1,5 +1,6 @@
 // The render targets every method writes and the shading pass reads: hit position and normal
-// (RGBA32F), depth, and the shaded colour (RGBA8).
+// (RGBA32F), depth, the shaded colour (RGBA8), and two additive RGBA32F accumulation targets for
+// methods that blend (sum of w p and w, sum of w n), normalised into position and normal.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +22,14 @@ class FrameTargets {
   void bindExtraction() const;
   /// Binds the colour framebuffer for the shading pass.
   void beginShading() const;
+  /// Clears the accumulation targets (once per frame, before the first blending draw).
+  void clearAccumulation() const;
+  /// Binds the accumulation framebuffer (its colours, and the extraction depth to test against).
+  void bindAccumulation() const;
+  /// Binds a framebuffer holding only the extraction depth (for the depth resolve).
+  void bindDepthOnly() const;
+  [[nodiscard]] const Texture& accumulatedPosition() const { return accumPosition_; }
+  [[nodiscard]] const Texture& accumulatedNormal() const { return accumNormal_; }
   [[nodiscard]] const Texture& position() const { return position_; }
   /// The framebuffer the shading pass writes (the viewer blits it to its window).
   [[nodiscard]] GLuint colourFramebuffer() const { return shade_.id(); }
@@ -32,8 +41,8 @@ class FrameTargets {
 
  private:
   int width_, height_;
-  Texture position_, normal_, depth_, colour_;
-  Framebuffer extract_, shade_;
+  Texture position_, normal_, depth_, colour_, accumPosition_, accumNormal_;
+  Framebuffer extract_, shade_, accumulate_, depthOnly_;
 };
 
 }  // namespace isopoint::gpu

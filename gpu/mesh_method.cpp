@@ -2,9 +2,8 @@
 
 namespace isopoint::gpu {
 
-MeshMethod::MeshMethod(Context&, const PssVolume& volume, const TriangleMesh& mesh)
-    : program_({{GL_VERTEX_SHADER, {"mesh.vert"}}, {GL_FRAGMENT_SHADER, {"mesh.frag"}}}, {},
-               {"uViewProj", "uEye", "uForward", "uOrtho"}),
+MeshMethod::MeshMethod(const PssVolume& volume, const TriangleMesh& mesh)
+    : program_({{GL_VERTEX_SHADER, {"camera.glsl", "mesh.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "mesh.frag"}}}, {}, {}),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()),
       indices_(Buffer::create()),
@@ -32,11 +31,7 @@ MeshMethod::MeshMethod(Context&, const PssVolume& volume, const TriangleMesh& me
   checkGlError("mesh upload");
 }
 
-void MeshMethod::extract(const FrameTargets&, const Camera& camera, const ProgressFn& progress) {
-  program_.set("uViewProj", glm::mat4(camera.projection() * camera.view()));
-  program_.set("uEye", glm::vec3(camera.eye()));
-  program_.set("uForward", glm::vec3(camera.forward()));
-  program_.set("uOrtho", camera.ortho() ? 1 : 0);
+void MeshMethod::draw(const FrameTargets&) {
   program_.validate();
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -46,8 +41,6 @@ void MeshMethod::extract(const FrameTargets&, const Camera& camera, const Progre
   program_.use();
   glBindVertexArray(vao_.id());
   glDrawElements(GL_TRIANGLES, indexCount_, GL_UNSIGNED_INT, nullptr);
-  glFinish();
-  if (progress) progress(1.0);
   checkGlError("mesh draw");
 }
 

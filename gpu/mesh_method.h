@@ -3,20 +3,19 @@
 #pragma once
 
 #include "core/pss.h"
-#include "gpu/context.h"
-#include "gpu/extraction_method.h"
+#include "gpu/scene_method.h"
 #include "gpu/program.h"
-#include "volumes/mesh.h"
+#include "core/triangle_mesh.h"
 
 namespace isopoint::gpu {
 
-class MeshMethod final : public ExtractionMethod {
+class MeshMethod final : public SceneMethod {
  public:
   /// Uploads the mesh with per-vertex normals taken from the trilinear gradient of `volume`.
-  MeshMethod(Context& context, const PssVolume& volume, const TriangleMesh& mesh);
+  MeshMethod(const PssVolume& volume, const TriangleMesh& mesh);
   [[nodiscard]] const char* name() const override { return "mesh"; }
-  void extract(const FrameTargets& targets, const Camera& camera, const ProgressFn& progress) override;
-  ExtractStats countFragments(const FrameTargets&, const Camera&) override { return {}; }
+  void prepareFrame(const Camera&) override {}
+  void draw(const FrameTargets& targets) override;
 
  private:
   Program program_;

@@ -6,6 +6,8 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "gpu/camera_block.h"
+
 namespace isopoint::gpu {
 
 std::string shareDirectory() {
@@ -69,6 +71,17 @@ Program::Program(const std::vector<ShaderStage>& stages, const std::vector<std::
     std::string log(std::size_t(std::max(len, 1)), '\0');
     glGetProgramInfoLog(program_.id(), len, nullptr, log.data());
     throw ShaderError(label_ + ": link failed:\n" + log);
+  }
+  // The camera block is declared once in GLSL (camera.glsl) and once in C++ (CameraBlock).
+  GLuint block = glGetUniformBlockIndex(program_.id(), "CameraBlock");
+  if (block != GL_INVALID_INDEX) {
+    GLint size = 0, binding = -1;
+    glGetActiveUniformBlockiv(program_.id(), block, GL_UNIFORM_BLOCK_DATA_SIZE, &size);
+    glGetActiveUniformBlockiv(program_.id(), block, GL_UNIFORM_BLOCK_BINDING, &binding);
+    if (size != GLint(sizeof(CameraBlock)) || binding != GLint(kCameraBlockBinding))
+      throw ShaderError(label_ + ": CameraBlock has " + std::to_string(size) + " bytes at binding " + std::to_string(binding) +
+                        "; gpu/camera_block.h expects " + std::to_string(sizeof(CameraBlock)) + " at " +
+                        std::to_string(kCameraBlockBinding));
   }
   for (const std::string& u : uniforms) {
     // A declared uniform the compiler optimised away keeps location -1; setting it is harmless.

@@ -13,7 +13,7 @@ std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& 
 
 std::vector<std::string> uniforms() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
-  for (const char* n : {"uViewProj", "uEye", "uForward", "uOrtho", "uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon",
+  for (const char* n : {"uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon",
                         "uGuard", "uA1", "uRadius", "uPredictorIterations", "uCorrectorIterations",
                         "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift",
                         "uPolish", "uBand"})
@@ -22,9 +22,9 @@ std::vector<std::string> uniforms() {
 }
 
 const std::vector<ShaderStage> kStages = {
-    {GL_VERTEX_SHADER, {"slice.vert"}},
+    {GL_VERTEX_SHADER, {"camera.glsl", "slice.vert"}},
     {GL_FRAGMENT_SHADER,
-     {"kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
+     {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
       "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl", "pss_slice.frag"}}};
 
 // The counting pass's buffer, as pss_slice.frag declares it.
@@ -40,7 +40,7 @@ enum Counter {
 
 }  // namespace
 
-PssSliceMethod::PssSliceMethod(Context&, const PssVolume& volume, const BrickOccupancy& occupancy,
+PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& occupancy,
                                const PssParams& params, TexturePrecision precision)
     : grid_(volume.grid),
       occupancy_(occupancy),
@@ -84,15 +84,7 @@ void PssSliceMethod::setStaticUniforms(Program& program) const {
   program.set("uBand", float(constants_.band));
 }
 
-void PssSliceMethod::setCameraUniforms(Program& program, const Camera& camera) const {
-  program.set("uViewProj", glm::mat4(camera.projection() * camera.view()));
-  program.set("uEye", glm::vec3(camera.eye()));
-  program.set("uForward", glm::vec3(camera.forward()));
-  program.set("uOrtho", camera.ortho() ? 1 : 0);
-  program.validate();
-}
-
-void PssSliceMethod::uploadSlices(const Camera& camera) {
+void PssSliceMethod::prepareFrame(const Camera& camera) {
   // The slices depend on the view only: tiles of one frame (and the counting pass) reuse them.
   const glm::dmat4 key = camera.projection() * camera.view();
   if (haveSlices_ && key == slicesFor_) return;
@@ -114,34 +106,21 @@ void PssSliceMethod::bindState(const Program& program) const {
   glBindVertexArray(vao_.id());
 }
 
-void PssSliceMethod::extract(const FrameTargets&, const Camera& camera, const ProgressFn& progress) {
-  uploadSlices(camera);
-  setCameraUniforms(program_, camera);
+void PssSliceMethod::draw(const FrameTargets&) {
+  program_.validate();
   bindState(program_);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
-  // Front to back in order; with a progress callback the draw is split into chunks, each finished
-  // before the next, so progress is real (the split does not change the result).
-  const int chunks = progress ? 20 : 1;
-  for (int c = 0; c < chunks; ++c) {
-    GLsizei first = GLsizei((long long)vertexCount_ * c / chunks) / 3 * 3;
-    GLsizei last = c + 1 == chunks ? vertexCount_ : GLsizei((long long)vertexCount_ * (c + 1) / chunks) / 3 * 3;
-    if (last > first) glDrawArrays(GL_TRIANGLES, first, last - first);
-    if (progress) {
-      glFinish();
-      progress(double(c + 1) / chunks);
-    }
-  }
-  glFinish();
+  glDrawArrays(GL_TRIANGLES, 0, vertexCount_);  // front to back, in the order of the slices
   checkGlError("PSS slice passes");
 }
 
-ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& camera) {
+Counters PssSliceMethod::countFragments(const FrameTargets&) {
   if (!countingProgram_) {
     countingProgram_ = std::make_unique<Program>(kStages, shaderDefines(params_, surface_, true), uniforms());
     setStaticUniforms(*countingProgram_);
   }
-  setCameraUniforms(*countingProgram_, camera);
+  countingProgram_->validate();
   const GLuint zero[kCounterCount] = {};
   glNamedBufferSubData(counters_.id(), 0, sizeof zero, zero);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, counters_.id());
@@ -157,7 +136,8 @@ ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& c
   checkGlError("PSS fragment counting pass");
   GLuint c[kCounterCount];
   glGetNamedBufferSubData(counters_.id(), 0, sizeof c, c);
-  ExtractStats stats;
+  ExtractStats& stats = stats_;
+  stats = ExtractStats{};
   stats.fragments = c[kFragments];
   stats.candidates = c[kCandidates];
   stats.projected = c[kProjected];
@@ -166,7 +146,7 @@ ExtractStats PssSliceMethod::countFragments(const FrameTargets&, const Camera& c
   for (int i = 0; i < kernel::EVENT_COUNT; ++i) stats.events[std::size_t(i)] = c[kEvents + i];
   stats.hits = stats.outcomes[kernel::STATUS_HIT];
   stats.guardRejected = stats.outcomes[kernel::STATUS_GUARD_REJECTED];
-  return stats;
+  return stats.named();
 }
 
 }  // namespace isopoint::gpu

@@ -7,21 +7,26 @@
 
 #include "core/occupancy.h"
 #include "core/pss.h"
-#include "gpu/context.h"
-#include "gpu/extraction_method.h"
+#include "gpu/scene_method.h"
 #include "gpu/program.h"
 #include "gpu/volume_textures.h"
 
 namespace isopoint::gpu {
 
-class PssSliceMethod final : public ExtractionMethod {
+class PssSliceMethod final : public SceneMethod {
  public:
   /// Uploads the volume (the "upload" stage) and builds the program for this surface and method.
-  PssSliceMethod(Context& context, const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params,
+  PssSliceMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params,
                  TexturePrecision precision);
   [[nodiscard]] const char* name() const override;
-  void extract(const FrameTargets& targets, const Camera& camera, const ProgressFn& progress) override;
-  ExtractStats countFragments(const FrameTargets& targets, const Camera& camera) override;
+  /// Cuts the slices for the view (tiles and the counting pass of one frame reuse them).
+  void prepareFrame(const Camera& camera) override;
+  void draw(const FrameTargets& targets) override;
+  /// The fragments carry their slice's depth, within b of the hit.
+  [[nodiscard]] bool exactDepth() const override { return false; }
+  [[nodiscard]] Counters countFragments(const FrameTargets& targets) override;
+  /// The counts of the last countFragments(), by field.
+  [[nodiscard]] const ExtractStats& stats() const { return stats_; }
   [[nodiscard]] std::size_t textureBytes() const { return volume_.bytes(); }
 
  private:
@@ -38,10 +43,9 @@ class PssSliceMethod final : public ExtractionMethod {
   GLsizei vertexCount_ = 0;
   glm::dmat4 slicesFor_{0.0};  // the view-projection the uploaded slices were cut for
   bool haveSlices_ = false;
+  ExtractStats stats_;
 
   void setStaticUniforms(Program& program) const;
-  void setCameraUniforms(Program& program, const Camera& camera) const;
-  void uploadSlices(const Camera& camera);
   void bindState(const Program& program) const;
 };
 

@@ -7,18 +7,17 @@ namespace isopoint::gpu {
 namespace {
 std::vector<std::string> uniforms() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
-  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims", "uEye", "uForward", "uRight", "uUp",
-                        "uTanHalf", "uHalfHeight", "uOrtho", "uViewport"})
+  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims"})
     u.emplace_back(n);
   return u;
 }
 }  // namespace
 
-RaycastMethod::RaycastMethod(Context&, const PssVolume& volume, const BrickOccupancy& occupancy,
+RaycastMethod::RaycastMethod(const PssVolume& volume, const BrickOccupancy& occupancy,
                              const RaycastParams& params, TexturePrecision precision)
     : volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
       bricks_(Texture::create(GL_TEXTURE_3D)),
-      program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"raycast.frag"}}}, {},
+      program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "raycast.frag"}}}, {},
                uniforms()),
       vao_(VertexArray::create()) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the ray caster renders iso-surfaces only");
@@ -38,25 +37,17 @@ RaycastMethod::RaycastMethod(Context&, const PssVolume& volume, const BrickOccup
   checkGlError("ray-cast set-up");
 }
 
-void RaycastMethod::extract(const FrameTargets& targets, const Camera& camera, const ProgressFn& progress) {
-  program_.set("uEye", glm::vec3(camera.eye()));
-  program_.set("uForward", glm::vec3(camera.forward()));
-  program_.set("uRight", glm::vec3(camera.right()));
-  program_.set("uUp", glm::vec3(camera.up()));
-  program_.set("uTanHalf", float(camera.tanHalfFov()));
-  program_.set("uHalfHeight", float(camera.orthoHalfHeight()));
-  program_.set("uOrtho", camera.ortho() ? 1 : 0);
-  program_.set("uViewport", glm::ivec3(targets.width(), targets.height(), 0));
+void RaycastMethod::draw(const FrameTargets&) {
   program_.validate();
-  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glBindTextureUnit(0, volume_.texture().id());
   glBindTextureUnit(1, bricks_.id());
   program_.use();
   glBindVertexArray(vao_.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);
-  glFinish();
-  if (progress) progress(1.0);
   checkGlError("ray-cast pass");
 }
 

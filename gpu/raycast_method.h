@@ -5,22 +5,21 @@
 #include "core/occupancy.h"
 #include "core/pss.h"
 #include "core/raycast.h"
-#include "gpu/context.h"
-#include "gpu/extraction_method.h"
+#include "gpu/scene_method.h"
 #include "gpu/program.h"
 #include "gpu/volume_textures.h"
 
 namespace isopoint::gpu {
 
-class RaycastMethod final : public ExtractionMethod {
+class RaycastMethod final : public SceneMethod {
  public:
   /// Uploads the volume and the brick flags; `volume.surface` must be an iso-surface.
-  RaycastMethod(Context& context, const PssVolume& volume, const BrickOccupancy& occupancy, const RaycastParams& params,
+  RaycastMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const RaycastParams& params,
                 TexturePrecision precision);
   [[nodiscard]] const char* name() const override { return "raycast"; }
-  void extract(const FrameTargets& targets, const Camera& camera, const ProgressFn& progress) override;
-  /// The ray caster keeps no fragment counts.
-  ExtractStats countFragments(const FrameTargets& targets, const Camera& camera) override { return {}; }
+  void prepareFrame(const Camera&) override {}
+  /// One full-screen pass; the hit's depth is written.
+  void draw(const FrameTargets& targets) override;
 
  private:
   VolumeTexture volume_;

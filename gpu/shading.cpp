@@ -5,8 +5,8 @@
 namespace isopoint::gpu {
 
 ShadingPass::ShadingPass()
-    : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"shade.frag"}}}, {},
-               {"uEye", "uForward", "uOrtho", "uBaseColour", "uBackground", "uLightDir", "uColourMap", "uCurvatureScale"}),
+    : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "shade.frag"}}}, {},
+               {"uBaseColour", "uBackground", "uLightDir", "uColourMap", "uCurvatureScale"}),
       vao_(VertexArray::create()) {
   program_.set("uBaseColour", kBaseColour);
   program_.set("uBackground", kBackground);
@@ -17,9 +17,6 @@ void ShadingPass::run(const FrameTargets& targets, const Camera& camera) {
   program_.set("uLightDir", lightDirection(options_, camera));
   program_.set("uColourMap", options_.colourMap == ColourMap::Curvature ? 1 : 0);
   program_.set("uCurvatureScale", float(options_.curvatureScale));
-  program_.set("uEye", glm::vec3(camera.eye()));
-  program_.set("uForward", glm::vec3(camera.forward()));
-  program_.set("uOrtho", camera.ortho() ? 1 : 0);
   program_.validate();
   glDisable(GL_DEPTH_TEST);
   glBindTextureUnit(0, targets.position().id());

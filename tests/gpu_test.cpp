@@ -22,10 +22,10 @@ gpu::Context& context() {
   return *ctx;
 }
 
-RenderSettings settings(int size, PssMethod method, const std::string& backend) {
+RenderSettings settings(int size, const std::string& method, const std::string& backend) {
   RenderSettings s;
   s.width = s.height = size;
-  s.pss.method = method;
+  s.method = method;
   s.backend = backend;
   s.countFragments = true;
   return s;
@@ -47,13 +47,13 @@ TEST(GpuContext, EglSurfacelessStartsWhereAvailable) {
     GTEST_SKIP() << "EGL not available here: " << e.what();
   }
   EXPECT_FALSE(egl->renderer().empty());
-  RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=32"), settings(48, PssMethod::Predictor, "gpu"), egl.get());
+  RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=32"), settings(48, "predictor", "gpu"), egl.get());
   EXPECT_GT(run.hitPixels, 300u);
 }
 
 TEST(GpuAgreesWithCpu, SameHitsPositionsAndNormalsOnASphere) {
   Grid grid = makeSynthetic("synthetic:sphere,n=40");
-  for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+  for (const char* m : {"predictor", "pss"}) {
     RenderRun gpuRun = renderGrid(grid, settings(72, m, "gpu"), &context());
     RenderRun cpuRun = renderGrid(grid, settings(72, m, "cpu"));
     const HitImage &g = gpuRun.hits, &c = cpuRun.hits;
@@ -75,25 +75,26 @@ TEST(GpuAgreesWithCpu, SameHitsPositionsAndNormalsOnASphere) {
     // Stated tolerance: float vs double may flip a pixel at the silhouette; where both hit, the
     // same slice point is accepted, so positions agree to float rounding and normals to 0.5 deg.
     EXPECT_GT(both, 1000);
-    EXPECT_LE(differ, both / 100) << "method " << int(m);
-    EXPECT_LT(worstPos, 0.02) << "method " << int(m);
-    EXPECT_LT(worstAngle, 0.5) << "method " << int(m);
+    EXPECT_LE(differ, both / 100) << "method " << m;
+    EXPECT_LT(worstPos, 0.02) << "method " << m;
+    EXPECT_LT(worstAngle, 0.5) << "method " << m;
     // The counting pass counts what the timed pass shaded: the same numbers as the CPU's walk.
-    EXPECT_NEAR(double(gpuRun.stats.candidates), double(cpuRun.stats.candidates), 0.01 * cpuRun.stats.candidates + 5);
-    EXPECT_EQ(gpuRun.stats.hits, gpuRun.hitPixels);
-    EXPECT_GT(gpuRun.stats.fragments, gpuRun.stats.candidates);
+    const double cpuCandidates = double(cpuRun.counter("candidates"));
+    EXPECT_NEAR(double(gpuRun.counter("candidates")), cpuCandidates, 0.01 * cpuCandidates + 5);
+    EXPECT_EQ(gpuRun.counter("hits"), gpuRun.hitPixels);
+    EXPECT_GT(gpuRun.counter("generated"), gpuRun.counter("candidates"));
   }
 }
 
 TEST(GpuSphere, BothMethodsCoverTheSphereWithoutNaNUpToNoise005) {
   for (const char* noise : {"0", "0.05"}) {
     Grid grid = makeSynthetic(std::string("synthetic:sphere,n=64,noise=") + noise);
-    for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+    for (const char* m : {"predictor", "pss"}) {
       RenderRun run = renderGrid(grid, settings(128, m, "gpu"), &context());
       ASSERT_TRUE(run.error);
-      EXPECT_GE(run.error->coverage, 0.99) << "noise " << noise << " method " << int(m);
+      EXPECT_GE(run.error->coverage, 0.99) << "noise " << noise << " method " << m;
       EXPECT_EQ(run.nanPixels, 0u);
-      EXPECT_LE(run.error->maxVox, 1.0) << "noise " << noise << " method " << int(m);
+      EXPECT_LE(run.error->maxVox, 1.0) << "noise " << noise << " method " << m;
       EXPECT_LT(run.error->rmsVox, 0.1);
     }
   }
@@ -102,7 +103,7 @@ TEST(GpuSphere, BothMethodsCoverTheSphereWithoutNaNUpToNoise005) {
 TEST(GpuSphere, EveryTexturePrecisionRenders) {
   Grid grid = makeSynthetic("synthetic:sphere,n=48");
   for (gpu::TexturePrecision p : {gpu::TexturePrecision::U8, gpu::TexturePrecision::F16}) {
-    RenderSettings s = settings(64, PssMethod::Predictor, "gpu");
+    RenderSettings s = settings(64, "predictor", "gpu");
     s.precision = p;
     RenderRun run = renderGrid(grid, s, &context());
     EXPECT_GE(run.error->coverage, 0.98) << gpu::precisionName(p);
@@ -111,7 +112,7 @@ TEST(GpuSphere, EveryTexturePrecisionRenders) {
 }
 
 TEST(GpuHardCases, IsoOutsideTheRangeIsAnEmptyImageWithANote) {
-  RenderSettings s = settings(48, PssMethod::PredictorCorrector, "gpu");
+  RenderSettings s = settings(48, "pss", "gpu");
   s.iso = 7.0;
   RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=32"), s, &context());
   EXPECT_EQ(run.hitPixels, 0u);
@@ -120,7 +121,7 @@ TEST(GpuHardCases, IsoOutsideTheRangeIsAnEmptyImageWithANote) {
 }
 
 TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
-  RenderSettings s = settings(64, PssMethod::PredictorCorrector, "gpu");
+  RenderSettings s = settings(64, "pss", "gpu");
   // Axis-aligned plane z = 10.3: every hit on it, normal +-z.
   Grid plane = test::gridFrom({24, 24, 24}, glm::dvec3(1.0), [](const glm::dvec3& p) { return ctProfile(p.z - 10.3, 1.0); });
   s.iso = 0.5;
@@ -168,8 +169,8 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
 
 TEST(ShaderProgram, InterfaceIsChecked) {
   (void)context();
-  gpu::Program p({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"shade.frag"}}}, {},
-                 {"uEye", "uForward", "uOrtho", "uBaseColour", "uBackground"});
+  gpu::Program p({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "shade.frag"}}}, {},
+                 {"uBaseColour", "uBackground"});
   EXPECT_THROW(p.set("uNoSuchThing", 1.0f), gpu::ShaderError);
   try {
     p.validate();
@@ -177,6 +178,24 @@ TEST(ShaderProgram, InterfaceIsChecked) {
   } catch (const gpu::ShaderError& e) {
     EXPECT_NE(std::string(e.what()).find("was never set"), std::string::npos);
   }
+}
+
+TEST(ShaderProgram, ACameraBlockUnlikeTheCppLayoutIsRefused) {
+  (void)context();
+  namespace fs = std::filesystem;
+  fs::path dir = fs::temp_directory_path() / "isopoint_block_shaders";
+  fs::create_directories(dir / "shaders");
+  std::ofstream(dir / "shaders" / "short_block.frag")
+      << "layout(std140, binding = 0) uniform CameraBlock { mat4 uViewProj; vec3 uEye; };\n"
+         "out vec4 c;\nvoid main() { c = uViewProj * vec4(uEye, 1.0); }\n";
+  setenv("ISOPOINT_SHARE", dir.c_str(), 1);
+  try {
+    gpu::Program p({{GL_FRAGMENT_SHADER, {"short_block.frag"}}}, {}, {});
+    FAIL() << "a CameraBlock of 80 bytes was accepted";
+  } catch (const gpu::ShaderError& e) {
+    EXPECT_NE(std::string(e.what()).find("CameraBlock has 80 bytes"), std::string::npos) << e.what();
+  }
+  unsetenv("ISOPOINT_SHARE");
 }
 
 TEST(ShaderProgram, CompileErrorNamesTheFileAndCarriesTheLog) {
@@ -201,8 +220,8 @@ TEST(ShaderProgram, CompileErrorNamesTheFileAndCarriesTheLog) {
 
 TEST(Raycast, GpuAgreesWithCpuAndHitsTheSphere) {
   Grid grid = makeSynthetic("synthetic:sphere,n=48");
-  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
-  s.raycast = true;
+  RenderSettings s = settings(96, "predictor", "gpu");
+  s.method = "raycast";
   RenderRun g = renderGrid(grid, s, &context());
   s.backend = "cpu";
   RenderRun c = renderGrid(grid, s);
@@ -226,8 +245,8 @@ TEST(Raycast, GpuAgreesWithCpuAndHitsTheSphere) {
 
 TEST(Raycast, SmoothingHelpsUnderNoise) {
   Grid grid = makeSynthetic("synthetic:sphere,n=48,noise=0.05");
-  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
-  s.raycast = true;
+  RenderSettings s = settings(96, "predictor", "gpu");
+  s.method = "raycast";
   double plain = renderGrid(grid, s, &context()).error->rmsVox;
   s.smooth = true;
   double smoothed = renderGrid(grid, s, &context()).error->rmsVox;
@@ -237,7 +256,7 @@ TEST(Raycast, SmoothingHelpsUnderNoise) {
 TEST(GpuHardCases, NanAndInfVoxelsAreReplacedAndNeverReachAPixel) {
   Grid grid = makeSynthetic("synthetic:sphere,n=40");
   for (std::size_t i = 0; i < grid.values.size(); i += 97) grid.values[i] = (i / 97) % 3 == 0 ? NAN : ((i / 97) % 3 == 1 ? INFINITY : -INFINITY);
-  RenderRun run = renderGrid(grid, settings(64, PssMethod::PredictorCorrector, "gpu"), &context());
+  RenderRun run = renderGrid(grid, settings(64, "pss", "gpu"), &context());
   EXPECT_GT(run.nonFiniteVoxels, 100u);
   EXPECT_EQ(run.nanPixels, 0u);
   ASSERT_FALSE(run.notes.empty());
@@ -248,8 +267,8 @@ TEST(GpuHardCases, NanAndInfVoxelsAreReplacedAndNeverReachAPixel) {
 }
 
 TEST(MeshBaseline, VolumeToMeshDrawsTheSphere) {
-  RenderSettings s = settings(96, PssMethod::Predictor, "gpu");
-  s.mesh = true;
+  RenderSettings s = settings(96, "predictor", "gpu");
+  s.method = "mesh";
   RenderRun run = renderGrid(makeSynthetic("synthetic:sphere,n=48"), s, &context());
   ASSERT_TRUE(run.error);
   EXPECT_GT(run.meshTriangles, 1000u);
@@ -268,7 +287,7 @@ TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) 
     // Sharp cube seen corner-on: hits within 0.45 voxel. The sampled profile (blur 1 voxel) rounds
     // the edges for every method, so silhouette pixels of the sharp truth are lost: the ray caster
     // covers 0.955 of them at 256², the PSS 0.951 (README, weak spots).
-    RenderSettings s = settings(64, PssMethod::PredictorCorrector, backend);
+    RenderSettings s = settings(64, "pss", backend);
     s.camera.azimuthDeg = 45;
     s.camera.elevationDeg = 35.26;
     RenderRun cube = renderGrid(makeSynthetic("synthetic:cube,n=32"), s, &context());
@@ -282,7 +301,7 @@ TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) 
     });
     stairs.nominalMin = 0;
     stairs.nominalMax = 2;
-    RenderSettings top = settings(48, PssMethod::PredictorCorrector, backend);
+    RenderSettings top = settings(48, "pss", backend);
     top.iso = 1.0;
     top.pss.kappa = 0.003;
     top.camera.elevationDeg = 70;
@@ -292,7 +311,7 @@ TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) 
     for (std::size_t i = 0; i < layer.hits.position.size(); ++i)
       if (layer.hits.position[i].w > 0.5f) ASSERT_NEAR(layer.hits.position[i].z, 10.0, 0.08);
     // A 0.01 mm grid renders the unit-spacing image: same pixels hit, error the same in voxels.
-    RenderSettings sp = settings(48, PssMethod::PredictorCorrector, backend);
+    RenderSettings sp = settings(48, "pss", backend);
     RenderRun unit = renderGrid(makeSynthetic("synthetic:sphere,n=40"), sp, &context());
     RenderRun tiny = renderGrid(makeSynthetic("synthetic:sphere,n=40,sx=0.01,sy=0.01,sz=0.01"), sp, &context());
     ASSERT_TRUE(unit.error && tiny.error);
@@ -304,7 +323,7 @@ TEST(GpuHardCases, CubeCornerCoplanarLayerAndHundredthMillimetreOnBothBackends) 
 
 TEST(Shading, CurvatureOfASphereAndADirectionalLightAgreeOnBothBackends) {
   const char* spec = "synthetic:sphere,n=48";  // radius 16 voxels
-  RenderSettings s = settings(96, PssMethod::PredictorCorrector, "cpu");
+  RenderSettings s = settings(96, "pss", "cpu");
   s.shading.colourMap = ColourMap::Curvature;
   s.shading.lightAzimuthDeg = 40;
   s.shading.lightElevationDeg = 20;

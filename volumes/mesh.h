@@ -2,18 +2,10 @@
 // polygons, run here with adaptivity 0) at an iso-value, in world millimetres.
 #pragma once
 
-#include <vector>
-
-#include <glm/glm.hpp>
-
 #include "core/grid.h"
+#include "core/triangle_mesh.h"
 
 namespace isopoint {
-
-struct TriangleMesh {
-  std::vector<glm::vec3> positions;  ///< world mm
-  std::vector<glm::uvec3> triangles;
-};
 
 /// The iso-surface of the grid as triangles (quads split in two).
 [[nodiscard]] TriangleMesh extractIsoMesh(const Grid& grid, double iso);

@@ -2,13 +2,10 @@
 // targets as the PSS, so shading and error metrics are shared.
 in vec3 vWorld;
 in vec3 vNormal;
-uniform vec3 uEye;
-uniform vec3 uForward;
-uniform int uOrtho;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 void main() {
-  vec3 dir = uOrtho != 0 ? uForward : normalize(vWorld - uEye);
+  vec3 dir = viewRayThrough(vWorld);
   float len = length(vNormal);
   vec3 n = len > 0.0 ? vNormal / len : -dir;
   if (dot(n, dir) > 0.0) n = -n;

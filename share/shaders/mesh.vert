@@ -1,7 +1,6 @@
 // Mesh baseline: world-space triangles with per-vertex normals from the volume gradient.
 layout(location = 0) in vec3 aWorld;
 layout(location = 1) in vec3 aNormal;
-uniform mat4 uViewProj;
 out vec3 vWorld;
 out vec3 vNormal;
 void main() {

@@ -2,9 +2,6 @@
 // kernel/pss_lattice.glsl). The hit goes to float colour attachments; gl_FragDepth is never
 // written, so early depth rejection keeps skipping pixels already hit by a nearer slice.
 in vec3 vWorld;
-uniform vec3 uEye;
-uniform vec3 uForward;
-uniform int uOrtho;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 
@@ -30,7 +27,7 @@ void main() {
   COUNT(fragments, 1);
   if (!pssIsCandidate(r)) discard;
   COUNT(candidates, 1);
-  vec3 dir = uOrtho != 0 ? uForward : normalize(r - uEye);
+  vec3 dir = viewRayThrough(r);
   RayStepResult step = pssRayStep(r, dir);
   COUNT(projected, step.projections > 0 ? 1 : 0);
   COUNT(projections, step.projections);

@@ -16,14 +16,6 @@ uniform float uStep;
 uniform int uBisections;
 uniform int uBrickSize;
 uniform ivec3 uBrickDims;
-uniform vec3 uEye;
-uniform vec3 uForward;
-uniform vec3 uRight;
-uniform vec3 uUp;
-uniform float uTanHalf;
-uniform float uHalfHeight;
-uniform int uOrtho;
-uniform ivec3 uViewport;  // xy used
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 
@@ -35,20 +27,6 @@ float valueAt(vec3 p) {
 vec3 gradientAt(vec3 p) {
   vec3 tc = ((p - uOrigin) / uSpacing + 0.5) / vec3(uDims);
   return uMaxGradient * (texture(uVolume, tc).gba * uGradScale + uGradBias);
-}
-
-// Camera::ray of core/camera.cpp; gl_FragCoord counts rows from the bottom.
-void pixelRay(out vec3 origin, out vec3 dir) {
-  float aspect = float(uViewport.x) / float(uViewport.y);
-  float nx = 2.0 * gl_FragCoord.x / float(uViewport.x) - 1.0;
-  float ny = 2.0 * gl_FragCoord.y / float(uViewport.y) - 1.0;
-  if (uOrtho != 0) {
-    origin = uEye + nx * uHalfHeight * aspect * uRight + ny * uHalfHeight * uUp;
-    dir = uForward;
-  } else {
-    origin = uEye;
-    dir = normalize(uForward + nx * uTanHalf * aspect * uRight + ny * uTanHalf * uUp);
-  }
 }
 
 bool rayBox(vec3 o, vec3 d, vec3 lo, vec3 hi, out float t0, out float t1) {
@@ -85,7 +63,7 @@ float exitDistance(vec3 p, vec3 d) {
 
 void main() {
   vec3 o, d;
-  pixelRay(o, d);
+  pixelRay(gl_FragCoord.xy, o, d);
   vec3 boxMax = uOrigin + vec3(uDims - 1) * uSpacing;
   float t0, t1;
   if (!rayBox(o, d, uOrigin, boxMax, t0, t1)) discard;
@@ -123,6 +101,7 @@ void main() {
       if (dot(n, d) > 0.0) n = -n;
       outPosition = vec4(hit, 1.0);
       outNormal = vec4(n, 0.0);
+      gl_FragDepth = depthOf(hit);  // so that methods drawn after it are depth-tested against the hit
       return;
     }
     if (t >= t1) discard;

@@ -2,9 +2,6 @@
 // tinted by screen-space mean curvature. GLSL twin of core/shading.h (same names and constants).
 layout(binding = 0) uniform sampler2D uPosition;
 layout(binding = 1) uniform sampler2D uNormal;
-uniform vec3 uEye;
-uniform vec3 uForward;
-uniform int uOrtho;
 uniform vec3 uBaseColour;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;         // towards the light; zero: the head light

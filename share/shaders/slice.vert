@@ -1,6 +1,5 @@
 // View-aligned slice polygons in world space (paper 001, section 5.1).
 layout(location = 0) in vec3 aWorld;
-uniform mat4 uViewProj;
 out vec3 vWorld;
 void main() {
   vWorld = aWorld;

@@ -1,0 +1,160 @@
+#include "app/method_registry.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "app/render_command.h"
+#include "core/raycast.h"
+#include "core/ray_extract.h"
+#include "gpu/mesh_method.h"
+#include "gpu/point_splat_method.h"
+#include "gpu/pss_slice_method.h"
+#include "gpu/raycast_method.h"
+#include "volumes/mesh.h"
+
+namespace isopoint {
+
+namespace {
+
+std::vector<std::string> pssCounterNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, value] : ExtractStats{}.named()) names.push_back(name);
+  return names;
+}
+
+gpu::Counters toCounters(const ExtractStats& stats) {
+  gpu::Counters out;
+  for (const auto& [name, value] : stats.named()) out.emplace_back(name, value);
+  return out;
+}
+
+MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string& summary) {
+  MethodEntry e;
+  e.name = name;
+  e.summary = summary;
+  e.kinds = {SceneKind::Volume};
+  e.counters = pssCounterNames();
+  e.interactive = "predictor";
+  e.pssParameters = true;
+  e.makeGpu = [which](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+    PssParams params = run.pss;
+    params.method = which;
+    return std::make_unique<gpu::PssSliceMethod>(p.volume->volume(), *p.volume->occupancy, params, s.precision);
+  };
+  e.runCpu = [which](const PreparedScene& p, const RenderSettings&, const Camera& camera, RenderRun& run,
+                     const ProgressFn& progress) {
+    PssParams params = run.pss;
+    params.method = which;
+    const Grid& grid = p.volume->grid;
+    SlicePlan plan = makeSlicePlan(camera, grid, pssConstants(params, grid).b);
+    ExtractStats stats;
+    HitImage hits = extractCpu(p.volume->volume(), params, camera, *p.volume->occupancy, plan, stats, progress);
+    run.counters = toCounters(stats);
+    run.counted = true;
+    return hits;
+  };
+  return e;
+}
+
+std::vector<MethodEntry> makeRegistry() {
+  std::vector<MethodEntry> r;
+  r.push_back(pssEntry("predictor", PssMethod::Predictor, "the weighted-least-squares predictor alone (paper 001, section 5.1)"));
+  r.push_back(pssEntry("pss", PssMethod::PredictorCorrector,
+                       "point set surface: WLS predictor and MLS corrector per slice fragment (paper 001)"));
+  {
+    MethodEntry e;
+    e.name = "raycast";
+    e.summary = "baseline: first-hit ray casting of the trilinear volume, refined by bisection";
+    e.kinds = {SceneKind::Volume};
+    e.isoOnly = true;
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun&) -> std::unique_ptr<gpu::SceneMethod> {
+      return std::make_unique<gpu::RaycastMethod>(p.volume->volume(), *p.volume->occupancy, s.raycastParams, s.precision);
+    };
+    e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run, const ProgressFn&) {
+      return raycastCpu(p.volume->grid, p.volume->gradient, *p.volume->occupancy, run.surface.iso, s.raycastParams, camera);
+    };
+    r.push_back(std::move(e));
+  }
+  {
+    MethodEntry e;
+    e.name = "mesh";
+    e.summary = "baseline: OpenVDB's volumeToMesh triangles drawn by GL";
+    e.kinds = {SceneKind::Volume};
+    e.isoOnly = true;
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings&, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+      // The extraction is the mesh's own stage ("mesh" in timings); "extract" is then its draw.
+      auto t0 = std::chrono::steady_clock::now();
+      TriangleMesh mesh = extractIsoMesh(p.volume->grid, run.surface.iso);
+      run.timingsMs["mesh"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      run.meshTriangles = mesh.triangles.size();
+      return std::make_unique<gpu::MeshMethod>(p.volume->volume(), mesh);
+    };
+    r.push_back(std::move(e));
+  }
+  {
+    MethodEntry e;
+    e.name = "points";
+    e.summary = "point splats: discs oriented by the normals, blended; round sprites without normals";
+    e.kinds = {SceneKind::Points};
+    e.counters = {"points"};
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun&) -> std::unique_ptr<gpu::SceneMethod> {
+      double radius = s.pointRadius * (p.pointSpacing > 0 ? p.pointSpacing : 0.01 * glm::length(p.bounds.hi - p.bounds.lo) + 1e-6);
+      return std::make_unique<gpu::PointSplatMethod>(*p.cloud, radius);
+    };
+    r.push_back(std::move(e));
+  }
+  return r;
+}
+
+}  // namespace
+
+bool MethodEntry::accepts(SceneKind kind) const { return std::find(kinds.begin(), kinds.end(), kind) != kinds.end(); }
+
+const std::vector<MethodEntry>& methodRegistry() {
+  static const std::vector<MethodEntry> registry = makeRegistry();
+  return registry;
+}
+
+const MethodEntry* findMethod(const std::string& name) {
+  for (const MethodEntry& e : methodRegistry())
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+const std::string& defaultMethod(SceneKind kind) {
+  static const std::string volume = "pss", points = "points";
+  return kind == SceneKind::Volume ? volume : points;
+}
+
+std::vector<std::string> methodsFor(SceneKind kind) {
+  std::vector<std::string> out;
+  for (const MethodEntry& e : methodRegistry())
+    if (e.accepts(kind)) out.push_back(e.name);
+  return out;
+}
+
+std::vector<std::string> methodNames() {
+  std::vector<std::string> out;
+  for (const MethodEntry& e : methodRegistry()) out.push_back(e.name);
+  return out;
+}
+
+namespace {
+std::string joinedNames(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+}  // namespace
+
+const MethodEntry& resolveMethod(const std::string& name, SceneKind kind) {
+  const std::string& wanted = name.empty() ? defaultMethod(kind) : name;
+  const MethodEntry* e = findMethod(wanted);
+  if (!e) throw UsageError("unknown method '" + wanted + "' (methods: " + joinedNames(methodNames()) + ")");
+  if (!e->accepts(kind))
+    throw UsageError("--method " + wanted + " does not render a " + sceneKindName(kind) + " scene; methods that do: " +
+                     joinedNames(methodsFor(kind)));
+  return *e;
+}
+
+}  // namespace isopoint
