@@ -45,9 +45,10 @@ void validatePointCloud(const PointCloud& c) {
   }
 }
 
-double meanPointSpacing(const PointCloud& cloud, std::size_t samples) {
+double meanPointSpacing(const PointCloud& cloud, int kWanted, std::size_t samples) {
   const std::size_t n = cloud.size();
   if (n < 2) return 0.0;
+  const std::size_t k = std::min<std::size_t>(std::size_t(std::max(kWanted, 1)), n - 1);
   Bounds b = cloud.bounds();
   glm::dvec3 extent = glm::max(b.hi - b.lo, glm::dvec3(1e-12));
   // Cells holding about two points each on a surface: the cell size from the box area over n.
@@ -69,8 +70,9 @@ double meanPointSpacing(const PointCloud& cloud, std::size_t samples) {
   for (std::size_t i = 0; i < n; i += stride) {
     const glm::dvec3 p(cloud.positions[i]);
     const glm::ivec3 c = cellOf(p);
-    double best = std::numeric_limits<double>::infinity();
-    // Rings of cells outwards until the nearest point found is closer than the ring's inner edge.
+    std::vector<double> nearest;  // the k smallest distances so far, a max-heap
+    auto kth = [&] { return nearest.size() < k ? std::numeric_limits<double>::infinity() : nearest.front(); };
+    // Rings of cells outwards until the k-th nearest found is closer than the ring's inner edge.
     for (int ring = 0; ring <= std::max(cells.x, std::max(cells.y, cells.z)); ++ring) {
       for (int z = c.z - ring; z <= c.z + ring; ++z)
         for (int y = c.y - ring; y <= c.y + ring; ++y)
@@ -82,13 +84,21 @@ double meanPointSpacing(const PointCloud& cloud, std::size_t samples) {
             for (std::uint32_t j : it->second) {
               if (j == i) continue;
               double d = glm::length(glm::dvec3(cloud.positions[j]) - p);
-              best = std::min(best, d);
+              if (d >= kth()) continue;
+              if (nearest.size() == k) {
+                std::pop_heap(nearest.begin(), nearest.end());
+                nearest.pop_back();
+              }
+              nearest.push_back(d);
+              std::push_heap(nearest.begin(), nearest.end());
             }
           }
-      if (best <= ring * cell) break;
+      if (kth() <= ring * cell) break;
     }
-    if (std::isfinite(best)) {
-      sum += best;
+    if (nearest.size() == k) {
+      double mean = 0;
+      for (double d : nearest) mean += d;
+      sum += mean / double(k);
       ++counted;
     }
   }

@@ -45,9 +45,11 @@ struct PointCloud {
 /// one per point, and every normal is finite and of unit length within 1e-3.
 void validatePointCloud(const PointCloud& cloud);
 
-/// Mean distance of each point to its nearest other point, estimated on a sample of at most
-/// `samples` points through a uniform grid of cells (exact for the sampled points); 0 for fewer
-/// than two points. The natural splat radius and smoothing length of a cloud.
-[[nodiscard]] double meanPointSpacing(const PointCloud& cloud, std::size_t samples = 2000);
+/// The cloud's average spacing as CGAL defines it: each point's mean distance to its k nearest
+/// other points, averaged over the points (estimated on an even sample of at most `samples` of
+/// them, exactly for each through a uniform grid of cells); 0 for fewer than two points. The
+/// natural unit of a splat radius and of a smoothing length: nearest-neighbour distances alone
+/// understate the gaps of randomly placed points.
+[[nodiscard]] double meanPointSpacing(const PointCloud& cloud, int k = 6, std::size_t samples = 2000);
 
 }  // namespace isopoint

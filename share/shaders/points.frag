@@ -19,7 +19,10 @@ void main() {
     outNormal = vec4(w * n, 0.0);
     return;
   }
-  vec3 n = normalize(vLocal.x * uRight + vLocal.y * uUp - sqrt(1.0 - r2) * dir);
+  // A sphere impostor in the frame of this pixel's ray (off-axis, uRight and uUp lean along it).
+  vec3 lateral = vLocal.x * uRight + vLocal.y * uUp;
+  lateral -= dot(lateral, dir) * dir;
+  vec3 n = normalize(lateral - sqrt(1.0 - r2) * dir);
   outPosition = vec4(vWorld, 1.0);
   outNormal = vec4(n, 0.0);
 }
