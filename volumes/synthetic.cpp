@@ -1,4 +1,5 @@
-// `synthetic:NAME[,key=value...]`: analytic shapes sampled onto a grid, carrying their truth.
+// `synthetic:NAME[,key=value...]`: analytic shapes sampled onto a grid, carrying their truth; and
+// the spec syntax and shapes that `synthetic-points:` shares with it (synthetic_spec.h).
 #include <cmath>
 #include <functional>
 #include <map>
@@ -11,71 +12,136 @@
 #include "core/phantom.h"
 #include "core/shapes.h"
 #include "volumes/load.h"
+#include "volumes/synthetic_spec.h"
 
 namespace isopoint {
 
-namespace {
+double SyntheticSpec::number(const std::string& key, double fallback) const {
+  auto it = numbers.find(key);
+  return it == numbers.end() ? fallback : it->second;
+}
 
-struct Spec {
-  std::string name;
-  std::map<std::string, double> values;
-  int n = 0;
-};
+std::string SyntheticSpec::word(const std::string& key, const std::string& fallback) const {
+  auto it = words.find(key);
+  return it == words.end() ? fallback : it->second;
+}
 
-Spec parseSpec(const std::string& spec) {
-  const std::string prefix = "synthetic:";
-  Spec out;
+SyntheticSpec parseSyntheticSpec(const std::string& spec, const std::string& prefix, const std::set<std::string>& wordKeys) {
+  SyntheticSpec out;
+  out.text = spec;
   std::string rest = spec.substr(prefix.size());
   std::stringstream ss(rest);
   std::string item;
   bool first = true;
   while (std::getline(ss, item, ',')) {
     if (first) {
-      out.name = item;
+      out.shape = item;
       first = false;
       continue;
     }
     std::size_t eq = item.find('=');
     if (eq == std::string::npos || eq == 0) throw VolumeError(spec, "expected key=value, got '" + item + "'");
     std::string key = item.substr(0, eq), val = item.substr(eq + 1);
+    if (wordKeys.count(key)) {
+      if (out.words.count(key)) throw VolumeError(spec, "key '" + key + "' given twice");
+      out.words[key] = val;
+      continue;
+    }
     char* end = nullptr;
     double v = std::strtod(val.c_str(), &end);
     if (val.empty() || *end != '\0' || !std::isfinite(v)) throw VolumeError(spec, "value of '" + key + "' is not a number: '" + val + "'");
-    if (out.values.count(key)) throw VolumeError(spec, "key '" + key + "' given twice");
-    out.values[key] = v;
+    if (out.numbers.count(key)) throw VolumeError(spec, "key '" + key + "' given twice");
+    out.numbers[key] = v;
   }
-  if (out.name.empty()) throw VolumeError(spec, "missing shape name (sphere, torus, ml or phantom)");
   return out;
 }
 
+void checkSyntheticKeys(const SyntheticSpec& spec, const std::set<std::string>& allowed, const std::string& family) {
+  for (const auto& [key, value] : spec.numbers)
+    if (!allowed.count(key)) throw VolumeError(spec.text, "unknown key '" + key + "' for " + family);
+  for (const auto& [key, value] : spec.words)
+    if (!allowed.count(key)) throw VolumeError(spec.text, "unknown key '" + key + "' for " + family);
+}
+
+int syntheticN(const SyntheticSpec& spec, double fallback) {
+  const double nValue = spec.number("n", fallback);
+  if (!(nValue >= 4 && nValue <= 1024) || nValue != std::floor(nValue)) throw VolumeError(spec.text, "n must be a whole number in [4, 1024]");
+  return int(nValue);
+}
+
+std::uint64_t syntheticSeed(const SyntheticSpec& spec) {
+  const double seed = spec.number("seed", 1.0);
+  if (!(seed >= 0 && seed < 1e18) || seed != std::floor(seed)) throw VolumeError(spec.text, "seed must be a whole number >= 0");
+  return std::uint64_t(seed);
+}
+
+glm::dvec3 syntheticSpacing(const SyntheticSpec& spec) {
+  glm::dvec3 spacing(spec.number("sx", 1.0), spec.number("sy", 1.0), spec.number("sz", 1.0));
+  if (!(spacing.x > 0 && spacing.y > 0 && spacing.z > 0)) throw VolumeError(spec.text, "spacing must be positive");
+  return spacing;
+}
+
+bool hasSyntheticSurface(const std::string& shape) { return shape == "sphere" || shape == "torus" || shape == "cube"; }
+
+SyntheticSurface syntheticSurface(const SyntheticSpec& spec, int n, const glm::dvec3& spacing) {
+  SyntheticSurface s;
+  s.centre = 0.5 * (glm::dvec3(n - 1) * spacing);  // the grid's box centre (origin 0)
+  const double unit = std::min(spacing.x, std::min(spacing.y, spacing.z));
+  if (spec.shape == "sphere") {
+    s.kind = SyntheticSurface::Kind::Sphere;
+    s.radius = spec.number("radius", n / 3.0 * unit);
+    if (!(s.radius > 0)) throw VolumeError(spec.text, "radius must be positive");
+  } else if (spec.shape == "torus") {
+    s.kind = SyntheticSurface::Kind::Torus;
+    s.majorRadius = spec.number("R", n / 4.0 * unit);
+    s.minorRadius = spec.number("r", n / 10.0 * unit);
+    if (!(s.majorRadius > 0 && s.minorRadius > 0)) throw VolumeError(spec.text, "R and r must be positive");
+  } else if (spec.shape == "cube") {
+    s.kind = SyntheticSurface::Kind::Cube;
+    s.halfSide = spec.number("a", n / 4.0 * unit);
+    if (!(s.halfSide > 0)) throw VolumeError(spec.text, "a (the half side) must be positive");
+  } else {
+    throw VolumeError(spec.text, "'" + spec.shape + "' has no analytic surface (sphere, torus or cube)");
+  }
+  return s;
+}
+
+std::shared_ptr<const Shape> makeSyntheticShape(const SyntheticSurface& s, double blur) {
+  switch (s.kind) {
+    case SyntheticSurface::Kind::Sphere: return std::make_shared<Sphere>(s.centre, s.radius, blur);
+    case SyntheticSurface::Kind::Torus: return std::make_shared<Torus>(s.centre, s.majorRadius, s.minorRadius, blur);
+    case SyntheticSurface::Kind::Cube: return std::make_shared<Cube>(s.centre, s.halfSide, blur);
+  }
+  return nullptr;
+}
+
+namespace {
+
+struct Spec {
+  SyntheticSpec parsed;
+  int n = 0;
+};
+
 Spec checkSpec(const std::string& specText) {
-  Spec spec = parseSpec(specText);
+  Spec spec{parseSyntheticSpec(specText, "synthetic:"), 0};
+  const SyntheticSpec& s = spec.parsed;
+  if (s.shape.empty()) throw VolumeError(specText, "missing shape name (sphere, torus, ml or phantom)");
   static const std::map<std::string, std::set<std::string>> allowed = {
       {"sphere", {"n", "noise", "seed", "blur", "radius", "sx", "sy", "sz"}},
       {"torus", {"n", "noise", "seed", "blur", "R", "r", "sx", "sy", "sz"}},
       {"cube", {"n", "noise", "seed", "blur", "a", "sx", "sy", "sz"}},
       {"ml", {"n", "noise", "seed"}},
       {"phantom", {"n", "noise", "seed", "blur"}}};
-  auto shapeKeys = allowed.find(spec.name);
+  auto shapeKeys = allowed.find(s.shape);
   if (shapeKeys == allowed.end())
-    throw VolumeError(specText, "unknown synthetic shape '" + spec.name + "' (expected sphere, torus, cube, ml or phantom)");
-  for (const auto& [key, value] : spec.values)
-    if (!shapeKeys->second.count(key)) throw VolumeError(specText, "unknown key '" + key + "' for synthetic:" + spec.name);
-  auto get = [&](const std::string& key, double fallback) {
-    auto it = spec.values.find(key);
-    return it == spec.values.end() ? fallback : it->second;
-  };
-  const double nValue = get("n", spec.name == "ml" ? 41 : spec.name == "phantom" ? 128 : 64);
-  if (!(nValue >= 4 && nValue <= 1024) || nValue != std::floor(nValue)) throw VolumeError(specText, "n must be a whole number in [4, 1024]");
-  const int n = int(nValue);
-  const double seed = get("seed", 1.0);
-  if (!(seed >= 0 && seed < 1e18) || seed != std::floor(seed)) throw VolumeError(specText, "seed must be a whole number >= 0");
-  const double noise = get("noise", 0.0), blur = get("blur", spec.name == "phantom" ? 0.75 : 1.0);
+    throw VolumeError(specText, "unknown synthetic shape '" + s.shape + "' (expected sphere, torus, cube, ml or phantom)");
+  checkSyntheticKeys(s, shapeKeys->second, "synthetic:" + s.shape);
+  spec.n = syntheticN(s, s.shape == "ml" ? 41 : s.shape == "phantom" ? 128 : 64);
+  (void)syntheticSeed(s);
+  const double noise = s.number("noise", 0.0), blur = s.number("blur", s.shape == "phantom" ? 0.75 : 1.0);
   if (noise < 0) throw VolumeError(specText, "noise must not be negative");
   if (!(blur > 0)) throw VolumeError(specText, "blur must be positive");
-  glm::dvec3 spacing(get("sx", 1.0), get("sy", 1.0), get("sz", 1.0));
-  if (!(spacing.x > 0 && spacing.y > 0 && spacing.z > 0)) throw VolumeError(specText, "spacing must be positive");
-  spec.n = n;
+  (void)syntheticSpacing(s);
   return spec;
 }
 
@@ -101,14 +167,11 @@ OpenedVolume openSynthetic(const std::string& spec) {
 }
 
 Grid makeSynthetic(const std::string& specText) {
-  Spec spec = checkSpec(specText);
-  auto get = [&](const std::string& key, double fallback) {
-    auto it = spec.values.find(key);
-    return it == spec.values.end() ? fallback : it->second;
-  };
-  const int n = spec.n;
-  const double noise = get("noise", 0.0), blur = get("blur", spec.name == "phantom" ? 0.75 : 1.0);
-  glm::dvec3 spacing(get("sx", 1.0), get("sy", 1.0), get("sz", 1.0));
+  const Spec checked = checkSpec(specText);
+  const SyntheticSpec& spec = checked.parsed;
+  const int n = checked.n;
+  const double noise = spec.number("noise", 0.0), blur = spec.number("blur", spec.shape == "phantom" ? 0.75 : 1.0);
+  const glm::dvec3 spacing = syntheticSpacing(spec);
   Grid g;
   g.dims = glm::ivec3(n);
   g.spacing = spacing;
@@ -116,20 +179,9 @@ Grid makeSynthetic(const std::string& specText) {
   const glm::dvec3 centre = 0.5 * (g.boxMax() - g.boxMin());
   const double halfExtent = std::min(centre.x, std::min(centre.y, centre.z));
   std::function<double(const glm::dvec3&)> sample;
-  if (spec.name == "sphere") {
-    double radius = get("radius", n / 3.0 * std::min(spacing.x, std::min(spacing.y, spacing.z)));
-    if (!(radius > 0)) throw VolumeError(specText, "radius must be positive");
-    g.truth = std::make_shared<Sphere>(centre, radius, blur * g.minSpacing());
-  } else if (spec.name == "torus") {
-    double unit = g.minSpacing();
-    double R = get("R", n / 4.0 * unit), r = get("r", n / 10.0 * unit);
-    if (!(R > 0 && r > 0)) throw VolumeError(specText, "R and r must be positive");
-    g.truth = std::make_shared<Torus>(centre, R, r, blur * unit);
-  } else if (spec.name == "cube") {
-    double a = get("a", n / 4.0 * g.minSpacing());
-    if (!(a > 0)) throw VolumeError(specText, "a (the half side) must be positive");
-    g.truth = std::make_shared<Cube>(centre, a, blur * g.minSpacing());
-  } else if (spec.name == "ml") {
+  if (hasSyntheticSurface(spec.shape)) {
+    g.truth = makeSyntheticShape(syntheticSurface(spec, n, spacing), blur * g.minSpacing());
+  } else if (spec.shape == "ml") {
     g.truth = std::make_shared<MarschnerLobb>(centre, halfExtent);
   }
   double noiseScale = 1.0;
@@ -154,7 +206,7 @@ Grid makeSynthetic(const std::string& specText) {
       for (int i = 0; i < n; ++i) g.values[g.index(i, j, k)] = float(sample(g.world(glm::dvec3(i, j, k))));
   });
   if (noise > 0) {
-    std::mt19937_64 rng(std::uint64_t(get("seed", 1.0)));
+    std::mt19937_64 rng(syntheticSeed(spec));
     std::normal_distribution<double> gauss(0.0, noise * noiseScale);
     for (float& v : g.values) v = float(v + gauss(rng));
   }
