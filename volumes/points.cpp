@@ -1,0 +1,287 @@
+// Point inputs: which inputs are point scenes, opening only regular files (never blocking), the
+// memory budget, and the dispatch to the format parsers.
+#include "volumes/points.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+
+#include "volumes/load.h"
+#include "volumes/point_formats.h"
+
+namespace isopoint {
+
+namespace {
+
+const std::string kSyntheticPrefix = "synthetic-points:";
+
+bool isSyntheticPoints(const std::string& input) { return input.rfind(kSyntheticPrefix, 0) == 0; }
+
+bool endsWithNoCase(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) == std::tolower(static_cast<unsigned char>(b));
+         });
+}
+
+std::string formatByExtension(const std::string& path) {
+  for (const char* ext : {"ply", "xyz", "pwn", "off"})
+    if (endsWithNoCase(path, std::string(".") + ext)) return ext;
+  return "";
+}
+
+std::string formatByMagic(const std::uint8_t* head, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(head), size);
+  if (text.rfind("ply\n", 0) == 0 || text.rfind("ply\r\n", 0) == 0) return "ply";
+  std::size_t end = 0;
+  while (end < text.size() && end < 8 && !isTextSpace(text[end]) && text[end] != '\n') ++end;
+  const std::string_view word = text.substr(0, end);
+  const bool ended = end == text.size() || isTextSpace(text[end]) || text[end] == '\n';
+  if (ended && (word == "OFF" || word == "COFF" || word == "NOFF" || word == "CNOFF")) return "off";
+  return "";
+}
+
+std::string describeFileType(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a plain file";
+}
+
+/// A regular file, opened with O_NONBLOCK: directories, FIFOs, devices and sockets are refused
+/// before opening (by stat) and again after it (by fstat, in case the path changed meanwhile), so
+/// neither open() nor read() can wait for a writer or read forever from /dev/zero.
+class RegularFile {
+ public:
+  explicit RegularFile(const std::string& path) : path_(path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0)
+      throw VolumeError(path, errno == ENOENT ? std::string("no such file") : std::string("cannot open file (") + std::strerror(errno) + ")");
+    if (!S_ISREG(st.st_mode))
+      throw VolumeError(path, "not a regular file (" + describeFileType(st.st_mode) + ")");
+    fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd_ < 0) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
+    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+      ::close(fd_);
+      throw VolumeError(path, "not a regular file (it changed while being opened)");
+    }
+    size_ = std::uint64_t(st.st_size);
+  }
+  ~RegularFile() { ::close(fd_); }
+  RegularFile(const RegularFile&) = delete;
+  RegularFile& operator=(const RegularFile&) = delete;
+
+  [[nodiscard]] std::uint64_t size() const { return size_; }
+  /// The first min(size, limit) bytes.
+  [[nodiscard]] std::vector<std::uint8_t> readPrefix(std::size_t limit) const {
+    std::vector<std::uint8_t> bytes(std::size_t(std::min<std::uint64_t>(size_, limit)));
+    bytes.resize(readAt(0, bytes.data(), bytes.size()));
+    return bytes;
+  }
+  /// The whole file (whose size the caller has checked against the budget).
+  [[nodiscard]] std::vector<std::uint8_t> readAll() const {
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size_));
+    if (readAt(0, bytes.data(), bytes.size()) != bytes.size())
+      throw VolumeError(path_, "truncated: the file shrank while it was read");
+    return bytes;
+  }
+  /// Hands the file, as large as it was when opened (one that grows meanwhile is not followed),
+  /// to `consume` in pieces of at most `chunk` bytes.
+  void forEachChunk(std::size_t chunk, const std::function<void(const std::uint8_t*, std::size_t)>& consume) const {
+    std::vector<std::uint8_t> buffer(chunk);
+    for (std::uint64_t offset = 0; offset < size_;) {
+      const std::size_t got = readAt(offset, buffer.data(), std::size_t(std::min<std::uint64_t>(chunk, size_ - offset)));
+      if (got == 0) return;
+      consume(buffer.data(), got);
+      offset += got;
+    }
+  }
+
+ private:
+  /// Up to n bytes from `offset`; fewer only at the end of the file.
+  std::size_t readAt(std::uint64_t offset, std::uint8_t* out, std::size_t n) const {
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t got = ::pread(fd_, out + done, n - done, off_t(offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) throw VolumeError(path_, std::string("cannot read file (") + std::strerror(errno) + ")");
+      if (got == 0) break;
+      done += std::size_t(got);
+    }
+    return done;
+  }
+
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
+std::string pointFormatOf(const std::string& path, const std::vector<std::uint8_t>& head) {
+  std::string format = formatByExtension(path);
+  if (format.empty()) format = formatByMagic(head.data(), head.size());
+  if (format.empty()) throw VolumeError(path, "not a point file (expected .ply, .xyz, .pwn or .off, or a PLY or OFF header)");
+  return format;
+}
+
+PointFileInfo inspectFile(const std::string& path, const RegularFile& file, const std::string& format) {
+  const std::vector<std::uint8_t> head = file.readPrefix(kMaxPointHeaderBytes);
+  if (format == "ply") return inspectPly(head.data(), head.size(), file.size(), path);
+  if (format == "off") return inspectOff(head.data(), head.size(), file.size(), path);
+  XyzLineCounter counter;
+  file.forEachChunk(1 << 20, [&counter](const std::uint8_t* data, std::size_t size) { counter.feed(data, size); });
+  return inspectXyz(head.data(), head.size(), head.size() == file.size(), counter.dataLines(), format == "pwn" ? "PWN" : "XYZ", path);
+}
+
+/// Runs `read`, making every failure a VolumeError that starts with `input`.
+template <class Read>
+auto namingInput(const std::string& input, const Read& read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const VolumeError& e) {
+    if (std::string(e.what()).rfind(input, 0) == 0) throw;
+    throw VolumeError(input, e.what());
+  } catch (const std::bad_alloc&) {
+    throw VolumeError(input, "not enough memory to read its points");
+  } catch (const std::exception& e) {
+    throw VolumeError(input, e.what());
+  }
+}
+
+}  // namespace
+
+namespace {
+
+/// Why `count` points and `heldBytes` do not fit the budget ("needs ..."); empty when they do.
+std::string budgetShortfall(std::uint64_t count, std::uint64_t heldBytes, const PointLoadOptions& options) {
+  const std::uint64_t budget = options.maxMemory ? options.maxMemory : defaultMemoryBudget();
+  const double need = double(count) * options.bytesPerPoint + double(heldBytes);
+  if (need <= double(budget)) return "";
+  char perPoint[32];
+  std::snprintf(perPoint, sizeof perPoint, "%g", options.bytesPerPoint);
+  const std::string points = std::to_string(count) + " points at " + perPoint + " bytes each";
+  const std::string file = "the " + formatBytes(double(heldBytes)) + " file held while reading";
+  const std::string what = !heldBytes ? points : !count ? file : points + ", plus " + file;
+  return "needs " + formatBytes(need) + " (" + what + "), more than the memory budget of " + formatBytes(double(budget)) +
+         " (--max-memory)";
+}
+
+}  // namespace
+
+void checkPointBudget(const std::string& name, std::uint64_t count, std::uint64_t heldBytes, const PointLoadOptions& options) {
+  if (!(options.bytesPerPoint >= 0 && std::isfinite(options.bytesPerPoint)))
+    throw VolumeError(name, "bytes per point must be a finite number >= 0");
+  const std::string shortfall = budgetShortfall(count, heldBytes, options);
+  if (!shortfall.empty()) throw VolumeError(name, shortfall);
+}
+
+PointSink::PointSink(std::uint64_t count, bool normals, bool values) : keepNormals_(normals) {
+  cloud_.positions.reserve(std::size_t(count));
+  if (normals) cloud_.normals.reserve(std::size_t(count));
+  if (values) cloud_.values.reserve(std::size_t(count));
+}
+
+bool PointSink::addPosition(const glm::dvec3& p) {
+  const glm::vec3 f(p);
+  if (!(std::isfinite(f.x) && std::isfinite(f.y) && std::isfinite(f.z))) return false;
+  cloud_.positions.push_back(f);
+  return true;
+}
+
+const char* PointSink::appendUnitNormal(const glm::dvec3& n) {
+  if (!(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z))) return "a non-finite normal";
+  // Scaled by the largest component first, so that neither tiny nor huge components under- or overflow.
+  const double largest = std::max(std::abs(n.x), std::max(std::abs(n.y), std::abs(n.z)));
+  if (largest == 0) return "a zero normal";
+  const glm::dvec3 scaled = n / largest;
+  cloud_.normals.push_back(glm::vec3(scaled / glm::length(scaled)));
+  return nullptr;
+}
+
+void PointSink::dropNormals(std::string note) {
+  keepNormals_ = false;
+  cloud_.normals.clear();
+  cloud_.normals.shrink_to_fit();
+  dropNote_ = std::move(note);
+}
+
+PointCloud PointSink::finish(PointFileInfo& info) {
+  info.normals = keepNormals_;
+  if (!dropNote_.empty()) info.notes.push_back(dropNote_);
+  return std::move(cloud_);
+}
+
+bool isPointInput(const std::string& input) {
+  if (isSyntheticPoints(input)) return true;
+  if (!formatByExtension(input).empty()) return true;
+  try {
+    const RegularFile file(input);
+    const std::vector<std::uint8_t> head = file.readPrefix(8);
+    return !formatByMagic(head.data(), head.size()).empty();
+  } catch (const VolumeError&) {
+    return false;
+  }
+}
+
+PointFileInfo inspectPoints(const std::string& input, const PointLoadOptions& options) {
+  return namingInput(input, [&] {
+    if (isSyntheticPoints(input)) return inspectSyntheticPoints(input);
+    const RegularFile file(input);
+    PointFileInfo info = inspectFile(input, file, pointFormatOf(input, file.readPrefix(8)));
+    const std::string shortfall = budgetShortfall(info.count, file.size(), options);
+    if (!shortfall.empty()) info.notes.push_back("loading it " + shortfall);
+    return info;
+  });
+}
+
+PointCloud loadPoints(const std::string& input, const PointLoadOptions& options, PointFileInfo* info) {
+  PointFileInfo local;
+  PointFileInfo& out = info ? *info : local;
+  PointCloud cloud = namingInput(input, [&] {
+    if (isSyntheticPoints(input)) {
+      out = inspectSyntheticPoints(input);
+      checkPointBudget(input, out.count, 0, options);
+      return makeSyntheticPoints(input);
+    }
+    const RegularFile file(input);
+    const std::string format = pointFormatOf(input, file.readPrefix(8));
+    // The header's count (XYZ has none: its lines are counted once the file is in memory) and the
+    // file itself must fit the budget before the file is read.
+    const std::uint64_t count = format == "xyz" || format == "pwn" ? 0 : inspectFile(input, file, format).count;
+    checkPointBudget(input, count, file.size(), options);
+    const std::vector<std::uint8_t> bytes = file.readAll();
+    return parsePoints(format, bytes.data(), bytes.size(), input, options, &out);
+  });
+  namingInput(input, [&] { validatePointCloud(cloud); });
+  return cloud;
+}
+
+PointCloud parsePoints(const std::string& format, const std::uint8_t* data, std::size_t size, const std::string& name,
+                       const PointLoadOptions& options, PointFileInfo* info) {
+  PointFileInfo local;
+  PointFileInfo& out = info ? *info : local;
+  out = PointFileInfo{};
+  static const std::uint8_t kNothing = 0;
+  if (data == nullptr) {  // no bytes: the parsers still get a valid pointer
+    data = &kNothing;
+    size = 0;
+  }
+  PointCloud cloud = namingInput(name, [&] {
+    if (format == "ply") return parsePly(data, size, name, options, out);
+    if (format == "xyz" || format == "pwn") return parseXyz(data, size, format == "pwn" ? "PWN" : "XYZ", name, options, out);
+    if (format == "off") return parseOff(data, size, name, options, out);
+    throw VolumeError(name, "unknown point format '" + format + "' (expected ply, xyz, pwn or off)");
+  });
+  if (cloud.size() == 0) throw VolumeError(name, "holds no points");
+  return cloud;
+}
+
+}  // namespace isopoint
