@@ -7,6 +7,7 @@
 
 #include "app/render_command.h"
 #include "volumes/formats.h"
+#include "volumes/points.h"
 
 namespace isopoint {
 
@@ -50,7 +51,42 @@ std::string textHistogram(const Grid& grid, int bins, int width) {
   return out;
 }
 
+namespace {
+
+// `info` on a point file or synthetic-points spec: the header, then the points' bounds, spacing
+// and values.
+int runPointInfo(const InfoSettings& s, std::ostream& out) {
+  RenderSettings defaults;
+  PointLoadOptions options;
+  options.maxMemory = s.load.maxMemory;
+  options.bytesPerPoint = renderBytesPerPoint(defaults);
+  PointFileInfo info = inspectPoints(s.input, options);
+  out << "input        " << s.input << "\n";
+  out << "format       " << info.format << "\n";
+  out << "points       " << info.count << "\n";
+  std::string props;
+  for (const std::string& p : info.properties) props += (props.empty() ? "" : ", ") + p;
+  out << "properties   " << (props.empty() ? std::string("(generated)") : props) << "\n";
+  const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
+  out << "memory       render " << formatBytes(double(info.count) * options.bytesPerPoint) << "; budget "
+      << formatBytes(double(budget)) << "\n";
+  PointCloud cloud = loadPoints(s.input, options, &info);
+  out << "normals      " << (cloud.hasNormals() ? "yes" : "no") << "\n";
+  for (const std::string& n : info.notes) out << "note         " << n << "\n";
+  Bounds b = cloud.bounds();
+  out << "bounds       " << vec3(b.lo) << " to " << vec3(b.hi) << " mm\n";
+  out << "spacing      " << num(meanPointSpacing(cloud)) << " mm (mean distance to the 6 nearest points)\n";
+  if (cloud.hasValues()) {
+    auto [lo, hi] = finiteRange(cloud.values);
+    out << "values       " << cloud.valueName << ": min " << num(lo) << "  max " << num(hi) << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
 int runInfo(const InfoSettings& s, std::ostream& out) {
+  if (isPointInput(s.input)) return runPointInfo(s, out);
   OpenedVolume v = openVolume(s.input, s.load);
   const VolumeHeader& h = v.header;
   out << "input        " << s.input << "\n";
