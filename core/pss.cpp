@@ -75,6 +75,7 @@ LatticePss makeKernel(const PssVolume& vol, const PssParams& p, const PssConstan
   k.uReintersections = std::max(p.reintersections, 0);
   k.uPolish = p.polish ? 1 : 0;
   k.nbCount = 0;
+  k.kernelWork = 0;
   return k;
 }
 

@@ -90,6 +90,7 @@ enum class PssStatus : std::uint8_t {
   NoIntersection = kernel::STATUS_NO_INTERSECTION,  ///< the ray missed the local polynomial
   GuardRejected = kernel::STATUS_GUARD_REJECTED,    ///< accepted by epsilon but failed the consistency test (not in the paper)
   Exhausted = kernel::STATUS_EXHAUSTED,             ///< the bound on restarts ran out
+  Budget = kernel::STATUS_BUDGET,                   ///< the bound on loop iterations ran out (kernel::LOOP_BUDGET)
 };
 
 /// Work one projection did, so tests can assert that no loop ran past its bound.

@@ -29,8 +29,8 @@ std::vector<std::pair<std::string, std::uint64_t>> ExtractStats::named() const {
   std::vector<std::pair<std::string, std::uint64_t>> out = {{"generated", fragments},  {"candidates", candidates},
                                                             {"projected", projected},  {"projections", projections},
                                                             {"hits", hits},            {"guard_rejected", guardRejected}};
-  static const char* const outcomeNames[kernel::STATUS_COUNT] = {"",          "zero_gradient",   "no_weight", "left_ball",
-                                                                 "no_intersection", "",          "exhausted"};
+  static const char* const outcomeNames[kernel::STATUS_COUNT] = {
+      "", "zero_gradient", "no_weight", "left_ball", "no_intersection", "", "exhausted", "budget_exhausted"};
   for (int i = 0; i < kernel::STATUS_COUNT; ++i)
     if (*outcomeNames[i]) out.emplace_back(outcomeNames[i], outcomes[std::size_t(i)]);
   static const char* const eventNames[kernel::EVENT_COUNT] = {"polynomial_singular", "predictor_unsettled",

@@ -23,7 +23,8 @@ Minimum1D brentWithDerivative(const std::function<double(double, double&)>& fdf,
   double d0;
   double f0 = fdf(x0, d0);
   kernel::brentStart(s, lo, hi, x0, f0, d0, tol, maxIterations);
-  while (kernel::brentPropose(s)) {
+  for (int k = 0; k < maxIterations; ++k) {
+    if (!kernel::brentPropose(s)) break;
     double du;
     double fu = fdf(s.u, du);
     kernel::brentTell(s, fu, du);

@@ -1,31 +1,23 @@
 #include "gpu/pss_slice_method.h"
 
+#include "gpu/pss_program.h"
+
 namespace isopoint::gpu {
 
 namespace {
 
 std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& p, const SurfaceSpec& s, bool counting) {
-  return {{"NB_RADIUS", std::to_string(std::clamp(p.radius, 1, kernel::PSS_MAX_RADIUS))},
-          {"SURFACE_GRADIENT", s.kind == SurfaceKind::Gradient ? "1" : "0"},
-          {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"},
-          {"COUNT_FRAGMENTS", counting ? "1" : "0"}};
+  auto d = pssDefines(p, s);
+  d.emplace_back("COUNT_FRAGMENTS", counting ? "1" : "0");
+  return d;
 }
 
-std::vector<std::string> uniforms() {
-  std::vector<std::string> u = VolumeTexture::uniformNames();
-  for (const char* n : {"uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon",
-                        "uGuard", "uA1", "uRadius", "uPredictorIterations", "uCorrectorIterations",
-                        "uCorrectorInnerIterations", "uReintersections", "uWindowRadius", "uProjectVoxels", "uMaxShift",
-                        "uPolish", "uBand"})
-    u.emplace_back(n);
-  return u;
+std::vector<ShaderStage> stages() {
+  std::vector<std::string> fragment = {"camera.glsl"};
+  for (const std::string& f : pssKernelFiles()) fragment.push_back(f);
+  fragment.push_back("pss_slice.frag");
+  return {{GL_VERTEX_SHADER, {"camera.glsl", "slice.vert"}}, {GL_FRAGMENT_SHADER, fragment}};
 }
-
-const std::vector<ShaderStage> kStages = {
-    {GL_VERTEX_SHADER, {"camera.glsl", "slice.vert"}},
-    {GL_FRAGMENT_SHADER,
-     {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
-      "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl", "pss_slice.frag"}}};
 
 // The counting pass's buffer, as pss_slice.frag declares it.
 enum Counter {
@@ -48,7 +40,7 @@ PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& oc
       constants_(pssConstants(params, volume.grid)),
       surface_(volume.surface),
       volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
-      program_(kStages, shaderDefines(params, volume.surface, false), uniforms()),
+      program_(stages(), shaderDefines(params, volume.surface, false), pssUniformNames()),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()),
       counters_(Buffer::create()) {
@@ -63,25 +55,7 @@ PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& oc
 const char* PssSliceMethod::name() const { return params_.method == PssMethod::Predictor ? "predictor" : "pss"; }
 
 void PssSliceMethod::setStaticUniforms(Program& program) const {
-  volume_.setUniforms(program, grid_);
-  program.set("uIso", float(surface_.iso));
-  program.set("uThreshold", float(surface_.threshold));
-  program.set("uKappa", float(constants_.kappa));
-  program.set("uH", float(constants_.h));
-  program.set("uB", float(constants_.b));
-  program.set("uEpsilon", float(constants_.epsilon));
-  program.set("uGuard", float(constants_.guard));
-  program.set("uA1", float(constants_.a1));
-  program.set("uRadius", constants_.radius);
-  program.set("uPredictorIterations", constants_.predictorIterations);
-  program.set("uCorrectorIterations", std::max(params_.correctorIterations, 0));
-  program.set("uCorrectorInnerIterations", constants_.correctorInnerIterations);
-  program.set("uReintersections", std::max(params_.reintersections, 0));
-  program.set("uWindowRadius", float(constants_.windowRadius));
-  program.set("uProjectVoxels", constants_.projectVoxels ? 1 : 0);
-  program.set("uMaxShift", float(constants_.maxShift));
-  program.set("uPolish", params_.polish ? 1 : 0);
-  program.set("uBand", float(constants_.band));
+  setPssUniforms(program, volume_, grid_, surface_, params_, constants_);
 }
 
 void PssSliceMethod::prepareFrame(const Camera& camera) {
@@ -117,7 +91,7 @@ void PssSliceMethod::draw(const FrameTargets&) {
 
 Counters PssSliceMethod::countFragments(const FrameTargets&) {
   if (!countingProgram_) {
-    countingProgram_ = std::make_unique<Program>(kStages, shaderDefines(params_, surface_, true), uniforms());
+    countingProgram_ = std::make_unique<Program>(stages(), shaderDefines(params_, surface_, true), pssUniformNames());
     setStaticUniforms(*countingProgram_);
   }
   countingProgram_->validate();

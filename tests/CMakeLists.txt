@@ -20,6 +20,7 @@ isopoint_test(occupancy_test)
 isopoint_test(volumes_test)
 isopoint_test(gpu_test)
 isopoint_test(scene_test)
+isopoint_test(twins_test)
 isopoint_test(cli_test)
 add_dependencies(cli_test isopoint)
 # Fixtures of the formats isopoint reads but does not write (MetaImage, DICOM via GDCM, VDB types).

@@ -18,8 +18,17 @@ KCONST real TIKHONOV_SHIFT = 1e-6;          // of the mean diagonal, added to ev
 KCONST real SINGULAR_PIVOT = 1e-5;          // of the mean diagonal: a pivot this small was lost to cancellation
 KCONST int BRENT_MAX_ITERATIONS = 20;       // per minimisation of eq. 4: at most 21 energy evaluations
 KCONST real BRENT_ZEPS = 1e-12;             // Numerical Recipes' guard against a zero tolerance
-KCONST real BRENT_TOLERANCE = 1e-4;         // of h, absolute in t
+KCONST real BRENT_TOLERANCE = 2e-4;         // of h, absolute in t; float resolves eq. 4's minimum to about 1e-4 h over a 9^3 box, and tighter made the GPU's searches run longer than the CPU's
 KCONST real RAY_QUADRATIC_DEGENERACY = 1e-6;  // |a2| <= this |a1|: the ray meets the polynomial linearly
+
+// Work. One ray step runs at most LOOP_BUDGET loop iterations, counted alike on both backends
+// (each level of a nested loop, and a fixed cost for the solvers' small loops), and ends with
+// STATUS_BUDGET when they run out: a bound on a fragment's time, and below the 65535 iterations
+// after which llvmpipe silently ends all loops of a shader invocation (README, GL facts; a vector
+// of fragments that diverge can still reach that limit together).
+KCONST int LOOP_BUDGET = 60000;
+KCONST int SOLVE4_WORK = 64;       // the loop iterations of one solveSymmetric4, rounded up
+KCONST int EIGENVECTOR_WORK = 8;   // EIGEN_ITERATIONS
 
 // Fits.
 KCONST real WEIGHT_FLOOR = 1e-12;           // total weight below it: no neighbours worth fitting
@@ -42,7 +51,8 @@ KCONST int STATUS_LEFT_BALL = 3;
 KCONST int STATUS_NO_INTERSECTION = 4;
 KCONST int STATUS_GUARD_REJECTED = 5;
 KCONST int STATUS_EXHAUSTED = 6;
-KCONST int STATUS_COUNT = 7;
+KCONST int STATUS_BUDGET = 7;          // the ray step ran out of LOOP_BUDGET
+KCONST int STATUS_COUNT = 8;
 
 // What a ray step noticed on the way, whatever its outcome (bits, counted in the report).
 KCONST int EVENT_POLYNOMIAL_SINGULAR = 1;  // a height-quadric system lost a pivot

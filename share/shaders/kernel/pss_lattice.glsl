@@ -69,7 +69,10 @@ vec3 fitPoint(vec3 p, vec4 texel) {
   if (kSurfaceGradient || uProjectVoxels == 0) return p;
   vec3 g = vec3(texel.y, texel.z, texel.w);
   real g2 = dot(g, g);
-  if (!(g2 > 0.0)) return p;
+  // A voxel without a gradient has no projection. The floor matters in float: below it (v - f)/g2
+  // overflowed to infinity and met a zero component of g (inf x 0 = NaN in the fits).
+  real floor2 = (ZERO_GRADIENT * uMaxGradient) * (ZERO_GRADIENT * uMaxGradient);
+  if (!(g2 > floor2)) return p;
   vec3 shift = (texel.x - uIso) / g2 * g;
   real len = length(shift);
   if (len > uMaxShift) shift *= uMaxShift / len;
@@ -103,6 +106,10 @@ real windowWeight(vec3 fromCentre) {
   return u > 0.0 ? u * u : 0.0;
 }
 
+// Loop iterations this ray step has run (kernel/constants.glsl LOOP_BUDGET).
+int kernelWork;
+bool workLeft() { return kernelWork < LOOP_BUDGET; }
+
 // The neighbours stored for the corrector: positions relative to the gather origin, feature
 // weight times window, window, and squared length.
 vec3 nbD[NB_MAX];
@@ -117,9 +124,12 @@ void gatherLattice(vec3 centre, vec3 relativeTo, int what, INOUT(PlaneFit) plane
   ivec3 lo, hi;
   neighbourRange(centre, lo, hi);
   if ((what & GATHER_STORE) != 0) nbCount = 0;
-  for (int z = lo.z; z <= hi.z; ++z)
-    for (int y = lo.y; y <= hi.y; ++y)
-      for (int x = lo.x; x <= hi.x; ++x) {
+  for (int z = lo.z; z <= hi.z && workLeft(); ++z) {
+    kernelWork += 1;
+    for (int y = lo.y; y <= hi.y && workLeft(); ++y) {
+      kernelWork += 1;
+      for (int x = lo.x; x <= hi.x && workLeft(); ++x) {
+        kernelWork += 1;
         ivec3 v = ivec3(x, y, z);
         vec3 p = uOrigin + vec3(v) * uSpacing;
         real w = windowWeight(p - centre);
@@ -136,6 +146,8 @@ void gatherLattice(vec3 centre, vec3 relativeTo, int what, INOUT(PlaneFit) plane
           nbCount += 1;
         }
       }
+    }
+  }
 }
 
 // ---- predictor ------------------------------------------------------------------------------
@@ -159,10 +171,15 @@ int predictorProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) coun
   PlaneFit plane;
   QuadricFit quadric;
   int fit = FIT_NEED_ANOTHER_PASS;
+  // The paper's box follows q to the nearest voxel and jumps with it: the iteration then swings
+  // between two boxes and never settles (a quarter of the candidates on a sphere). The box stays
+  // on r's voxel while t and n iterate; the smooth window moves with q (its weights do not jump).
+  const bool box = !(uWindowRadius > 0.0);
   for (int it = 0; it < uPredictorIterations && fit == FIT_NEED_ANOTHER_PASS; ++it) {
+    kernelWork += 1 + EIGENVECTOR_WORK;
     counts.predictor += 1;
     planeFitInit(plane);
-    gatherLattice(q, r, GATHER_PLANE, plane, quadric);
+    gatherLattice(box ? r : q, r, GATHER_PLANE, plane, quadric);
     if (planeFitFinalize(plane) != FIT_OK) return STATUS_NO_WEIGHT;
     real tNew = planeFitOffset(plane, n);
     vec3 nNew = smallestEigenvector(planeFitCovarianceAbout(plane, tNew * n), n);
@@ -175,6 +192,7 @@ int predictorProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) coun
   if (fit != FIT_OK) counts.events = counts.events | EVENT_PREDICTOR_UNSETTLED;
   quadricFitInit(quadric, q, n, uH);
   gatherLattice(q, q, GATHER_QUADRIC, plane, quadric);
+  kernelWork += SOLVE4_WORK;
   int status = quadricFitFinalize(quadric);
   poly = quadric.poly;
   if (status == FIT_TOO_FEW) return STATUS_NO_WEIGHT;
@@ -191,7 +209,8 @@ real correctorEnergy(real t, vec3 n, OUT(real) dE) {
   real a2 = 1.0 - uA1;
   real E = 0.0;
   dE = 0.0;
-  for (int i = 0; i < nbCount; ++i) {
+  for (int i = 0; i < nbCount && workLeft(); ++i) {
+    kernelWork += 1;
     real delta = dot(n, nbD[i]);
     real e = delta - t;
     real g3 = exp(-(nbSqLen[i] - 2.0 * t * delta + t * t) * invH2);
@@ -214,17 +233,23 @@ int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
   gatherLattice(P, P, GATHER_STORE, plane, quadric);
   real invH2 = 1.0 / (uH * uH);
   real a2 = 1.0 - uA1;
-  for (int i = 0; i < nbCount; ++i) nbSqLen[i] = dot(nbD[i], nbD[i]);
+  for (int i = 0; i < nbCount && workLeft(); ++i) {
+    kernelWork += 1;
+    nbSqLen[i] = dot(nbD[i], nbD[i]);
+  }
   real t = 0.0;
   bool settled = false;
   for (int it = 0; it < uCorrectorInnerIterations && !settled; ++it) {
+    kernelWork += 1 + EIGENVECTOR_WORK;
     counts.corrector += 1;
     BrentSearch search;
     real x0 = clamp(t, -uB, uB);
     real d0;
     real f0 = correctorEnergy(x0, n, d0);
     brentStart(search, -uB, uB, x0, f0, d0, BRENT_TOLERANCE * uH, BRENT_MAX_ITERATIONS);
-    while (brentPropose(search)) {
+    for (int k = 0; k < BRENT_MAX_ITERATIONS && workLeft(); ++k) {
+      kernelWork += 1;
+      if (!brentPropose(search)) break;
       real du;
       real fu = correctorEnergy(search.u, n, du);
       brentTell(search, fu, du);
@@ -233,7 +258,8 @@ int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
     if (!search.converged) counts.events = counts.events | EVENT_BRENT_UNCONVERGED;
     real tNew = search.x;
     planeFitInit(plane);
-    for (int i = 0; i < nbCount; ++i) {
+    for (int i = 0; i < nbCount && workLeft(); ++i) {
+      kernelWork += 1;
       real delta = dot(n, nbD[i]);
       real Q = uA1 * nbG[i] + a2 * nbW[i] * exp(-(nbSqLen[i] - 2.0 * tNew * delta + tNew * tNew) * invH2);
       planeFitAdd(plane, nbD[i], Q);
@@ -248,10 +274,12 @@ int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
   if (!settled) counts.events = counts.events | EVENT_CORRECTOR_UNSETTLED;
   vec3 q = P + t * n;
   quadricFitInit(quadric, q, n, uH);
-  for (int i = 0; i < nbCount; ++i) {
+  for (int i = 0; i < nbCount && workLeft(); ++i) {
+    kernelWork += 1;
     vec3 dq = nbD[i] - t * n;
     quadricFitAdd(quadric, dq, uA1 * nbG[i] + a2 * nbW[i] * exp(-dot(dq, dq) * invH2));
   }
+  kernelWork += SOLVE4_WORK;
   int status = quadricFitFinalize(quadric);
   poly = quadric.poly;
   if (status == FIT_TOO_FEW) return STATUS_NO_WEIGHT;
@@ -263,8 +291,11 @@ int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
 int pssProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
   int status = predictorProject(r, poly, counts);
   if (kMethodCorrector)
-    for (int i = 0; i < uCorrectorIterations && status == STATUS_HIT; ++i) status = correctorProject(poly, counts);
-  return status;
+    for (int i = 0; i < uCorrectorIterations && status == STATUS_HIT; ++i) {
+      kernelWork += 1;
+      status = correctorProject(poly, counts);
+    }
+  return workLeft() ? status : STATUS_BUDGET;  // loops cut short: the fit is not to be used
 }
 
 // ---- the ray ----------------------------------------------------------------------------------
@@ -316,7 +347,9 @@ RayStepResult pssRayStep(vec3 r, vec3 dir) {
   res.normal = vec3(0.0);
   res.projections = 0;
   countsInit(res.worst);
+  kernelWork = 0;
   for (int attempt = 0; attempt <= uReintersections; ++attempt) {
+    kernelWork += 1;
     LocalPolynomial poly;
     KernelCounts counts;
     countsInit(counts);

@@ -70,7 +70,7 @@ Solve4 solveSymmetric4(mat4 a, vec4 b) {
 // Brent's method with derivatives (Numerical Recipes "dbrent", cited by paper 001, section 5.1),
 // by reverse communication so that one source serves any function on both backends:
 //   brentStart(s, lo, hi, x0, f(x0), f'(x0), tol, maxIterations);
-//   while (brentPropose(s)) { fu = f(s.u, du); brentTell(s, fu, du); }
+//   for (k < maxIterations) { if (!brentPropose(s)) break; fu = f(s.u, du); brentTell(s, fu, du); }
 // then s.x is the minimum. The answer never leaves [lo, hi] (an unbracketed minimum ends at the
 // nearer end); s.converged is false when maxIterations ran out first. tol is absolute.
 struct BrentSearch {
