@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <random>
 
 #include "core/pss.h"
@@ -48,6 +49,76 @@ std::pair<double, double> projectNearSurface(const VolumeFixture& fx, PssMethod 
   return {worstDist, worstAngle};
 }
 
+void expectWithinBounds(const RayStep& step, const PssParams& p) {
+  EXPECT_LE(step.worst.predictor, p.predictorIterations);
+  EXPECT_LE(step.worst.corrector, p.correctorIterations * p.correctorInnerIterations);
+  EXPECT_LE(step.worst.brentEvaluations, step.worst.corrector * (kBrentIterations + 1));
+  EXPECT_LE(step.projections, p.reintersections + 1 + (p.polish ? 1 : 0));
+}
+
+// What a pixel's ray does in the slice passes: candidates every b along the ray, the ray logic at
+// each, the first hit wins. Returns the first hit's step, or the last step when none hit. A miss
+// leaves hit and normal unwritten (zero), so only a hit's outputs are checked: finite, unit normal.
+RayStep firstHitAlongRay(const VolumeFixture& fx, const PssParams& params, const glm::dvec3& origin,
+                         const glm::dvec3& dir, double length, int* candidates = nullptr) {
+  PssConstants c = pssConstants(params, fx.grid);
+  PssVolume vol = fx.volume();
+  RayStep last;
+  last.status = PssStatus::NoWeight;
+  for (double s = 0; s <= length; s += c.b) {
+    glm::dvec3 r = origin + s * dir;
+    if (!isCandidate(vol, c, r)) continue;
+    if (candidates) ++*candidates;
+    RayStep step = pssRayStep(vol, params, c, r, dir);
+    expectWithinBounds(step, params);
+    if (step.status == PssStatus::Hit) {
+      EXPECT_TRUE(finite(step.hit) && finite(step.normal)) << "at s = " << s;
+      EXPECT_NEAR(glm::length(step.normal), 1.0, 1e-9) << "at s = " << s;
+      return step;
+    }
+    last = step;
+  }
+  return last;
+}
+
+// A grid of zeros with ones where `inside(i, j, k)`: iso 1 is exactly the voxel value, and the
+// only voxels with weight are those ones (the rest weigh exp(-1 / kappa) ~ 1e-15).
+Grid indicatorGrid(int n, const std::function<bool(int, int, int)>& inside) {
+  Grid g = test::gridFrom({n, n, n}, glm::dvec3(1.0), [&](const glm::dvec3& p) {
+    return inside(int(std::lround(p.x)), int(std::lround(p.y)), int(std::lround(p.z))) ? 1.0 : 0.0;
+  });
+  g.nominalMin = 0;
+  g.nominalMax = 1;
+  return g;
+}
+
+// The signed distance d at which ctProfile(d, blur) = Phi(-d / blur) equals `value`, from the
+// normal CDF itself (bisection on erfc), not from the code under test.
+double profileOffset(double value, double blur) {
+  double lo = -10 * blur, hi = 10 * blur;
+  for (int i = 0; i < 200; ++i) {
+    double m = 0.5 * (lo + hi);
+    (0.5 * std::erfc(m / (blur * std::sqrt(2.0))) > value ? lo : hi) = m;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// Parameter of the first intersection of the ray o + s dir with the sphere |p - c| = R; nullopt if none.
+std::optional<double> sphereEntry(const glm::dvec3& o, const glm::dvec3& dir, const glm::dvec3& c, double R) {
+  glm::dvec3 oc = o - c;
+  double b = glm::dot(oc, dir), disc = b * b - (glm::dot(oc, oc) - R * R);
+  if (disc < 0) return std::nullopt;
+  return -b - std::sqrt(disc);
+}
+
+// The shell of the thin-shell tests: |(|p - c| - 10)| - 0.6 through the CT profile of blur 0.6.
+Grid thinShell(const glm::dvec3& centre) {
+  return test::gridFrom({32, 32, 32}, glm::dvec3(1.0), [&](const glm::dvec3& p) {
+    double d = std::abs(glm::length(p - centre) - 10.0) - 0.6;
+    return ctProfile(d, 0.6);
+  });
+}
+
 }  // namespace
 
 TEST(PssProjection, PointsNearASampledSphereLandOnIt) {
@@ -88,6 +159,10 @@ TEST(PssRayStep, RayTowardsTheSphereHitsItsNearSide) {
   RayStep step = pssRayStep(fx.volume(), params, c, start, dir);
   ASSERT_EQ(step.status, PssStatus::Hit);
   EXPECT_LT(fx.grid.truth->distance(step.hit), 0.06);
+  // Near side, not merely on the sphere: at the ray's first crossing centre - R dir, 0.35 along
+  // the ray (measured 0.009 from it), and on the ray itself (the ray logic moves only along it).
+  EXPECT_LT(glm::length(step.hit - (centre - R * dir)), 0.06);
+  EXPECT_LT(glm::length(glm::cross(step.hit - start, dir)), 1e-9);
   EXPECT_GT(glm::dot(step.normal, -dir), 0.9);  // faces the viewer
 }
 
@@ -111,17 +186,27 @@ TEST(PssHardCases, PlateauWithoutGradientIsACleanMiss) {
   VolumeFixture fx(std::move(g), 0.5);
   PssParams params;
   PssConstants c = pssConstants(params, fx.grid);
-  RayStep step = pssRayStep(fx.volume(), params, c, glm::dvec3(5.5), glm::dvec3(0, 0, 1));
-  EXPECT_EQ(step.status, PssStatus::ZeroGradient);
-  EXPECT_TRUE(finite(step.hit));
+  // The Sobel gradient of a constant is exactly zero everywhere, so every start point, inside or
+  // on the border, ends before any fit: no normal to start from, no projection made.
+  for (glm::dvec3 r : {glm::dvec3(5.5), glm::dvec3(0.0), glm::dvec3(11.0, 3.2, 7.9)}) {
+    RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(0, 0, 1));
+    EXPECT_EQ(step.status, PssStatus::ZeroGradient);
+    EXPECT_EQ(step.projections, 0);
+    EXPECT_EQ(step.worst.predictor, 0) << "a fit ran on a plateau";
+  }
 }
 
 TEST(PssHardCases, CentreOfASphereHasZeroGradient) {
   VolumeFixture fx(makeSynthetic("synthetic:sphere,n=33"), 0.5);
   PssParams params;
   PssConstants c = pssConstants(params, fx.grid);
+  // n = 33 puts a voxel on the centre (16, 16, 16) with mirror-symmetric neighbours, so its
+  // Sobel gradient is exactly zero and the projection has no initial normal.
+  const glm::vec3 g = fx.gradient[fx.grid.index(16, 16, 16)];
+  EXPECT_EQ(g, glm::vec3(0.0f));
   Projection pr = pssProject(fx.volume(), params, c, glm::dvec3(16.0));
-  EXPECT_NE(pr.status, PssStatus::Hit);
+  EXPECT_EQ(pr.status, PssStatus::ZeroGradient);
+  EXPECT_EQ(pr.counts.predictor, 0);
 }
 
 TEST(PssHardCases, FarFromAnySurfaceAllWeightsUnderflow) {
@@ -136,32 +221,76 @@ TEST(PssHardCases, FarFromAnySurfaceAllWeightsUnderflow) {
 }
 
 TEST(PssHardCases, ThinShellGivesAHitOnTheNearSurface) {
-  // A spherical shell 1.2 voxels thick (two iso crossings closer than 2h): the near one is hit.
-  glm::dvec3 centre(15.5);
-  Grid g = test::gridFrom({32, 32, 32}, glm::dvec3(1.0), [&](const glm::dvec3& p) {
-    double d = std::abs(glm::length(p - centre) - 10.0) - 0.6;
-    return ctProfile(d, 0.6);
-  });
-  VolumeFixture fx(std::move(g), 0.3);
+  // A spherical shell 1.2 voxels thick: iso 0.3 crosses its profile at radii 10.6 + d and 9.4 - d
+  // with Phi(-d / 0.6) = 0.3 (d = 0.315), two walls 1.83 voxels apart, closer than 2h.
+  const glm::dvec3 centre(15.5);
+  const double d = profileOffset(0.3, 0.6), outer = 10.6 + d, inner = 9.4 - d;
+  VolumeFixture fx(thinShell(centre), 0.3);
   PssParams params;
-  PssConstants c = pssConstants(params, fx.grid);
-  glm::dvec3 dir(0, 1, 0);
-  int hits = 0;
-  for (double s = 2.0; s < 8.0; s += c.b) {
-    glm::dvec3 r = glm::dvec3(15.5, 0.0, 15.5) + s * dir;
-    RayStep step = pssRayStep(fx.volume(), params, c, r, dir);
-    EXPECT_TRUE(finite(step.hit) && finite(step.normal));
-    if (step.status != PssStatus::Hit) continue;
-    ++hits;
-    double radius = glm::length(step.hit - centre);
-    EXPECT_LT(std::abs(radius - 10.0), 1.5) << "hit at radius " << radius;
-    break;
+  // A ray along +y from outside meets the outer wall first, at y = 15.5 - outer (4.585).
+  const glm::dvec3 origin(15.5, 2.0, 15.5), dir(0, 1, 0);
+  RayStep step = firstHitAlongRay(fx, params, origin, dir, 6.0);
+  ASSERT_EQ(step.status, PssStatus::Hit);
+  const double radius = glm::length(step.hit - centre);
+  EXPECT_LT(std::abs(radius - outer), std::abs(radius - inner)) << "hit the inner wall, at radius " << radius;
+  // Measured 0.114 voxel inside the outer wall (a lone sphere: under 0.06): the inner wall, inside
+  // the same neighbourhood, pulls the fit towards it.
+  EXPECT_NEAR(step.hit.y, centre.y - outer, 0.15) << "hit at radius " << radius;
+  EXPECT_LT(glm::length(glm::cross(step.hit - origin, dir)), 1e-9);
+  EXPECT_GT(glm::dot(step.normal, -dir), 0.9);
+}
+
+TEST(PssHardCases, ThinShellFromManyDirectionsKnownWeakness) {
+  // Known weakness (README, weak spots: thin shells; another issue fixes it): from outside, the
+  // first wall every ray meets is the outer one, so every first hit should be at the ray's entry
+  // into the sphere of radius `outer`. Measured on these 40 rays (CPU reference, default
+  // parameters): 10 hit that entry (at most 0.28 voxel from it, where a lone sphere gives 0.06),
+  // 14 an inner wall, 4 the far outer wall, 12 nothing. The fit at the outer crossing also sees
+  // the inner wall, fails epsilon, and the ray goes on. This test holds the floor of what works
+  // today (one ray of slack) and the property that always holds: every hit lies on a true wall
+  // (measured within 0.24 voxel), never between them. Raise the floor towards 40 when it is fixed.
+  const glm::dvec3 centre(15.5);
+  const double d = profileOffset(0.3, 0.6), outer = 10.6 + d, inner = 9.4 - d;
+  VolumeFixture fx(thinShell(centre), 0.3);
+  PssParams params;
+  int atEntry = 0, onInner = 0, elsewhereOnOuter = 0, misses = 0;
+  double worstEntry = 0;
+  const int rays = 40;
+  for (int i = 0; i < rays; ++i) {
+    // Directions on a Fibonacci sphere, each ray offset sideways by up to 8 voxels (all meet the shell).
+    const double z = 1.0 - (2.0 * i + 1.0) / rays, phi = 2.399963229728653 * i;
+    const glm::dvec3 dir(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z);
+    const glm::dvec3 side = glm::normalize(glm::cross(dir, glm::dvec3(0.3, 0.4, 0.5)));
+    const glm::dvec3 origin = centre + 8.0 * ((i * 7) % 10) / 9.0 * side - 14.0 * dir;
+    const std::optional<double> entry = sphereEntry(origin, dir, centre, outer);
+    ASSERT_TRUE(entry) << "ray " << i << " misses the shell";
+    RayStep step = firstHitAlongRay(fx, params, origin, dir, 28.0);
+    if (step.status != PssStatus::Hit) {
+      ++misses;
+      continue;
+    }
+    const double radius = glm::length(step.hit - centre);
+    ASSERT_LT(std::min(std::abs(radius - outer), std::abs(radius - inner)), 0.3) << "ray " << i << ": between the walls, radius " << radius;
+    const double fromEntry = glm::length(step.hit - (origin + *entry * dir));
+    if (fromEntry < 0.9) {  // the next wall along any ray is at least 1.83 voxels further
+      ++atEntry;
+      worstEntry = std::max(worstEntry, fromEntry);
+    } else if (std::abs(radius - inner) < 0.3) {
+      ++onInner;
+    } else {
+      ++elsewhereOnOuter;
+    }
   }
-  EXPECT_EQ(hits, 1);
+  std::printf("thin shell, %d rays: %d at the first wall (worst %.3f voxel from it), %d on an inner wall, %d on the far outer wall, %d misses\n",
+              rays, atEntry, worstEntry, onInner, elsewhereOnOuter, misses);
+  EXPECT_GE(atEntry, 9) << "fewer rays than today hit the wall they meet first";
+  EXPECT_LT(worstEntry, 0.35);
 }
 
 TEST(PssHardCases, IsoExactlyOnVoxelValuesAndExtremeValuesStayFinite) {
-  // u16-like CT values over -1024..3071 HU with iso equal to a voxel value.
+  // u16-like CT values over -1024..3071 HU at 0.01 mm, a step between voxels 9 and 10 (x = 0.1),
+  // with iso equal to the high voxel value: every plateau voxel sits exactly on the iso and weighs
+  // fully (g1 = 1), the low ones weigh exp(-1 / 0.03); the gradients are 4095 / 0.02 mm.
   Grid g = test::gridFrom({20, 20, 20}, glm::dvec3(0.01), [](const glm::dvec3& p) { return p.x < 0.1 ? -1024.0 : 3071.0; });
   auto [lo, hi] = finiteRange(g.values);
   g.nominalMin = lo;
@@ -169,10 +298,39 @@ TEST(PssHardCases, IsoExactlyOnVoxelValuesAndExtremeValuesStayFinite) {
   VolumeFixture fx(std::move(g), 3071.0);
   PssParams params;
   PssConstants c = pssConstants(params, fx.grid);
-  for (double x : {0.05, 0.095, 0.1, 0.105, 0.15}) {
-    RayStep step = pssRayStep(fx.volume(), params, c, glm::dvec3(x, 0.095, 0.095), glm::dvec3(1, 0, 0));
-    EXPECT_TRUE(finite(step.hit) && finite(step.normal));
-    if (step.status == PssStatus::Hit) EXPECT_NEAR(step.hit.x, 0.1, 0.02);
+  for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+    params.method = m;
+    // Five voxels before the step and five into the plateau the Sobel stencil sees one value, so
+    // the gradient is exactly zero: no normal, no fit.
+    for (double x : {0.05, 0.15}) {
+      const glm::dvec3 r(x, 0.095, 0.095);
+      EXPECT_EQ(pssProject(fx.volume(), params, c, r).status, PssStatus::ZeroGradient) << x;
+      RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
+      EXPECT_EQ(step.status, PssStatus::ZeroGradient) << x;
+      EXPECT_EQ(step.projections, 0) << x;
+    }
+    // Beside the step the fits run on the extreme values and must stay finite: the volume varies
+    // along x only, so the normal is +-x and the projection moves r along x alone.
+    for (double x : {0.095, 0.1, 0.105}) {
+      const glm::dvec3 r(x, 0.095, 0.095);
+      Projection pr = pssProject(fx.volume(), params, c, r);
+      ASSERT_EQ(pr.status, PssStatus::Hit) << x;
+      ASSERT_TRUE(finite(pr.point) && finite(pr.poly.n)) << x;
+      EXPECT_NEAR(std::abs(pr.poly.n.x), 1.0, 1e-9) << x;
+      EXPECT_NEAR(pr.point.y, 0.095, 1e-9) << x;
+      EXPECT_NEAR(pr.point.z, 0.095, 1e-9) << x;
+      // Known limitation: the surface wanted is the plateau's face x = 0.1, but the plateau voxels
+      // have no gradient to project them onto it and all weigh fully, so the fit settles on their
+      // centroid about one voxel into the plateau (measured x = 0.1096 to 0.1113).
+      EXPECT_GT(pr.point.x, 0.1) << x;
+      EXPECT_LT(pr.point.x, 0.115) << x;
+      // So the ray misses, cleanly: from 0.095 and 0.1 the fit's plane lies past the ball of
+      // radius b (0.0075 mm), and from 0.105 the restart lands inside the plateau, where the
+      // gradient is zero. A hit would have to be on the face x = 0.1.
+      RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
+      EXPECT_EQ(step.status, x < 0.103 ? PssStatus::LeftBall : PssStatus::ZeroGradient) << x;
+      EXPECT_EQ(step.projections, 1) << x;
+    }
   }
 }
 
@@ -197,50 +355,7 @@ TEST(IntersectRayPolynomial, PlaneAndParaboloid) {
 }
 
 // ---- Hard cases of issue 3: each asserts a correct hit or a clean miss, finite outputs, and
-// that no loop ran past its bound.
-
-namespace {
-
-void expectWithinBounds(const RayStep& step, const PssParams& p) {
-  EXPECT_LE(step.worst.predictor, p.predictorIterations);
-  EXPECT_LE(step.worst.corrector, p.correctorIterations * p.correctorInnerIterations);
-  EXPECT_LE(step.worst.brentEvaluations, step.worst.corrector * (kBrentIterations + 1));
-  EXPECT_LE(step.projections, p.reintersections + 1 + (p.polish ? 1 : 0));
-}
-
-// What a pixel's ray does in the slice passes: candidates every b along the ray, the ray logic at
-// each, the first hit wins. Returns the first hit's step, or the last step when none hit.
-RayStep firstHitAlongRay(const VolumeFixture& fx, const PssParams& params, const glm::dvec3& origin,
-                         const glm::dvec3& dir, double length, int* candidates = nullptr) {
-  PssConstants c = pssConstants(params, fx.grid);
-  PssVolume vol = fx.volume();
-  RayStep last;
-  last.status = PssStatus::NoWeight;
-  for (double s = 0; s <= length; s += c.b) {
-    glm::dvec3 r = origin + s * dir;
-    if (!isCandidate(vol, c, r)) continue;
-    if (candidates) ++*candidates;
-    RayStep step = pssRayStep(vol, params, c, r, dir);
-    EXPECT_TRUE(finite(step.hit) && finite(step.normal)) << "at s = " << s;
-    expectWithinBounds(step, params);
-    if (step.status == PssStatus::Hit) return step;
-    last = step;
-  }
-  return last;
-}
-
-// A grid of zeros with ones where `inside(i, j, k)`: iso 1 is exactly the voxel value, and the
-// only voxels with weight are those ones (the rest weigh exp(-1 / kappa) ~ 1e-15).
-Grid indicatorGrid(int n, const std::function<bool(int, int, int)>& inside) {
-  Grid g = test::gridFrom({n, n, n}, glm::dvec3(1.0), [&](const glm::dvec3& p) {
-    return inside(int(std::lround(p.x)), int(std::lround(p.y)), int(std::lround(p.z))) ? 1.0 : 0.0;
-  });
-  g.nominalMin = 0;
-  g.nominalMax = 1;
-  return g;
-}
-
-}  // namespace
+// that no loop ran past its bound (firstHitAlongRay and expectWithinBounds above).
 
 TEST(PssHardCases, CollinearNeighboursMakeThePolynomialSystemSingular) {
   // A wire of single voxels along x, iso 0.9: the wire's voxels weigh exp(-0.01 / 0.03) = 0.72 and
@@ -250,28 +365,31 @@ TEST(PssHardCases, CollinearNeighboursMakeThePolynomialSystemSingular) {
   PssParams params;
   params.band = 0;  // the band would skip most of these candidates: here the projection is on trial
   PssConstants c = pssConstants(params, fx.grid);
-  int direct = 0;
+  // The true iso-surface is a tube about the wire: (1 - |dy|)(1 - |dz|) = 0.9, within 0.1 voxel
+  // of its axis (y, z) = (10, 10).
   for (glm::dvec3 r : {glm::dvec3(7.0, 10.2, 10.1), glm::dvec3(9.3, 10.0, 10.3), glm::dvec3(12.0, 9.8, 10.0)}) {
     Projection pr = pssProject(fx.volume(), params, c, r);
+    ASSERT_EQ(pr.status, PssStatus::Hit) << "the singular system still gives its small-norm solution";
+    EXPECT_TRUE(pr.counts.events & kernel::EVENT_POLYNOMIAL_SINGULAR) << "the system was not singular";
     EXPECT_TRUE(finite(pr.point) && finite(pr.poly.n));
     EXPECT_LE(pr.counts.predictor, params.predictorIterations);
     EXPECT_LE(pr.counts.corrector, params.correctorInnerIterations);
-    if (pr.status == PssStatus::Hit) {
-      ++direct;
-      EXPECT_LT(std::hypot(pr.point.y - 10.0, pr.point.z - 10.0), 0.5) << "projected away from the wire";
-    }
+    EXPECT_LT(std::hypot(pr.point.y - 10.0, pr.point.z - 10.0), 0.15) << "projected away from the wire";  // measured 0.005
+    EXPECT_NEAR(pr.point.x, r.x, 1e-6) << "moved along the wire";
   }
-  EXPECT_GT(direct, 0);
-  int hits = 0, candidates = 0;
+  // Along rays the wire vanishes, a documented weak spot (README: structures thinner than h): the
+  // fit merges both sides of the tube onto the ridge where the gradient vanishes. Each ray reaches
+  // the degenerate neighbourhood (a candidate, the singular system seen) and ends in a clean miss.
+  // Measured: 0 of 9 rays hit. Should a change make the wire visible, check that its hits lie on
+  // the tube (within 0.15 of the axis) and update this.
   for (double y : {10.0, 10.2, 10.3})
     for (double x : {5.0, 8.3, 12.7}) {
+      int candidates = 0;
       RayStep step = firstHitAlongRay(fx, params, glm::dvec3(x, y, 3.1), glm::dvec3(0, 0, 1), 14.0, &candidates);
-      if (step.status != PssStatus::Hit) continue;
-      ++hits;
-      EXPECT_LT(std::hypot(step.hit.y - 10.0, step.hit.z - 10.0), 0.5) << "hit away from the wire";
+      EXPECT_GT(candidates, 0) << x << "," << y;
+      EXPECT_TRUE(step.worst.events & kernel::EVENT_POLYNOMIAL_SINGULAR) << x << "," << y;
+      EXPECT_NE(step.status, PssStatus::Hit) << x << "," << y << ": hit at " << step.hit.y << "," << step.hit.z;
     }
-  EXPECT_GT(candidates, 0);  // the rays did reach the degenerate neighbourhoods
-  std::printf("wire: %d direct projections hit, %d of 9 rays hit, %d candidates\n", direct, hits, candidates);
 }
 
 TEST(PssHardCases, CoplanarNeighboursProjectOntoTheirPlane) {
@@ -303,9 +421,11 @@ TEST(PssHardCases, OneVoxelSheetThinnerThanHIsACleanMiss) {
   VolumeFixture fx(indicatorGrid(20, [](int, int, int k) { return k == 10; }), 0.9);
   PssParams params;
   for (double x : {6.0, 9.5, 13.2}) {
-    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(x, 8.0, 3.0), glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 14.0);
-    if (step.status == PssStatus::Hit) EXPECT_NEAR(step.hit.z, 10.0, 0.2);
-    else EXPECT_TRUE(step.status == PssStatus::ZeroGradient || step.status == PssStatus::GuardRejected) << int(step.status);
+    int candidates = 0;
+    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(x, 8.0, 3.0), glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 14.0,
+                                    &candidates);
+    EXPECT_GT(candidates, 0) << "the ray never reached the sheet, x = " << x;
+    EXPECT_EQ(step.status, PssStatus::ZeroGradient) << "x = " << x << ", status " << int(step.status);
   }
 }
 
@@ -318,14 +438,29 @@ TEST(PssHardCases, IsotropicClusterHasNoUniqueNormalAndStaysFinite) {
                    0.9);
   PssParams params;
   PssConstants c = pssConstants(params, fx.grid);
+  // At the block's centre the Sobel gradient vanishes by symmetry: no initial normal at all.
   Projection atCentre = pssProject(fx.volume(), params, c, glm::dvec3(10.0));
-  EXPECT_TRUE(finite(atCentre.point));
-  EXPECT_LE(atCentre.counts.predictor, params.predictorIterations);
+  EXPECT_EQ(atCentre.status, PssStatus::ZeroGradient);
+  // Just off it the gradient gives a start and the fits run on a covariance that is (nearly) a
+  // multiple of the identity: the outputs must be finite, the normal a unit vector.
+  for (glm::dvec3 r : {glm::dvec3(10.05, 10.0, 10.0), glm::dvec3(10.2, 10.1, 9.9)}) {
+    Projection pr = pssProject(fx.volume(), params, c, r);
+    ASSERT_EQ(pr.status, PssStatus::Hit);
+    EXPECT_GE(pr.counts.predictor, 1) << "no fit ran";
+    EXPECT_LE(pr.counts.predictor, params.predictorIterations);
+    EXPECT_TRUE(finite(pr.point) && finite(pr.poly.n));
+    EXPECT_NEAR(glm::length(pr.poly.n), 1.0, 1e-9);
+  }
+  // Known limitation, like the wire and the sheet (README, weak spots): the true surface is a box
+  // of half side 1.1 (trilinear iso 0.9), but the window of radius 2.5 holds the whole block, the
+  // fit merges opposite faces and every ray ends in a clean miss. Measured: 0 of 3 rays hit. Each
+  // ray does reach candidates by the block. Should a change make it visible, check that hits lie
+  // on the box (max |hit - 10| within 1.1 +- 0.2) and update this.
   for (glm::dvec3 dir : {glm::dvec3(0, 0, 1), glm::normalize(glm::dvec3(1, 1, 1)), glm::normalize(glm::dvec3(0.2, -0.4, 1))}) {
-    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(10.0) - 8.0 * dir, dir, 16.0);
-    if (step.status != PssStatus::Hit) continue;
-    glm::dvec3 d = glm::abs(step.hit - glm::dvec3(10.0));
-    EXPECT_LE(std::max(d.x, std::max(d.y, d.z)), 1.6) << "hit outside the block";
+    int candidates = 0;
+    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(10.0) - 8.0 * dir, dir, 16.0, &candidates);
+    EXPECT_GT(candidates, 0);
+    EXPECT_NE(step.status, PssStatus::Hit) << "hit at " << step.hit.x << "," << step.hit.y << "," << step.hit.z;
   }
 }
 
@@ -381,15 +516,22 @@ TEST(PssHardCases, BrentWithoutABracketEndsInsideItsIntervalAndStaysFinite) {
   ASSERT_EQ(predicted.status, PssStatus::Hit);
   predicted.point = onSurface + 3.0 * truth.normal(onSurface);
   Projection corrected = correctorProject(fx.volume(), c, predicted);
+  ASSERT_EQ(corrected.status, PssStatus::Hit);
   EXPECT_TRUE(finite(corrected.point) && finite(corrected.poly.n));
-  EXPECT_LE(glm::length(corrected.poly.q - predicted.point), c.b + 1e-9);
+  // q = P + t n: inside the interval, and at its end (within Brent's tolerance, 1e-4 h), because
+  // the minimum lies beyond it (measured |t| = 0.74992 for b = 0.75).
+  const double t = glm::length(corrected.poly.q - predicted.point);
+  EXPECT_LE(t, c.b + 1e-9);
+  EXPECT_GE(t, c.b - 2 * kernel::BRENT_TOLERANCE * c.h) << "stopped inside the interval: the minimum was bracketed";
   EXPECT_LE(corrected.counts.corrector, c.correctorInnerIterations);
   EXPECT_LE(corrected.counts.brentEvaluations, corrected.counts.corrector * (kBrentIterations + 1));
-  // The ray logic then refuses it: from 3 voxels out, the fit's shift exceeds epsilon and its
-  // re-intersection leaves the ball, or it hits the sphere itself.
+  // The ray logic then refuses it: from 3 voxels out, P(r) is some 3 voxels from r (far past
+  // epsilon) and the ray meets the fit near the sphere, outside the ball of radius b: one
+  // projection, then a clean miss.
   RayStep step = pssRayStep(fx.volume(), params, c, predicted.point, -truth.normal(onSurface));
   expectWithinBounds(step, params);
-  if (step.status == PssStatus::Hit) EXPECT_LT(truth.distance(step.hit), 0.1);
+  EXPECT_EQ(step.status, PssStatus::LeftBall);
+  EXPECT_EQ(step.projections, 1);
 }
 
 TEST(PssHardCases, HundredthOfAMillimetreSpacingIsTheSameSurfaceScaled) {
