@@ -68,11 +68,16 @@ TEST(Shapes, SphereAndTorusValuesAreHalfOnTheSurface) {
 TEST(Shapes, MarschnerLobbDistanceIsZeroOnItsIsoSurface) {
   MarschnerLobb ml({20, 20, 20}, 20);
   // Walk down the z axis until rho crosses 0.5; the crossing is on the surface.
+  ASSERT_GT(ml.value({20, 20, 0}), 0.5);  // the walk's bracket holds a crossing
+  ASSERT_LT(ml.value({20, 20, 40}), 0.5);
   double lo = 0, hi = 40;
   for (int i = 0; i < 60; ++i) {
     double m = 0.5 * (lo + hi);
     (ml.value({20, 20, m}) > 0.5 ? lo : hi) = m;
   }
+  // On the axis r = 0, rho_r = cos(2 pi 6) = 1, so rho = (1.5 - sin(pi z' / 2)) / 2.5 with
+  // z' = (z - 20) / 20: rho = 0.5 at sin(pi z' / 2) = 0.25.
+  EXPECT_NEAR(lo, 20.0 + 20.0 * 2.0 / M_PI * std::asin(0.25), 1e-6);
   EXPECT_LT(ml.distance({20, 20, lo}), 1e-6);
   EXPECT_GT(ml.distance({20, 20, lo + 2.0}), 0.5);
 }
