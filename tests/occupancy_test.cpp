@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/occupancy.h"
 #include "core/ray_extract.h"
 #include "core/raycast.h"
@@ -66,10 +68,18 @@ TEST(Camera, CentreRayLooksAtTheVolumeCentre) {
   glm::dvec3 toCentre = glm::normalize(centre - r.origin);
   EXPECT_NEAR(glm::dot(toCentre, r.dir), 1.0, 1e-9);
   EXPECT_NEAR(glm::length(cam.eye() - centre), 3 * 0.5 * glm::length(glm::dvec3(10, 20, 30)), 1e-9);
+  // Elevation 30 degrees above the xy plane; the top edge of the frame is half the 30 degree
+  // vertical field of view above the centre ray.
+  EXPECT_NEAR(cam.eye().z - centre.z, glm::length(cam.eye() - centre) * 0.5, 1e-9);
+  EXPECT_NEAR(std::acos(glm::dot(cam.ray(50, -0.5).dir, r.dir)) * 180 / M_PI, 15.0, 1e-9);
   CameraSpec ortho;
   ortho.ortho = true;
   Camera o(ortho, glm::dvec3(0), glm::dvec3(10), 8, 8);
   EXPECT_EQ(o.ray(0, 0).dir, o.ray(7, 7).dir);
+  // Parallel rays from a frame of the perspective framing's height at the centre's distance:
+  // 2 d tan(15 deg), d = 3 radii; pixel centres 0 and 7 of 8 are 7/8 of it apart on each axis.
+  const double frame = 2 * 3 * 0.5 * glm::length(glm::dvec3(10)) * std::tan(15 * M_PI / 180);
+  EXPECT_NEAR(glm::length(o.ray(7, 7).origin - o.ray(0, 0).origin), std::sqrt(2.0) * 7.0 / 8.0 * frame, 1e-9);
 }
 
 TEST(Raycast, BinomialSmoothKeepsConstantsAndSoftensSteps) {
