@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "core/shapes.h"
 #include "test_support.h"
@@ -68,6 +69,126 @@ void expectRefused(const TempDir& dir, const std::vector<RefusalCase>& cases) {
   }
 }
 
+// ---- Minimal decoders, independent of volumes/: the shared data sets are checked voxel by voxel
+// against what these read straight from the bytes (and against the figures of the data's
+// MANIFEST.md, computed by its curator with python3), so that a reader that permutes axes, sorts
+// slices wrongly or swaps bytes fails even where a mean or a range would not.
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in) << "cannot open " << path;
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Every byte of a gzip file (zlib's gzread, which also reads plain files as they are).
+std::string gunzipFile(const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "rb");
+  EXPECT_TRUE(f) << "cannot open " << path;
+  std::string out;
+  if (!f) return out;
+  char buf[1 << 16];
+  int n;
+  while ((n = gzread(f, buf, sizeof buf)) > 0) out.append(buf, std::size_t(n));
+  EXPECT_EQ(n, 0) << "gzip error in " << path;
+  gzclose(f);
+  return out;
+}
+
+// A gzip stream held in memory.
+std::string gunzipBytes(const std::string& packed) {
+  z_stream z{};
+  EXPECT_EQ(inflateInit2(&z, 16 + MAX_WBITS), Z_OK);
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(packed.data()));
+  z.avail_in = uInt(packed.size());
+  std::string out;
+  char buf[1 << 16];
+  int rc;
+  do {
+    z.next_out = reinterpret_cast<Bytef*>(buf);
+    z.avail_out = sizeof buf;
+    rc = inflate(&z, Z_NO_FLUSH);
+    out.append(buf, sizeof buf - z.avail_out);
+  } while (rc == Z_OK);
+  EXPECT_EQ(rc, Z_STREAM_END);
+  inflateEnd(&z);
+  return out;
+}
+
+// An unsigned or signed integer or a float of sizeof(T) bytes at `offset`, in either byte order.
+template <class T>
+T scalarAt(const std::string& bytes, std::size_t offset, bool big) {
+  EXPECT_LE(offset + sizeof(T), bytes.size());
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, bytes.data() + offset, sizeof(T));
+  if (big) std::reverse(b, b + sizeof(T));
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return v;
+}
+
+template <class T>
+std::vector<double> samplesOf(const std::string& bytes, std::size_t offset, std::size_t count, bool big) {
+  EXPECT_GE(bytes.size(), offset + count * sizeof(T));
+  std::vector<double> v(count);
+  for (std::size_t i = 0; i < count && offset + (i + 1) * sizeof(T) <= bytes.size(); ++i)
+    v[i] = double(scalarAt<T>(bytes, offset + i * sizeof(T), big));
+  return v;
+}
+
+// The grid holds exactly these samples, x fastest, then y, then z (the files' order).
+void expectSamples(const Grid& g, const std::vector<double>& want, const std::string& what) {
+  ASSERT_EQ(g.values.size(), want.size()) << what;
+  std::size_t differ = 0, first = want.size();
+  for (std::size_t i = 0; i < want.size(); ++i)
+    if (double(g.values[i]) != want[i]) {
+      ++differ;
+      first = std::min(first, i);
+    }
+  EXPECT_EQ(differ, 0u) << what << ": first at voxel " << first;
+}
+
+double meanOf(const std::vector<float>& v) {
+  double sum = 0;
+  for (float x : v) sum += x;
+  return sum / double(v.size());
+}
+
+// A NIfTI-1 file's u8 samples, by its own header: sizeof_hdr 348 tells the byte order, dim[1..3]
+// the size, datatype must be 2 (uint8), vox_offset where they start, scl_slope / scl_inter the
+// scaling (a slope of 0 means none).
+std::vector<double> niftiU8Samples(const std::string& bytes, glm::ivec3& dims) {
+  const bool big = scalarAt<std::int32_t>(bytes, 0, false) != 348;
+  EXPECT_EQ(scalarAt<std::int32_t>(bytes, 0, big), 348);
+  for (int a = 0; a < 3; ++a) dims[a] = scalarAt<std::int16_t>(bytes, 42 + 2 * a, big);
+  EXPECT_EQ(scalarAt<std::int16_t>(bytes, 70, big), 2);
+  std::vector<double> v = samplesOf<std::uint8_t>(bytes, std::size_t(scalarAt<float>(bytes, 108, big)),
+                                                  std::size_t(dims.x) * dims.y * dims.z, big);
+  const double slope = scalarAt<float>(bytes, 112, big), inter = scalarAt<float>(bytes, 116, big);
+  if (slope != 0)
+    for (double& x : v) x = double(float(slope * x + inter));
+  return v;
+}
+
+// One DICOM file in Implicit VR Little Endian (as the shared series is): the z of its
+// ImagePositionPatient (0020,0032) and its 16-bit pixels (7FE0,0010), found by their tags.
+struct DicomSlice {
+  double z = 0;
+  std::vector<double> pixels;
+};
+DicomSlice dicomSlice(const std::string& bytes, std::size_t pixelCount) {
+  DicomSlice s;
+  const std::size_t pos = bytes.find(std::string("\x20\x00\x32\x00", 4));
+  const std::size_t pix = bytes.find(std::string("\xe0\x7f\x10\x00", 4));
+  EXPECT_NE(pos, std::string::npos);
+  EXPECT_NE(pix, std::string::npos);
+  if (pos == std::string::npos || pix == std::string::npos) return s;
+  const std::string text = bytes.substr(pos + 8, scalarAt<std::uint32_t>(bytes, pos + 4, false));
+  s.z = std::stod(text.substr(text.rfind('\\') + 1));
+  EXPECT_EQ(scalarAt<std::uint32_t>(bytes, pix + 4, false), 2 * pixelCount);
+  s.pixels = samplesOf<std::uint16_t>(bytes, pix + 8, pixelCount, false);
+  return s;
+}
+
 }  // namespace
 
 TEST(RawReader, ReadsTypesAndByteOrders) {
@@ -82,11 +203,13 @@ TEST(RawReader, ReadsTypesAndByteOrders) {
   EXPECT_EQ(g.dims, glm::ivec3(2, 2, 2));
   EXPECT_FLOAT_EQ(g.at(0, 1, 0), 300.0f);
   EXPECT_FLOAT_EQ(g.at(1, 1, 0), 65535.0f);
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(g.values[i], float(v[i])) << i;
   EXPECT_EQ(g.spacing, glm::dvec3(0.5, 0.5, 2.0));
   o.type = "i16";
   o.endian = "little";
   Grid s = loadVolume(dir.file("b.raw", u16Bytes(v, false)), o);
   EXPECT_FLOAT_EQ(s.at(1, 1, 0), -1.0f);
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(s.values[i], float(std::int16_t(v[i]))) << i;
   o.type = "f32";
   float f[8] = {0.5f, -2.0f, 0, 0, 0, 0, 0, 3.25f};
   Grid fl = loadVolume(dir.file("c.raw", std::string(reinterpret_cast<char*>(f), sizeof f)), o);
@@ -178,6 +301,7 @@ TEST(Synthetic, SpecsCarryTheirTruthAndRejectUnknownKeys) {
   Grid ph = makeSynthetic("synthetic:phantom,n=32");
   EXPECT_FALSE(ph.truth);
   ASSERT_TRUE(ph.suggestedIso);
+  EXPECT_EQ(*ph.suggestedIso, 400.0);  // README: the phantom's default iso, the skull at 400 HU
   EXPECT_NE(expectError("synthetic:sphere,colour=3").find("unknown key 'colour'"), std::string::npos);
   EXPECT_NE(expectError("synthetic:pyramid").find("unknown synthetic shape"), std::string::npos);
   EXPECT_NE(expectError("synthetic:sphere,n=abc").find("not a number"), std::string::npos);
@@ -188,12 +312,13 @@ TEST(SharedData, ToothIsBigEndianU16Ct) {
   if (data.empty()) GTEST_SKIP() << "../shared/data is absent (set ISOPOINT_DATA)";
   Grid g = loadVolume(data + "/volumes/tooth/tooth.nhdr", {});
   EXPECT_EQ(g.dims, glm::ivec3(103, 94, 161));
+  // Every voxel as the detached header's data file holds it: big-endian u16, x fastest.
+  expectSamples(g, samplesOf<std::uint16_t>(fileBytes(data + "/volumes/tooth/tooth.raw"), 0, 103 * 94 * 161, true), "tooth");
+  // MANIFEST.md's figures: min 0, max 1300, mean 526.9.
   auto [lo, hi] = finiteRange(g.values);
   EXPECT_EQ(lo, 0.0);
   EXPECT_EQ(hi, 1300.0);  // read as little-endian the maximum would be nonsense
-  double mean = 0;
-  for (float v : g.values) mean += v;
-  EXPECT_NEAR(mean / g.values.size(), 526.9, 0.1);
+  EXPECT_NEAR(meanOf(g.values), 526.9, 0.05);
 }
 
 TEST(SharedData, HeadsqIsADetachedSeriesOf93Files) {
@@ -203,9 +328,21 @@ TEST(SharedData, HeadsqIsADetachedSeriesOf93Files) {
   EXPECT_EQ(g.dims, glm::ivec3(64, 64, 93));
   EXPECT_NEAR(g.spacing.x, 3.2, 1e-9);
   EXPECT_NEAR(g.spacing.z, 1.5, 1e-9);
+  // Slice k is the file quarter.(k + 1), in numeric order (by name, quarter.10 would come second):
+  // 64 x 64 little-endian int16 each.
+  std::vector<double> want;
+  for (int k = 1; k <= 93; ++k) {
+    const std::string bytes = fileBytes(data + "/volumes/headsq/quarter." + std::to_string(k));
+    ASSERT_EQ(bytes.size(), 8192u) << k;
+    const std::vector<double> slice = samplesOf<std::int16_t>(bytes, 0, 64 * 64, false);
+    want.insert(want.end(), slice.begin(), slice.end());
+  }
+  expectSamples(g, want, "headsq");
+  // MANIFEST.md's figures: min 0, max 3926, mean 507.7.
   auto [lo, hi] = finiteRange(g.values);
   EXPECT_EQ(lo, 0.0);
   EXPECT_EQ(hi, 3926.0);
+  EXPECT_NEAR(meanOf(g.values), 507.7, 0.05);
 }
 
 TEST(SharedData, BuckyIsRaw32CubedU8) {
@@ -215,23 +352,45 @@ TEST(SharedData, BuckyIsRaw32CubedU8) {
   o.dims = glm::ivec3(32);
   o.type = "u8";
   Grid g = loadVolume(data + "/volumes/bucky/Bucky.raw", o);
-  double mean = 0;
-  for (float v : g.values) mean += v;
-  EXPECT_NEAR(mean / g.values.size(), 35.85, 0.01);
+  EXPECT_EQ(g.dims, glm::ivec3(32));
+  expectSamples(g, samplesOf<std::uint8_t>(fileBytes(data + "/volumes/bucky/Bucky.raw"), 0, 32 * 32 * 32, false), "bucky");
+  EXPECT_NEAR(meanOf(g.values), 35.85, 0.005);  // MANIFEST.md
 }
 
 TEST(SharedData, VdbSphereLevelSetDensifiesItsActiveBox) {
   std::string data = test::dataDir();
   if (data.empty()) GTEST_SKIP() << "../shared/data is absent (set ISOPOINT_DATA)";
   Grid g = loadVolume(data + "/vdb/sphere.vdb", {});
+  // MANIFEST.md (vdb_print): voxel size 0.05, active bbox [-62, 62]^3, background 0.150024,
+  // active values -0.1495 .. 0.1497.
   EXPECT_EQ(g.dims, glm::ivec3(125));
   EXPECT_NEAR(g.spacing.x, 0.05, 1e-6);
-  EXPECT_NEAR(g.origin.x, -62 * 0.05, 1e-6);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(g.origin[a], -62 * 0.05, 1e-6);
   ASSERT_TRUE(g.suggestedIso);
   EXPECT_EQ(*g.suggestedIso, 0.0);
   auto [lo, hi] = finiteRange(g.values);
-  EXPECT_NEAR(lo, -0.1495, 1e-3);
-  EXPECT_NEAR(hi, 0.15, 1e-3);
+  EXPECT_NEAR(lo, -0.1500, 1e-3);  // inside the band: the interior's -background
+  EXPECT_NEAR(hi, 0.1500, 1e-3);
+  // A level set of a sphere about the origin: the band's voxels give one radius R = |p| - v, and
+  // every voxel of the densified box, band or not, is the signed distance clamped to the
+  // background (inside -0.150024, outside +0.150024): a misplaced voxel or a wrong sign fails.
+  double sum = 0;
+  std::size_t band = 0;
+  for (int k = 0; k < g.dims.z; ++k)
+    for (int j = 0; j < g.dims.y; ++j)
+      for (int i = 0; i < g.dims.x; ++i)
+        if (std::abs(g.at(i, j, k)) < 0.1) sum += glm::length(g.world(glm::dvec3(i, j, k))) - g.at(i, j, k), ++band;
+  ASSERT_GT(band, 100000u);
+  const double R = sum / double(band);
+  EXPECT_NEAR(R, 3.0, 0.01);  // the active box ends 0.1 past it, inside the 3-voxel band
+  double worst = 0;
+  for (int k = 0; k < g.dims.z; ++k)
+    for (int j = 0; j < g.dims.y; ++j)
+      for (int i = 0; i < g.dims.x; ++i) {
+        const double d = glm::length(g.world(glm::dvec3(i, j, k))) - R;
+        worst = std::max(worst, std::abs(g.at(i, j, k) - std::clamp(d, -0.150024, 0.150024)));
+      }
+  EXPECT_LT(worst, 1e-3) << "measured 6e-5 (values stored as half floats)";
   LoadOptions named;
   named.gridName = "nope";
   EXPECT_NE(expectError(data + "/vdb/sphere.vdb", named).find("has no grid named 'nope'"), std::string::npos);
@@ -323,29 +482,36 @@ TEST(NiftiReader, LyingAndBrokenHeadersAreErrorsNamingTheFile) {
   std::int32_t size2 = 540;
   std::memcpy(&two[0], &size2, 4);
   EXPECT_NE(expectError(dir.file("v2.nii", two)).find("NIfTI-2"), std::string::npos);
-  std::string gzTruncated = gzipString(good, dir.path("t.nii.gz"));
-  std::string bytes = fs::exists(gzTruncated) ? std::string() : std::string();
-  {
-    std::ifstream in(gzTruncated, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  EXPECT_FALSE(expectError(dir.file("cut.nii.gz", bytes.substr(0, bytes.size() / 2))).empty());
+  // A gzip file cut in half: refused, naming the file and what went wrong.
+  const std::string whole = fileBytes(gzipString(good, dir.path("t.nii.gz")));
+  ASSERT_GT(whole.size(), 40u);
+  const std::string cut = dir.file("cut.nii.gz", whole.substr(0, whole.size() / 2));
+  const std::string msg = expectError(cut);
+  EXPECT_NE(msg.find(cut), std::string::npos) << msg;
+  EXPECT_TRUE(msg.find("gzip") != std::string::npos || msg.find("truncated") != std::string::npos) << msg;
 }
 
 TEST(SharedData, NiftiFuelAndBigEndianAvg152) {
   const std::string data = test::dataDir();
   if (data.empty()) GTEST_SKIP() << "../shared/data absent";
-  Grid fuel = loadVolume(data + "/volumes/fuel/fuel_crop.nii.gz", {});
+  const std::string fuelPath = data + "/volumes/fuel/fuel_crop.nii.gz";
+  Grid fuel = loadVolume(fuelPath, {});
   EXPECT_EQ(fuel.dims, glm::ivec3(64, 33, 32));
-  double sum = 0;
-  for (float v : fuel.values) sum += v;
-  EXPECT_NEAR(sum / double(fuel.values.size()), 7.54, 0.01);
-  Grid avg = loadVolume(data + "/volumes/avg152T1/avg152T1_RL_nifti.nii.gz", {});
+  glm::ivec3 dims;
+  const std::string fuelBytes = gunzipFile(fuelPath);
+  EXPECT_EQ(scalarAt<std::int32_t>(fuelBytes, 0, false), 348) << "a little-endian header";
+  expectSamples(fuel, niftiU8Samples(fuelBytes, dims), "fuel");
+  EXPECT_EQ(dims, fuel.dims);
+  EXPECT_NEAR(meanOf(fuel.values), 7.54, 0.005);  // MANIFEST.md
+  const std::string avgPath = data + "/volumes/avg152T1/avg152T1_RL_nifti.nii.gz";
+  Grid avg = loadVolume(avgPath, {});
   EXPECT_EQ(avg.dims, glm::ivec3(91, 109, 91));
   EXPECT_NEAR(avg.spacing.x, 2.0, 1e-9);
-  sum = 0;
-  for (float v : avg.values) sum += v;
-  EXPECT_NEAR(sum / double(avg.values.size()), 82.90, 0.01);
+  const std::string avgBytes = gunzipFile(avgPath);
+  EXPECT_EQ(scalarAt<std::int32_t>(avgBytes, 0, true), 348) << "a big-endian header";
+  expectSamples(avg, niftiU8Samples(avgBytes, dims), "avg152T1");
+  EXPECT_EQ(dims, avg.dims);
+  EXPECT_NEAR(meanOf(avg.values), 82.90, 0.005);  // MANIFEST.md
 }
 
 TEST(MetaImageReader, LocalDetachedAndCompressedGiveTheSameGrid) {
@@ -390,9 +556,9 @@ TEST(SharedData, MetaImageHeadMr) {
   Grid g = loadVolume(data + "/volumes/mri_head_small/HeadMRVolume.mhd", {});
   EXPECT_EQ(g.dims, glm::ivec3(48, 62, 42));
   EXPECT_NEAR(g.spacing.x, 4.0, 1e-9);
-  double sum = 0;
-  for (float v : g.values) sum += v;
-  EXPECT_NEAR(sum / double(g.values.size()), 24.47, 0.01);
+  expectSamples(g, samplesOf<std::uint8_t>(fileBytes(data + "/volumes/mri_head_small/HeadMRVolume.raw"), 0, 48 * 62 * 42, false),
+                "HeadMRVolume");
+  EXPECT_NEAR(meanOf(g.values), 24.47, 0.005);  // MANIFEST.md
 }
 
 TEST(SharedData, DicomMrSeriesSortedWithSpacingFromPositions) {
@@ -406,9 +572,21 @@ TEST(SharedData, DicomMrSeriesSortedWithSpacingFromPositions) {
   EXPECT_NEAR(v.header.spacing.z, 1.5, 1e-3);  // from ImagePositionPatient z = -92, -90.5, -89
   EXPECT_NEAR(v.header.origin.z, -92.0, 0.01);
   Grid g = loadVolume(folder, {});
-  double sum = 0;
-  for (float x : g.values) sum += x;
-  EXPECT_NEAR(sum / double(g.values.size()), 79.454, 0.01);
+  // Each file's pixels, read by their tags, stacked by ImagePositionPatient z (no rescale tags).
+  std::vector<DicomSlice> slices;
+  for (const char* f : {"1-003.dcm", "1-001.dcm", "1-002.dcm"}) slices.push_back(dicomSlice(fileBytes(folder + "/" + f), 512 * 512));
+  std::sort(slices.begin(), slices.end(), [](const DicomSlice& a, const DicomSlice& b) { return a.z < b.z; });
+  EXPECT_NEAR(slices[0].z, -92.0, 0.01);
+  std::vector<double> want;
+  for (const DicomSlice& s : slices) want.insert(want.end(), s.pixels.begin(), s.pixels.end());
+  expectSamples(g, want, "DICOM series");
+  // MANIFEST.md (pydicom): the slices at z = -92, -90.5, -89 range over 0-446, 0-441, 0-507.
+  const double maxima[3] = {446, 441, 507};
+  for (int k = 0; k < 3; ++k) {
+    const auto first = g.values.begin() + long(k) * 512 * 512;
+    EXPECT_EQ(*std::max_element(first, first + 512 * 512), maxima[k]) << "slice " << k;
+    EXPECT_EQ(*std::min_element(first, first + 512 * 512), 0.0f) << "slice " << k;
+  }
   // One file of the series names the series.
   EXPECT_EQ(loadVolume(folder + "/1-002.dcm", {}).dims, glm::ivec3(512, 512, 3));
 }
@@ -417,10 +595,45 @@ TEST(SharedData, ObliqueFlairKeepsItsDirectionsThroughNifti) {
   const std::string data = test::dataDir();
   if (data.empty()) GTEST_SKIP() << "../shared/data absent";
   TempDir dir;
-  Grid g = loadVolume(data + "/volumes/mri_flair/FLAIR.nrrd", {});
+  const std::string path = data + "/volumes/mri_flair/FLAIR.nrrd";
+  Grid g = loadVolume(path, {});
   EXPECT_EQ(g.dims, glm::ivec3(124, 160, 140));
   EXPECT_EQ(g.space, "RAS");
-  EXPECT_NEAR(g.directions[1].y, 0.950937, 1e-5);
+  // The header's own LPS vectors, read here: RAS negates x and y; each direction's length is
+  // that axis' spacing.
+  const std::string bytes = fileBytes(path);
+  const std::size_t end = bytes.find("\n\n");
+  ASSERT_NE(end, std::string::npos);
+  const std::string header = bytes.substr(0, end + 1);
+  auto vectorsOf = [&](const std::string& key) {
+    std::vector<glm::dvec3> out;
+    const std::size_t at = header.find(key);
+    EXPECT_NE(at, std::string::npos) << key;
+    if (at == std::string::npos) return out;
+    std::string line = header.substr(at + key.size(), header.find('\n', at) - at - key.size());
+    for (char& ch : line)
+      if (ch == '(' || ch == ')' || ch == ',') ch = ' ';
+    std::istringstream in(line);
+    glm::dvec3 v;
+    while (in >> v.x >> v.y >> v.z) out.push_back(v);
+    return out;
+  };
+  const std::vector<glm::dvec3> axes = vectorsOf("space directions:"), origin = vectorsOf("space origin:");
+  ASSERT_EQ(axes.size(), 3u);
+  ASSERT_EQ(origin.size(), 1u);
+  EXPECT_NE(header.find("space: left-posterior-superior"), std::string::npos);
+  for (int c = 0; c < 3; ++c) {
+    const glm::dvec3 ras(-axes[c].x, -axes[c].y, axes[c].z);
+    EXPECT_NEAR(g.spacing[c], glm::length(ras), 1e-9) << c;
+    for (int r = 0; r < 3; ++r) EXPECT_NEAR(g.directions[c][r], ras[r] / glm::length(ras), 1e-9) << c << "," << r;
+  }
+  EXPECT_NEAR(g.origin.x, -origin[0].x, 1e-9);
+  EXPECT_NEAR(g.origin.y, -origin[0].y, 1e-9);
+  EXPECT_NEAR(g.origin.z, origin[0].z, 1e-9);
+  // The gzip payload after the blank line: 124 x 160 x 140 u8, x fastest (MANIFEST: mean 41.49).
+  EXPECT_NE(header.find("encoding: gzip"), std::string::npos);
+  expectSamples(g, samplesOf<std::uint8_t>(gunzipBytes(bytes.substr(end + 2)), 0, 124 * 160 * 140, false), "FLAIR");
+  EXPECT_NEAR(meanOf(g.values), 41.49, 0.005);
   writeVolume(g, dir.path("flair.nii.gz"));
   Grid back = loadVolume(dir.path("flair.nii.gz"), {});
   for (int c = 0; c < 3; ++c) {
@@ -429,3 +642,4 @@ TEST(SharedData, ObliqueFlairKeepsItsDirectionsThroughNifti) {
   }
   EXPECT_EQ(back.values, g.values);
 }
+
