@@ -6,6 +6,7 @@
 #include <zlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -184,8 +185,10 @@ TEST(Formats, SlicesPastTheCropAreNotRead) {
   LoadOptions first;
   first.sampling.crop = VoxelBox{{0, 0, 0}, {24, 20, 4}};
   const Grid g = loadVolume(cut, first);
-  EXPECT_EQ(g.dims, glm::ivec3(24, 20, 4));
-  EXPECT_EQ(g.at(5, 6, 3), ref.at(5, 6, 3));
+  ASSERT_EQ(g.dims, glm::ivec3(24, 20, 4));
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 24; ++i) ASSERT_EQ(g.at(i, j, k), ref.at(i, j, k)) << i << "," << j << "," << k;
 }
 
 TEST(Formats, MemoryBudgetRefusesBeforeReadingAndADownsampleFits) {
@@ -218,7 +221,7 @@ TEST(Formats, MemoryBudgetRefusesBeforeReadingAndADownsampleFits) {
   const Grid g = loadVolume(big, o);
   const long after = peakRssKiB();
   EXPECT_EQ(g.dims, glm::ivec3(64));
-  EXPECT_EQ(g.at(32, 32, 32), 0.0f);
+  EXPECT_EQ(std::count(g.values.begin(), g.values.end(), 0.0f), 64 * 64 * 64) << "the sparse file holds only zeros";
   EXPECT_LT(after - before, 48 * 1024) << "peak resident memory grew by " << (after - before) / 1024 << " MiB";
   // The synthetic generator is budgeted on its spec, before it generates.
   LoadOptions tiny;
@@ -270,12 +273,29 @@ TEST(Formats, VdbValueTypesAreReadOrRefusedClearly) {
     writeVdbFixture(dir.path(t + ".vdb"), t);
     const Grid g = loadVolume(dir.path(t + ".vdb"), {});
     EXPECT_EQ(g.dims, glm::ivec3(6, 5, 4)) << t;
-    EXPECT_EQ(g.at(2, 2, 2), t == "double" ? 2.5f : t == "int32" ? 7.0f : t == "half" ? 0.375f : 0.5f) << t;
+    // The fixture fills its whole active box with one value.
+    const float want = t == "double" ? 2.5f : t == "int32" ? 7.0f : t == "half" ? 0.375f : 0.5f;
+    EXPECT_EQ(std::count(g.values.begin(), g.values.end(), want), 6 * 5 * 4) << t;
   }
   writeVdbFixture(dir.path("ls.vdb"), "levelset");
   const Grid ls = loadVolume(dir.path("ls.vdb"), {});
   ASSERT_TRUE(ls.suggestedIso);
   EXPECT_EQ(*ls.suggestedIso, 0.0);
+  // OpenVDB's createLevelSetSphere(radius 4, centre 0, voxel 0.5): signed distance in the band
+  // (half width 3 voxels), negative inside.
+  EXPECT_NEAR(ls.spacing.x, 0.5, 1e-9);
+  std::size_t band = 0;
+  double worst = 0;
+  for (int k = 0; k < ls.dims.z; ++k)
+    for (int j = 0; j < ls.dims.y; ++j)
+      for (int i = 0; i < ls.dims.x; ++i) {
+        const double d = glm::length(ls.world(glm::dvec3(i, j, k))) - 4.0;
+        if (std::abs(d) > 1.0) continue;
+        ++band;
+        worst = std::max(worst, std::abs(ls.at(i, j, k) - d));
+      }
+  EXPECT_GT(band, 500u);
+  EXPECT_LT(worst, 0.05);
   auto refusal = [&](const std::string& t) {
     writeVdbFixture(dir.path(t + ".vdb"), t);
     try {
