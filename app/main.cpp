@@ -138,7 +138,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // app.exit prints the message; --help exits 0, every other parse error is a usage error (2).
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (infoCmd->parsed() || convertCmd->parsed()) {
     const char* name = infoCmd->parsed() ? "info" : "convert";

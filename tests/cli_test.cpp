@@ -58,7 +58,8 @@ std::string slurp(const std::string& p) {
 TEST_F(Cli, MissingFileFailsNamingItAndWritesNothing) {
   std::string out = path("out.png");
   Result r = run(path("nope.nrrd") + " -o " + out);  // no subcommand: usage error
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("subcommand"), std::string::npos) << r.output;
   r = run("render " + path("nope.nrrd") + " -o " + out + " --report " + path("r.json"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find(path("nope.nrrd")), std::string::npos) << r.output;
@@ -68,13 +69,22 @@ TEST_F(Cli, MissingFileFailsNamingItAndWritesNothing) {
 
 TEST_F(Cli, TruncatedRawAndBadDimsAndUnknownTypeFail) {
   std::string raw = write("v.raw", std::string(1000, '\1'));
-  for (const std::string& opts : {std::string("--dims 10,10,11 --type u8"), std::string("--dims 10,10,5 --type u8"),
-                                  std::string("--dims 10,10,10 --type u9"), std::string("--dims 10,10 --type u8")}) {
-    Result r = run("render " + raw + " " + opts + " -o " + path("o.png"));
-    EXPECT_NE(r.code, 0) << opts;
-    bool named = r.output.find(raw) != std::string::npos || r.output.find("--dims") != std::string::npos;
-    EXPECT_TRUE(named) << r.output;
-    EXPECT_FALSE(fs::exists(path("o.png"))) << opts;
+  // Bad input names the file and the reason and exits 1; a malformed option is a usage error
+  // (exit 2) naming the option.
+  struct Case {
+    std::string opts;
+    int code;
+    std::string named, reason;
+  };
+  for (const Case& c : {Case{"--dims 10,10,11 --type u8", 1, raw, "truncated"},
+                        Case{"--dims 10,10,5 --type u8", 1, raw, "do not match"},
+                        Case{"--dims 10,10,10 --type u9", 1, raw, "unknown voxel type 'u9'"},
+                        Case{"--dims 10,10 --type u8", 2, "--dims", "X,Y,Z"}}) {
+    Result r = run("render " + raw + " " + c.opts + " -o " + path("o.png"));
+    EXPECT_EQ(r.code, c.code) << c.opts << ": " << r.output;
+    EXPECT_NE(r.output.find(c.named), std::string::npos) << c.opts << ": " << r.output;
+    EXPECT_NE(r.output.find(c.reason), std::string::npos) << c.opts << ": " << r.output;
+    EXPECT_FALSE(fs::exists(path("o.png"))) << c.opts;
   }
 }
 
@@ -88,7 +98,15 @@ TEST_F(Cli, MalformedNrrdFailsWithItsReason) {
 }
 
 TEST_F(Cli, UnknownOptionsAndSpecKeysAreErrors) {
-  EXPECT_NE(run("render synthetic:sphere --colour red").code, 0);
+  // Usage errors exit 2 naming what is wrong: an unknown option, a value outside an option's set.
+  Result u = run("render synthetic:sphere --wobble 3 -o " + path("o.png"));
+  EXPECT_EQ(u.code, 2) << u.output;
+  EXPECT_NE(u.output.find("--wobble"), std::string::npos) << u.output;
+  Result v = run("render synthetic:sphere --colour red -o " + path("o.png"));
+  EXPECT_EQ(v.code, 2) << v.output;
+  EXPECT_NE(v.output.find("--colour"), std::string::npos) << v.output;
+  EXPECT_FALSE(fs::exists(path("o.png")));
+  EXPECT_EQ(run("render --help").code, 0);
   Result r = run("render synthetic:sphere,wobble=1 -o " + path("o.png"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("unknown key 'wobble'"), std::string::npos);
@@ -130,8 +148,19 @@ TEST_F(Cli, ReportHasTheDocumentedFieldsAndExrTheChannels) {
   std::size_t centre = (std::size_t(20) * 48 + 24) * spec.nchannels;
   EXPECT_EQ(px[centre + ch("A")], 1.0f);
   double dx = px[centre + ch("P.x")] - 15.5, dy = px[centre + ch("P.y")] - 15.5, dz = px[centre + ch("P.z")] - 15.5;
-  EXPECT_NEAR(std::sqrt(dx * dx + dy * dy + dz * dz), 32.0 / 3.0, 0.1);
-  EXPECT_GT(px[centre + ch("Z")], 0.0f);
+  const double radius = std::sqrt(dx * dx + dy * dy + dz * dz);
+  EXPECT_NEAR(radius, 32.0 / 3.0, 0.1);
+  // The default camera: azimuth 30, elevation 20, distance 3 bounding radii (the box 0..31 has
+  // radius 31 sqrt(3) / 2) from the centre, looking at it. The centre pixel's ray runs (almost)
+  // through the centre, so its eye-space depth is that distance less the sphere's radius, and the
+  // normal is the outward radial direction, which faces the eye.
+  const double deg = M_PI / 180, eyeDistance = 3 * 31 * std::sqrt(3.0) / 2;
+  const double toEye[3] = {std::cos(20 * deg) * std::sin(30 * deg), -std::cos(20 * deg) * std::cos(30 * deg), std::sin(20 * deg)};
+  EXPECT_NEAR(px[centre + ch("Z")], eyeDistance - 32.0 / 3.0, 0.2);
+  const double n[3] = {px[centre + ch("N.x")], px[centre + ch("N.y")], px[centre + ch("N.z")]};
+  EXPECT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-3);
+  EXPECT_GT((n[0] * dx + n[1] * dy + n[2] * dz) / radius, 0.995) << "the normal is not the sphere's";
+  EXPECT_GT(n[0] * toEye[0] + n[1] * toEye[1] + n[2] * toEye[2], 0.99) << "the normal does not face the viewer";
   EXPECT_EQ(px[ch("A")], 0.0f);  // the corner misses
 }
 
@@ -140,7 +169,10 @@ TEST_F(Cli, RangeScalesTauAndIsReported) {
   ASSERT_EQ(r.code, 0) << r.output;
   std::string json = slurp(path("r.json"));
   EXPECT_NE(json.find("\"threshold\": 0.7"), std::string::npos) << json;  // tau 0.35 of a range of 2
-  EXPECT_NE(run("render synthetic:sphere --range 2,1").code, 0);
+  Result bad = run("render synthetic:sphere --range 2,1 -o " + path("bad.png"));
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--range"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(path("bad.png")));
 }
 
 TEST_F(Cli, DefaultRendersTheDemoPhantom) {
