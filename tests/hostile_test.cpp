@@ -156,10 +156,18 @@ TEST(Hostile, RawFilesThatDoNotMatchTheirOptions) {
   };
   expectRefusals(dir, cases);
   // Options that are wrong in themselves are usage errors (exit 2) naming the option.
-  for (const char* bad : {"--dims 0,3,2", "--dims -4,3,2", "--spacing 1,nan,1", "--crop 0,0,0,0,1,1", "--max-memory lots"}) {
+  // Each names the option and quotes the part that is wrong.
+  const std::vector<std::pair<std::string, std::string>> bad = {{"--dims 0,3,2", "'0'"},
+                                                                {"--dims -4,3,2", "'-4'"},
+                                                                {"--spacing 1,nan,1", "'nan'"},
+                                                                {"--crop 0,0,0,0,1,1", "'0,0,0,0,1,1'"},
+                                                                {"--max-memory lots", "'lots'"}};
+  for (const auto& [opts, quoted] : bad) {
     const CliResult r = runIsopoint(std::string("convert ") + dir.file("x.raw", std::string(24, '\0')) + " " + dir.path("o.nrrd") +
-                                    " --type u8 " + bad);
-    EXPECT_EQ(r.code, 2) << bad << ": " << r.output;
+                                    " --type u8 " + opts);
+    EXPECT_EQ(r.code, 2) << opts << ": " << r.output;
+    EXPECT_NE(r.output.find(opts.substr(0, opts.find(' ')) + ":"), std::string::npos) << opts << ": " << r.output;
+    EXPECT_NE(r.output.find(quoted), std::string::npos) << opts << ": " << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir.path("o.nrrd")));
   }
 }
