@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "app/render_command.h"
+#include "core/camera.h"
 #include "core/shapes.h"
 #include "core/shading.h"
 #include "gpu/program.h"
@@ -106,6 +107,8 @@ TEST(GpuSphere, EveryTexturePrecisionRenders) {
     RenderSettings s = settings(64, "predictor", "gpu");
     s.precision = p;
     RenderRun run = renderGrid(grid, s, &context());
+    ASSERT_TRUE(run.error) << gpu::precisionName(p);
+    EXPECT_EQ(run.nanPixels, 0u) << gpu::precisionName(p);
     EXPECT_GE(run.error->coverage, 0.98) << gpu::precisionName(p);
     EXPECT_LT(run.error->rmsVox, 0.2) << gpu::precisionName(p);
   }
@@ -148,17 +151,49 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
   RenderRun sr = renderGrid(shell, s, &context());
   EXPECT_GT(sr.hitPixels, 300u);
   EXPECT_EQ(sr.nanPixels, 0u);
-  // Iso 0.3 crosses the shell's profile at radii 10 +- 0.914: every hit lies on one of the two.
-  // Measured: about half the hits are on the inner one, because the window around an outer
-  // crossing also holds the inner surface, the fit fails epsilon and the ray goes on (README).
-  std::size_t outer = 0;
-  for (std::size_t i = 0; i < sr.hits.position.size(); ++i) {
-    if (sr.hits.position[i].w < 0.5f) continue;
-    double radius = glm::length(glm::dvec3(sr.hits.position[i]) - c);
-    ASSERT_LT(std::min(std::abs(radius - 10.914), std::abs(radius - 9.086)), 0.3) << radius;
-    outer += std::abs(radius - 10.914) < 0.3;
-  }
-  EXPECT_GT(outer, 0u);
+  // Iso 0.3 crosses the shell's profile at radii 10.6 + d and 9.4 - d, Phi(-d / 0.6) = 0.3
+  // (d = 0.6 x 0.5244 = 0.3146). Seen from outside, every pixel's ray that meets the shell meets
+  // the outer wall first: its hit should be the ray's entry into the sphere of radius `outer`.
+  // Known weakness (README, weak spots; another issue fixes it): the window around an outer
+  // crossing also holds the inner wall, the fit fails epsilon and the ray goes on, so many pixels
+  // show the inner wall or nothing. Measured at 64² (OSMesa llvmpipe), of 688 pixels whose ray
+  // clearly meets the shell: 505 hit, 147 (0.214) on the wall they meet first (at most 0.26 voxel
+  // off it), 287 on an inner wall, 71 on the far outer wall; 183 are empty. The test holds
+  // today's floor and what always holds: every hit lies on its pixel's ray and on a true wall,
+  // never between them. Raise the floor towards 1 when the weakness is fixed.
+  const double outer = 10.6 + 0.6 * 0.5244005127080407, inner = 9.4 - 0.6 * 0.5244005127080407;
+  const Camera cam(s.camera, shell.boxMin(), shell.boxMax(), sr.hits.width, sr.hits.height);
+  std::size_t shellPixels = 0, atEntry = 0, onInner = 0, shellHits = 0;
+  double worstEntry = 0;
+  for (int y = 0; y < sr.hits.height; ++y)
+    for (int x = 0; x < sr.hits.width; ++x) {
+      const Ray ray = cam.ray(x, y);
+      const glm::dvec3 oc = ray.origin - c;
+      const double b = glm::dot(oc, ray.dir), disc = b * b - (glm::dot(oc, oc) - outer * outer);
+      // Pixels whose ray passes the sphere of radius `outer` by more than a voxel: the shell is
+      // clearly in view (the silhouette itself is left out, as the sampled profile rounds it).
+      const bool meets = disc > 0 && std::sqrt(glm::dot(oc, oc) - b * b) < outer - 1.0;
+      shellPixels += meets;
+      if (!sr.hits.hit(x, y)) continue;
+      const glm::dvec3 hit(sr.hits.position[std::size_t(y) * sr.hits.width + x]);
+      ASSERT_LT(glm::length(glm::cross(hit - ray.origin, ray.dir)), 0.01) << "hit off its pixel's ray at " << x << "," << y;
+      const double radius = glm::length(hit - c);
+      ASSERT_LT(std::min(std::abs(radius - outer), std::abs(radius - inner)), 0.3) << "between the walls: " << radius;
+      if (!meets) continue;
+      ++shellHits;
+      const double fromEntry = glm::length(hit - (ray.origin + (-b - std::sqrt(disc)) * ray.dir));
+      if (fromEntry < 0.9) {  // the next wall along any ray is at least 1.83 voxels further
+        ++atEntry;
+        worstEntry = std::max(worstEntry, std::abs(radius - outer));
+      } else {
+        onInner += std::abs(radius - inner) < 0.3;
+      }
+    }
+  std::printf("thin shell: %zu shell pixels, %zu hits: %zu on the wall they meet first (worst %.3f voxel off it), "
+              "%zu on an inner wall\n", shellPixels, shellHits, atEntry, worstEntry, onInner);
+  ASSERT_GT(shellPixels, 500u);
+  EXPECT_GE(double(atEntry) / double(shellPixels), 0.2) << "fewer pixels than today show the wall they meet first";
+  EXPECT_LT(worstEntry, 0.3);
   // Anisotropic 1 x 1 x 2 mm sphere against its truth.
   s.iso.reset();
   RenderRun ar = renderGrid(makeSynthetic("synthetic:sphere,n=40,radius=12,sz=2,blur=2"), s, &context());
@@ -247,10 +282,12 @@ TEST(Raycast, SmoothingHelpsUnderNoise) {
   Grid grid = makeSynthetic("synthetic:sphere,n=48,noise=0.05");
   RenderSettings s = settings(96, "predictor", "gpu");
   s.method = "raycast";
-  double plain = renderGrid(grid, s, &context()).error->rmsVox;
+  const RenderRun plainRun = renderGrid(grid, s, &context());
   s.smooth = true;
-  double smoothed = renderGrid(grid, s, &context()).error->rmsVox;
-  EXPECT_LT(smoothed, 0.8 * plain);
+  const RenderRun smoothRun = renderGrid(grid, s, &context());
+  ASSERT_TRUE(plainRun.error && smoothRun.error);
+  EXPECT_GE(smoothRun.error->coverage, 0.99);  // not fewer pixels: the same sphere, less noise
+  EXPECT_LT(smoothRun.error->rmsVox, 0.8 * plainRun.error->rmsVox);
 }
 
 TEST(GpuHardCases, NanAndInfVoxelsAreReplacedAndNeverReachAPixel) {
