@@ -247,6 +247,7 @@ TEST(NrrdReader, AttachedRawAndGzipWithSpacing) {
   Grid g = loadVolume(dir.file("a.nrrd", header + u16Bytes(v, true)), {});
   EXPECT_EQ(g.dims, glm::ivec3(3, 2, 2));
   EXPECT_FLOAT_EQ(g.at(2, 1, 1), 1100.0f);
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(g.values[i], float(v[i])) << i;
   EXPECT_EQ(g.spacing, glm::dvec3(0.5, 0.5, 2.0));
   EXPECT_EQ(g.origin, glm::dvec3(1, 2, 3));
 
@@ -258,6 +259,7 @@ TEST(NrrdReader, AttachedRawAndGzipWithSpacing) {
   std::string gzHeader = "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 3 2 2\nendian: little\nencoding: gzip\nspacings: 1 1 3\n\n";
   Grid z = loadVolume(dir.file("z.nrrd", gzHeader + packed), {});
   EXPECT_FLOAT_EQ(z.at(2, 1, 1), 1100.0f);
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(z.values[i], float(v[i])) << i;
   EXPECT_EQ(z.spacing, glm::dvec3(1, 1, 3));
   std::string corrupt = dir.file("bad.nrrd", gzHeader + packed.substr(0, packed.size() / 2));
   EXPECT_NE(expectError(corrupt).find("gzip"), std::string::npos);
@@ -267,8 +269,10 @@ TEST(NrrdReader, DetachedHeaderWithAFileSeries) {
   TempDir dir;
   for (int k = 1; k <= 3; ++k) dir.file("slice." + std::to_string(k), std::string(4, char(10 * k)));
   Grid g = loadVolume(dir.file("s.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 3\ndata file: slice.%d 1 3 1\n"), {});
-  EXPECT_FLOAT_EQ(g.at(0, 0, 0), 10.0f);
-  EXPECT_FLOAT_EQ(g.at(1, 1, 2), 30.0f);
+  ASSERT_EQ(g.dims, glm::ivec3(2, 2, 3));
+  for (int k = 0; k < 3; ++k)  // slice k is the file slice.(k + 1), all of whose bytes are 10 (k + 1)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) EXPECT_EQ(g.at(i, j, k), 10.0f * (k + 1)) << i << "," << j << "," << k;
   std::string missing = dir.file("m.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 4\ndata file: slice.%d 1 4 1\n");
   EXPECT_NE(expectError(missing).find("slice.4"), std::string::npos);
 }
