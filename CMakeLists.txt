@@ -97,7 +97,8 @@ target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})
 # OpenGL3 backends in its static library).
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
-add_library(isopoint_view_lib gpu/window_context.cpp app/view_script.cpp app/view_command.cpp)
+add_library(isopoint_view_lib gpu/window_context.cpp app/view_camera.cpp app/view_script.cpp app/view_refiner.cpp
+  app/view_panel.cpp app/view_command.cpp)
 target_link_libraries(isopoint_view_lib PUBLIC isopoint_app_lib PRIVATE PkgConfig::GLFW PkgConfig::IMGUI ${CMAKE_DL_LIBS})
 target_compile_options(isopoint_view_lib PRIVATE ${ISOPOINT_WARNINGS})
 add_executable(isopoint app/main.cpp)

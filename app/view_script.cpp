@@ -1,10 +1,13 @@
 #include "app/view_script.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
+#include "app/method_registry.h"
 #include "app/options.h"
 
 namespace isopoint {
@@ -21,6 +24,12 @@ double finiteNumber(const std::string& text) {
   double v = std::stod(text, &used);
   if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument("not a finite number: '" + text + "'");
   return v;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
 }
 
 }  // namespace
@@ -54,8 +63,9 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
         a.value = finiteNumber(arg);
       } else if (verb == "method") {
         needArg(true);
-        if (arg != "predictor" && arg != "pss" && arg != "raycast" && arg != "mesh")
-          throw std::invalid_argument("unknown method '" + arg + "' (predictor, pss, raycast, mesh)");
+        const std::vector<std::string> names = methodNames();
+        if (std::find(names.begin(), names.end(), arg) == names.end())
+          throw std::invalid_argument("unknown method '" + arg + "' (" + joined(names) + ")");
         a.kind = ViewAction::Kind::Method;
         a.text = arg;
       } else if (verb == "size") {
@@ -89,6 +99,76 @@ std::vector<ViewAction> loadViewScript(const std::string& path) {
   std::ostringstream text;
   text << f.rdbuf();
   return parseViewScript(text.str(), path);
+}
+
+ScriptRunner::ScriptRunner(std::vector<ViewAction> actions, std::string fileName)
+    : actions_(std::move(actions)), fileName_(std::move(fileName)) {}
+
+void ScriptRunner::step(ScriptTarget& target) {
+  while (!done()) {
+    const ViewAction& action = actions_[next_];
+    try {
+      if (!run(action, target)) return;
+    } catch (const std::exception& e) {
+      failure_ = fileName_ + ":" + std::to_string(action.line) + ": " + e.what();
+      stopped_ = true;
+      target.quit();
+      return;
+    }
+    ++next_;
+  }
+  if (!actions_.empty()) target.quit();  // a script is a whole session
+}
+
+bool ScriptRunner::run(const ViewAction& a, ScriptTarget& target) {
+  using K = ViewAction::Kind;
+  switch (a.kind) {
+    case K::Wait:
+      return target.frameRefined();
+    case K::Screenshot:
+      if (!target.frameRefined()) return false;
+      target.screenshot(a.text);
+      return true;
+    case K::Capture:
+      if (!captureRequested_) {
+        if (!target.frameRefined()) return false;
+        target.captureWindow(a.text);
+        captureRequested_ = true;
+        return false;
+      }
+      if (target.capturePending()) return false;
+      captureRequested_ = false;
+      return true;
+    case K::Size: {
+      if (!sizeRequested_) {
+        target.requestWindowSize(a.width, a.height);
+        sizeRequested_ = true;
+        sizeRequestedAt_ = std::chrono::steady_clock::now();
+        return false;
+      }
+      const bool arrived = target.windowSize() == glm::ivec2(a.width, a.height);
+      if (!arrived && std::chrono::steady_clock::now() - sizeRequestedAt_ < kWindowManagerPatience) return false;
+      sizeRequested_ = false;
+      target.adoptWindowSize();
+      return true;
+    }
+    case K::Camera:
+      target.setCamera(a.camera);
+      return true;
+    case K::Iso:
+      target.setIso(a.value);
+      return true;
+    case K::Gradient:
+      target.setGradient(a.value);
+      return true;
+    case K::Method:
+      target.setMethod(a.text);
+      return true;
+    case K::Quit:
+      stopped_ = true;  // step() then ends the session as at the end of the script
+      return true;
+  }
+  return true;
 }
 
 }  // namespace isopoint

@@ -1,0 +1,63 @@
+#include "app/view_camera.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace isopoint {
+
+void CameraController::orbit(double dx, double dy) {
+  spec_.azimuthDeg = std::fmod(spec_.azimuthDeg - kOrbitDegPerPixel * dx, 360.0);
+  spec_.elevationDeg = std::clamp(spec_.elevationDeg + kOrbitDegPerPixel * dy, -kMaxElevationDeg, kMaxElevationDeg);
+}
+
+void CameraController::pan(double dx, double dy, int windowHeight) {
+  // The framed height at the look-at depth is 2 d tan(fov / 2) bounding radii (core/camera.cpp).
+  const double radiiPerPixel =
+      2.0 * spec_.distance * std::tan(0.5 * spec_.fovDeg * M_PI / 180.0) / std::max(windowHeight, 1);
+  spec_.panX -= dx * radiiPerPixel;
+  spec_.panY += dy * radiiPerPixel;
+}
+
+void CameraController::zoom(double steps) {
+  spec_.distance = std::clamp(spec_.distance * std::pow(kZoomPerStep, steps), kMinDistance, kMaxDistance);
+}
+
+void CameraController::setView(const CameraSpec& view) {
+  spec_.azimuthDeg = view.azimuthDeg;
+  spec_.elevationDeg = view.elevationDeg;
+  spec_.distance = view.distance;
+  spec_.panX = view.panX;
+  spec_.panY = view.panY;
+}
+
+bool CameraController::apply(const PointerInput& in) {
+  bool moved = false;
+  const bool dragged = in.dx != 0 || in.dy != 0;
+  if ((in.middle || (in.left && in.shift)) && dragged) {
+    pan(in.dx, in.dy, in.windowHeight);
+    moved = true;
+  } else if (in.left && dragged) {
+    orbit(in.dx, in.dy);
+    moved = true;
+  }
+  if (in.scroll != 0) {
+    zoom(in.scroll);
+    moved = true;
+  }
+  return moved;
+}
+
+std::string CameraController::text() const {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "azimuth=%.1f,elevation=%.1f,distance=%.3f", spec_.azimuthDeg, spec_.elevationDeg,
+                spec_.distance);
+  std::string s = buf;
+  if (spec_.panX != 0 || spec_.panY != 0) {
+    std::snprintf(buf, sizeof buf, ",panx=%.3f,pany=%.3f", spec_.panX, spec_.panY);
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace isopoint
