@@ -1,5 +1,6 @@
-// The desktop viewer: its script language, and `isopoint view --script` under Xvfb against
-// `isopoint render` with the same camera and parameters.
+// The desktop viewer: its camera controller and script language (no window), and `isopoint view
+// --script` under Xvfb against `isopoint render` with the same camera and parameters, for a
+// volume and for point scenes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,10 +9,15 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include <OpenImageIO/imageio.h>
 
+#include "app/method_registry.h"
+#include "app/options.h"
+#include "app/view_camera.h"
 #include "app/view_script.h"
+#include "tests/test_support.h"
 
 namespace fs = std::filesystem;
 using namespace isopoint;
@@ -59,6 +65,82 @@ double agreement(const std::string& a, const std::string& b, int tolerance) {
 
 bool haveXvfb() { return shell("command -v xvfb-run").code == 0; }
 
+std::string readText(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream text;
+  text << f.rdbuf();
+  return text.str();
+}
+
+// Where a world point lands in a camera's image: pixel x to the right, y down from the top.
+glm::dvec2 pixelOf(const Camera& camera, const glm::dvec3& p) {
+  glm::dvec4 clip = camera.projection() * camera.view() * glm::dvec4(p, 1.0);
+  glm::dvec2 ndc = glm::dvec2(clip) / clip.w;
+  return {(0.5 + 0.5 * ndc.x) * camera.width(), (0.5 - 0.5 * ndc.y) * camera.height()};
+}
+
+// A viewer that records what a script asks of it.
+struct RecordingTarget final : ScriptTarget {
+  bool refined = false, capturing = false, quitAsked = false;
+  std::string unwritable;  // a screenshot path that fails
+  glm::ivec2 size{100, 100};
+  std::vector<std::string> log;
+
+  [[nodiscard]] bool frameRefined() const override { return refined; }
+  void screenshot(const std::string& path) override {
+    if (path == unwritable) throw std::runtime_error(path + ": cannot write");
+    log.push_back("screenshot " + path);
+  }
+  void captureWindow(const std::string& path) override {
+    capturing = true;
+    log.push_back("capture " + path);
+  }
+  [[nodiscard]] bool capturePending() const override { return capturing; }
+  void setCamera(const CameraSpec& view) override { log.push_back("camera " + std::to_string(int(view.azimuthDeg))); }
+  void setIso(double iso) override { log.push_back("iso " + std::to_string(int(iso))); }
+  void setGradient(double) override { log.push_back("gradient"); }
+  void setMethod(const std::string& name) override { log.push_back("method " + name); }
+  void requestWindowSize(int w, int h) override { log.push_back("size " + std::to_string(w) + "x" + std::to_string(h)); }
+  [[nodiscard]] glm::ivec2 windowSize() override { return size; }
+  void adoptWindowSize() override { log.push_back("adopt"); }
+  void quit() override { quitAsked = true; }
+};
+
+using Log = std::vector<std::string>;
+
+// The images of one camera from `isopoint view --script` and from `isopoint render`, and the view's report.
+struct ViewAndRender {
+  std::vector<std::pair<std::string, std::string>> images;  // (view, render) per camera
+  std::string report;
+};
+
+// Replays `size WxH`, then per camera `camera ...` and `screenshot`, in `isopoint view INPUT`, and
+// renders the same cameras with `isopoint render`.
+
+ViewAndRender viewAndRender(const fs::path& dir, const std::string& input, const std::vector<std::string>& cameras,
+                            const std::string& size) {
+  ViewAndRender out;
+  const std::string script = (dir / "s.txt").string();
+  std::ofstream f(script);
+  f << "size " << size << "\n";
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    out.images.emplace_back((dir / ("v" + std::to_string(i) + ".png")).string(), (dir / ("r" + std::to_string(i) + ".png")).string());
+    f << "camera " << cameras[i] << "\nscreenshot " << out.images.back().first << "\n";
+  }
+  f.close();
+  const std::string report = (dir / "view.json").string();
+  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view '" + input + "' --script " +
+                   script + " --report " + report);
+  EXPECT_EQ(v.code, 0) << v.output;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    Result r = shell(std::string(ISOPOINT_EXE) + " render '" + input + "' --size " + size + " --no-count --camera " + cameras[i] +
+                     " -o " + out.images[i].second);
+    EXPECT_EQ(r.code, 0) << r.output;
+  }
+  out.report = readText(report);
+  return out;
+}
+
 }  // namespace
 
 TEST(ViewScript, ParsesEveryActionAndNamesTheLineOfAnUnknownOne) {
@@ -70,12 +152,13 @@ TEST(ViewScript, ParsesEveryActionAndNamesTheLineOfAnUnknownOne) {
       "iso 0.4\n"
       "gradient 0.2\n"
       "method predictor\n"
+      "method points\n"
       "\n"
       "wait\n"
       "screenshot out/a.png\n"
       "quit\n",
       "fig.txt");
-  ASSERT_EQ(actions.size(), 9u);
+  ASSERT_EQ(actions.size(), 10u);
   EXPECT_EQ(actions[0].kind, ViewAction::Kind::Size);
   EXPECT_EQ(actions[0].width, 320);
   EXPECT_EQ(actions[0].height, 200);
@@ -86,8 +169,9 @@ TEST(ViewScript, ParsesEveryActionAndNamesTheLineOfAnUnknownOne) {
   EXPECT_DOUBLE_EQ(actions[3].value, 0.4);
   EXPECT_EQ(actions[4].kind, ViewAction::Kind::Gradient);
   EXPECT_EQ(actions[5].text, "predictor");
-  EXPECT_EQ(actions[7].text, "out/a.png");
-  EXPECT_EQ(actions[8].kind, ViewAction::Kind::Quit);
+  EXPECT_EQ(actions[6].text, "points");  // any registry name: the scene kind is checked when it runs
+  EXPECT_EQ(actions[8].text, "out/a.png");
+  EXPECT_EQ(actions[9].kind, ViewAction::Kind::Quit);
   for (const char* bad : {"fly 3\n", "iso\n", "iso nan\n", "method marching\n", "size 0x4\n", "wait now\n",
                           "camera tilt=3\n"}) {
     try {
@@ -97,6 +181,209 @@ TEST(ViewScript, ParsesEveryActionAndNamesTheLineOfAnUnknownOne) {
       EXPECT_NE(std::string(e.what()).find("s.txt:2:"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(ViewScript, AnUnknownMethodNamesTheLineAndEveryRegisteredMethod) {
+  try {
+    (void)parseViewScript("wait\n\nmethod marching\n", "m.txt");
+    FAIL() << "no error for an unknown method";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("m.txt:3: unknown method 'marching'"), std::string::npos) << what;
+    for (const std::string& name : methodNames()) EXPECT_NE(what.find(name), std::string::npos) << name << ": " << what;
+  }
+}
+
+// ---- ScriptRunner against a recording target: the blocking rules without a window ----------
+
+TEST(ViewScriptRunner, WaitAndScreenshotBlockUntilTheFrameIsRefinedThenTheScriptEndsTheSession) {
+  RecordingTarget target;
+  ScriptRunner runner(parseViewScript("iso 3\nwait\nscreenshot a.png\nmethod predictor\n", "s.txt"), "s.txt");
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"iso 3"}));
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"iso 3"}));
+  EXPECT_FALSE(runner.done());
+  EXPECT_FALSE(target.quitAsked);
+  target.refined = true;
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"iso 3", "screenshot a.png", "method predictor"}));
+  EXPECT_TRUE(runner.done());
+  EXPECT_TRUE(target.quitAsked);
+  EXPECT_TRUE(runner.failure().empty());
+}
+
+TEST(ViewScriptRunner, CaptureWaitsUntilTheWindowHasBeenWritten) {
+  RecordingTarget target;
+  ScriptRunner runner(parseViewScript("capture c.png\ncamera azimuth=10\n", "s.txt"), "s.txt");
+  runner.step(target);
+  EXPECT_TRUE(target.log.empty());  // not refined yet
+  target.refined = true;
+  runner.step(target);
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"capture c.png"}));  // requested once, then waiting for the drawn frame
+  target.capturing = false;
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"capture c.png", "camera 10"}));
+  EXPECT_TRUE(target.quitAsked);
+}
+
+TEST(ViewScriptRunner, SizeWaitsForTheWindowManagerThenAdoptsTheSize) {
+  RecordingTarget target;
+  target.refined = true;
+  ScriptRunner runner(parseViewScript("size 320x200\nwait\n", "s.txt"), "s.txt");
+  runner.step(target);
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"size 320x200"}));  // still 100x100, well within the patience
+  target.size = {320, 200};
+  runner.step(target);
+  EXPECT_EQ(target.log, Log({"size 320x200", "adopt"}));
+  EXPECT_TRUE(runner.done());
+}
+
+TEST(ViewScriptRunner, AFailingActionStopsTheScriptNamingFileAndLine) {
+  RecordingTarget target;
+  target.refined = true;
+  target.unwritable = "/nope/a.png";
+  ScriptRunner runner(parseViewScript("wait\nscreenshot /nope/a.png\niso 3\n", "s.txt"), "s.txt");
+  runner.step(target);
+  EXPECT_EQ(runner.failure(), "s.txt:2: /nope/a.png: cannot write");
+  EXPECT_TRUE(target.log.empty());  // the iso after it never ran
+  EXPECT_TRUE(runner.done());
+  EXPECT_TRUE(target.quitAsked);
+}
+
+TEST(ViewScriptRunner, QuitEndsTheSessionBeforeTheRest) {
+  RecordingTarget target;
+  ScriptRunner runner(parseViewScript("quit\niso 3\n", "s.txt"), "s.txt");
+  runner.step(target);
+  EXPECT_TRUE(target.quitAsked);
+  EXPECT_TRUE(target.log.empty());
+  RecordingTarget idle;
+  ScriptRunner none({}, "");
+  none.step(idle);
+  EXPECT_TRUE(none.done());
+  EXPECT_FALSE(idle.quitAsked);  // without a script the session is the user's
+}
+
+// ---- CameraController: the pointer's effect on the spec, checked against hand-computed values --
+
+TEST(ViewCamera, OrbitTurnsFourTenthsOfADegreePerPixelAndStopsShortOfThePoles) {
+  CameraSpec start;  // azimuth 30, elevation 20, distance 3
+  CameraController c(start);
+  c.orbit(100, -50);  // right 100 px: azimuth -40 deg; up 50 px: elevation -20 deg
+  EXPECT_NEAR(c.spec().azimuthDeg, -10.0, 1e-12);
+  EXPECT_NEAR(c.spec().elevationDeg, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(c.spec().distance, 3.0);
+  EXPECT_DOUBLE_EQ(c.spec().panX, 0.0);
+  c.orbit(0, 1000);
+  EXPECT_DOUBLE_EQ(c.spec().elevationDeg, 89.0);
+  c.orbit(0, -10000);
+  EXPECT_DOUBLE_EQ(c.spec().elevationDeg, -89.0);
+  CameraController wrap(start);
+  wrap.orbit(-1000, 0);  // 30 + 400 deg: one turn and 70 deg
+  EXPECT_NEAR(wrap.spec().azimuthDeg, 70.0, 1e-9);
+}
+
+TEST(ViewCamera, ZoomScalesTheDistanceByNineTenthsPerStepWithinLimits) {
+  CameraController c(CameraSpec{});
+  c.zoom(2);
+  EXPECT_NEAR(c.spec().distance, 3.0 * 0.81, 1e-12);
+  c.zoom(-3);
+  EXPECT_NEAR(c.spec().distance, 3.0 / 0.9, 1e-12);
+  c.zoom(100);
+  EXPECT_DOUBLE_EQ(c.spec().distance, 1.05);  // just outside the bounding sphere
+  c.zoom(-1000);
+  EXPECT_DOUBLE_EQ(c.spec().distance, 50.0);
+  EXPECT_DOUBLE_EQ(c.spec().azimuthDeg, 30.0);
+}
+
+TEST(ViewCamera, PanMovesTheSceneWithThePointer) {
+  // The box centre, which the camera looks at, lands on the image centre; after a pan drag it
+  // follows the pointer pixel for pixel (in perspective and orthographic views alike).
+  const glm::dvec3 lo(0.0), hi(10.0, 6.0, 4.0), centre = 0.5 * (lo + hi);
+  const int w = 400, h = 300;
+  for (bool ortho : {false, true}) {
+    CameraSpec start;
+    start.azimuthDeg = 120;
+    start.elevationDeg = -35;
+    start.distance = 2.5;
+    start.fovDeg = 40;
+    start.ortho = ortho;
+    CameraController c(start);
+    const glm::dvec2 before = pixelOf(Camera(c.spec(), lo, hi, w, h), centre);
+    EXPECT_NEAR(before.x, 200.0, 1e-9);
+    EXPECT_NEAR(before.y, 150.0, 1e-9);
+    c.pan(40, -30, h);
+    c.pan(-10, 5, h);
+    const glm::dvec2 after = pixelOf(Camera(c.spec(), lo, hi, w, h), centre);
+    EXPECT_NEAR(after.x, 200.0 + 30.0, 1e-6) << "ortho " << ortho;
+    EXPECT_NEAR(after.y, 150.0 - 25.0, 1e-6) << "ortho " << ortho;
+    EXPECT_DOUBLE_EQ(c.spec().azimuthDeg, 120.0);
+    EXPECT_DOUBLE_EQ(c.spec().distance, 2.5);
+  }
+}
+
+TEST(ViewCamera, PointerInputPicksPanOrbitAndZoomAndResetRestores) {
+  CameraSpec start;
+  start.fovDeg = 25;
+  start.ortho = true;
+  CameraController c(start);
+  EXPECT_FALSE(c.apply(PointerInput{}));  // nothing held, nothing turned
+  PointerInput hover;
+  hover.dx = 50;
+  EXPECT_FALSE(c.apply(hover));
+  PointerInput drag = hover;
+  drag.left = true;
+  EXPECT_TRUE(c.apply(drag));
+  EXPECT_NEAR(c.spec().azimuthDeg, 10.0, 1e-12);  // 30 - 0.4 * 50
+  PointerInput shiftDrag = drag;
+  shiftDrag.shift = true;
+  shiftDrag.windowHeight = 200;
+  EXPECT_TRUE(c.apply(shiftDrag));  // pan, not orbit
+  EXPECT_NEAR(c.spec().azimuthDeg, 10.0, 1e-12);
+  EXPECT_NEAR(c.spec().panX, -50.0 * 2.0 * 3.0 * std::tan(12.5 * M_PI / 180.0) / 200.0, 1e-12);
+  PointerInput middle;
+  middle.middle = true;
+  middle.dy = 20;
+  middle.windowHeight = 200;
+  EXPECT_TRUE(c.apply(middle));
+  EXPECT_NEAR(c.spec().panY, 20.0 * 2.0 * 3.0 * std::tan(12.5 * M_PI / 180.0) / 200.0, 1e-12);
+  PointerInput wheel;
+  wheel.scroll = 1;
+  EXPECT_TRUE(c.apply(wheel));
+  EXPECT_NEAR(c.spec().distance, 2.7, 1e-12);
+  // A script's camera takes the angles, distance and pan, not the command line's projection.
+  CameraSpec scripted;
+  scripted.azimuthDeg = -45;
+  scripted.fovDeg = 60;
+  scripted.ortho = false;
+  c.setView(scripted);
+  EXPECT_DOUBLE_EQ(c.spec().azimuthDeg, -45.0);
+  EXPECT_DOUBLE_EQ(c.spec().panX, 0.0);
+  EXPECT_DOUBLE_EQ(c.spec().fovDeg, 25.0);
+  EXPECT_TRUE(c.spec().ortho);
+  c.reset();
+  EXPECT_DOUBLE_EQ(c.spec().azimuthDeg, 30.0);
+  EXPECT_DOUBLE_EQ(c.spec().elevationDeg, 20.0);
+  EXPECT_DOUBLE_EQ(c.spec().distance, 3.0);
+  EXPECT_DOUBLE_EQ(c.spec().panY, 0.0);
+}
+
+TEST(ViewCamera, TheCameraTextIsACommandLineForTheView) {
+  CameraController c(CameraSpec{});
+  EXPECT_EQ(c.text(), "azimuth=30.0,elevation=20.0,distance=3.000");
+  c.orbit(25, 10);
+  c.zoom(1);
+  c.pan(10, 20, 500);
+  CameraSpec parsed;
+  parseCamera(c.text(), parsed);
+  EXPECT_NEAR(parsed.azimuthDeg, c.spec().azimuthDeg, 0.05);
+  EXPECT_NEAR(parsed.elevationDeg, c.spec().elevationDeg, 0.05);
+  EXPECT_NEAR(parsed.distance, c.spec().distance, 5e-4);
+  EXPECT_NEAR(parsed.panX, c.spec().panX, 5e-4);
+  EXPECT_NEAR(parsed.panY, c.spec().panY, 5e-4);
+  EXPECT_NE(c.text().find(",panx="), std::string::npos);
 }
 
 TEST(Viewer, NoDisplayGivesAClearMessageAndSuggestsRender) {
@@ -156,5 +443,62 @@ TEST(Viewer, ScriptedScreenshotsMatchRenderAndFollowTheCameraAndIso) {
   EXPECT_NE(text.str().find("\"interactive_ms_median\""), std::string::npos);
   EXPECT_NE(text.str().find("\"refined_ms_median\""), std::string::npos);
   EXPECT_NE(text.str().find("\"interactive_width\""), std::string::npos) << text.str();
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, ScriptedScreenshotsOfAPointSceneMatchRender) {
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_points";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ViewAndRender run = viewAndRender(dir, "synthetic-points:sphere,count=20000",
+                                    {"azimuth=40,elevation=25,distance=2.8", "azimuth=160,elevation=-10,distance=2.2"}, "128x128");
+  ASSERT_EQ(run.images.size(), 2u);
+  // The refined splats are the render's: the same method from the registry, tiles of one frame.
+  for (const auto& [view, render] : run.images) {
+    std::printf("exact agreement with render: %.4f\n", agreement(view, render, 0));
+    EXPECT_GE(agreement(view, render, 2), 0.995) << view;
+  }
+  // The second camera is closer: the sphere fills more of the picture.
+  EXPECT_LT(agreement(run.images[0].first, run.images[1].first, 16), 0.9);
+  EXPECT_NE(run.report.find("\"method\": \"points\""), std::string::npos) << run.report;
+  EXPECT_NE(run.report.find("\"refined_ms_median\""), std::string::npos) << run.report;
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, OpensAPointFileAndMatchesRender) {
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent (set ISOPOINT_DATA)";
+  const std::string kitten = data + "/points/cgal/kitten.xyz";
+  if (!fs::exists(kitten)) GTEST_SKIP() << kitten << " is absent";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_kitten";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ViewAndRender run = viewAndRender(dir, kitten, {"azimuth=-60,elevation=30,distance=2.5"}, "160x120");
+  ASSERT_EQ(run.images.size(), 1u);
+  EXPECT_GE(agreement(run.images[0].first, run.images[0].second, 2), 0.995);
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, APointSceneRefusesVolumeMethodsAndSurfacesNamingTheLine) {
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_points_refusals";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string view = "xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+                           " view synthetic-points:sphere,count=2000 ";
+  Result cli = shell(view + "--method pss");
+  EXPECT_EQ(cli.code, 1) << cli.output;
+  EXPECT_NE(cli.output.find("does not render a points scene; methods that do: points"), std::string::npos) << cli.output;
+  std::ofstream(dir / "m.txt") << "size 64x64\nmethod pss\nwait\n";
+  Result method = shell(view + "--script " + (dir / "m.txt").string());
+  EXPECT_EQ(method.code, 1) << method.output;
+  EXPECT_NE(method.output.find("m.txt:2: "), std::string::npos) << method.output;
+  EXPECT_NE(method.output.find("methods that do: points"), std::string::npos) << method.output;
+  std::ofstream(dir / "i.txt") << "iso 0.5\n";
+  Result iso = shell(view + "--script " + (dir / "i.txt").string());
+  EXPECT_EQ(iso.code, 1) << iso.output;
+  EXPECT_NE(iso.output.find("i.txt:1: iso applies to volume scenes"), std::string::npos) << iso.output;
   fs::remove_all(dir);
 }
