@@ -78,7 +78,7 @@ class Viewer final : private ScriptTarget {
       if (quit_) break;
       if (rebuild_) rebuildScene();
       refiner_.step(camera_.spec(), pointerHeld());
-      drawWindow();
+      apply(drawWindow());
     }
     if (!settings_.report.empty()) writeFileAtomically(settings_.report, reportJson());
     if (!script_.failure().empty()) {
@@ -119,9 +119,9 @@ class Viewer final : private ScriptTarget {
         if (!source_) (void)resolveMethod(current_.method, scene.kind());  // the command line's: throws, naming the methods that do
         current_.method.clear();  // a dropped file of another kind opens with its own default
       }
-      if (scene.kind() == SceneKind::Volume && !current_.iso && !current_.gradientThreshold)
-        current_.iso = defaultIso(scene.grid());
-      panel_->setScene(summariseScene(scene));
+      PanelScene summary = summariseScene(scene);
+      if (scene.kind() == SceneKind::Volume && !current_.iso && !current_.gradientThreshold) current_.iso = summary.defaultIso;
+      panel_->setScene(std::move(summary));
       source_ = std::move(scene);
       current_.input = input;
       message_.clear();
@@ -154,14 +154,18 @@ class Viewer final : private ScriptTarget {
       info_ = std::move(info);
       if (!info_.notes.empty()) message_ = info_.notes.front();
     } catch (const std::exception& e) {
+      if (!prepared_) throw;  // nothing to show: the command line asked for what cannot be drawn
       sceneMs_ = msSince(t0);
       message_ = e.what();  // the previous scene stays on screen
       refiner_.restart();
     }
   }
 
+  // Throws, naming the methods that render the scene, or when the method cannot draw the surface.
   void changeMethod(const std::string& name) {
-    (void)resolveMethod(name, sceneKind());  // throws, naming the methods that render the scene
+    const MethodEntry& entry = resolveMethod(name, sceneKind());
+    if (entry.isoOnly && current_.gradientThreshold)
+      throw UsageError("method " + name + " renders iso-surfaces only (not gradient surfaces)");
     current_.method = name;
     rebuild_ = true;
   }
@@ -272,6 +276,8 @@ class Viewer final : private ScriptTarget {
 
   void setGradient(double threshold) override {
     requireVolume("gradient");
+    if (const MethodEntry& entry = resolveMethod(current_.method, sceneKind()); entry.isoOnly)
+      throw UsageError("gradient: method " + entry.name + " renders iso-surfaces only");
     current_.gradientThreshold = threshold;
     rebuild_ = true;
   }
@@ -306,8 +312,9 @@ class Viewer final : private ScriptTarget {
     namespace fs = std::filesystem;
     fs::path dir = settings_.screenshotDir;
     if (dir.empty()) {
-      fs::path in = current_.input;
-      dir = current_.input.rfind("synthetic", 0) == 0 || !in.has_parent_path() ? fs::current_path() : in.parent_path();
+      const fs::path in = current_.input;
+      const bool spec = current_.input.rfind("synthetic:", 0) == 0 || current_.input.rfind("synthetic-points:", 0) == 0;
+      dir = spec || !in.has_parent_path() ? fs::current_path() : in.parent_path();
     }
     char stamp[32];
     std::time_t now = std::time(nullptr);
@@ -349,13 +356,14 @@ class Viewer final : private ScriptTarget {
 
   // ---- drawing -----------------------------------------------------------------------------
 
-  void drawWindow() {
+  // The frame, then the panel over it; returns what the panel's controls asked for.
+  [[nodiscard]] PanelRequests drawWindow() {
     context_.present(refiner_.shownTargets(), refiner_.showingInteractive());
     PanelRequests requests = panel_->draw(current_, status(), refiner_);
     context_.drainErrors();
     if (!capturePath_.empty()) writeCapture();
     glfwSwapBuffers(context_.window());
-    apply(requests);
+    return requests;
   }
 
   // The back buffer as drawn (image, panel and HUD).

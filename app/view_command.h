@@ -1,6 +1,8 @@
-// `isopoint view`: the desktop viewer. A GLFW window on the same GL backend and renderers as
-// `render`; progressive refinement (predictor at reduced resolution while the user moves, then the
-// full method at full resolution in tiles between events); a Dear ImGui panel; scripted replays.
+// `isopoint view`: the desktop viewer for volumes and point clouds. A GLFW window on the same GL
+// backend, scene preparation and registry methods as `render`, composed from one module per job:
+// view_camera (the pointer's orbit camera), view_refiner (the method's interactive method at
+// reduced resolution while the user moves, then the full method in tiles between events),
+// view_panel (the Dear ImGui panel and HUD) and view_script (scripted replays).
 #pragma once
 
 #include <string>

@@ -61,7 +61,6 @@ class ProgressiveRefiner {
   /// While `pointerHeld` (a drag in progress) refinement does not start.
   void step(const CameraSpec& view, bool pointerHeld);
 
-  [[nodiscard]] bool hasScene() const { return scene_ && refinedMethod_; }
   [[nodiscard]] Phase phase() const { return phase_; }
   /// "interactive" | "refining" | "refined"
   [[nodiscard]] const char* phaseName() const;
@@ -90,6 +89,7 @@ class ProgressiveRefiner {
   };
   using Clock = std::chrono::steady_clock;
 
+  [[nodiscard]] bool hasScene() const { return scene_ && refinedMethod_; }
   void makeInteractiveRenderer();
   void adaptInteractiveScale();
   void applyShading();

@@ -502,3 +502,25 @@ TEST(Viewer, APointSceneRefusesVolumeMethodsAndSurfacesNamingTheLine) {
   EXPECT_NE(iso.output.find("i.txt:1: iso applies to volume scenes"), std::string::npos) << iso.output;
   fs::remove_all(dir);
 }
+
+TEST(Viewer, IsoOnlyMethodsRefuseGradientSurfacesNamingTheLine) {
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_iso_only";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string view = "xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+                           " view synthetic:sphere,n=16 --size 64x64 ";
+  Result cli = shell(view + "--method raycast --gradient 0.1");
+  EXPECT_EQ(cli.code, 1) << cli.output;
+  EXPECT_NE(cli.output.find("renders iso-surfaces only"), std::string::npos) << cli.output;
+  std::ofstream(dir / "g.txt") << "method raycast\ngradient 0.2\nwait\n";
+  Result gradient = shell(view + "--script " + (dir / "g.txt").string());
+  EXPECT_EQ(gradient.code, 1) << gradient.output;
+  EXPECT_NE(gradient.output.find("g.txt:2: gradient: method raycast renders iso-surfaces only"), std::string::npos)
+      << gradient.output;
+  std::ofstream(dir / "m.txt") << "gradient 0.2\nmethod mesh\nwait\n";
+  Result method = shell(view + "--script " + (dir / "m.txt").string());
+  EXPECT_EQ(method.code, 1) << method.output;
+  EXPECT_NE(method.output.find("m.txt:2: method mesh renders iso-surfaces only"), std::string::npos) << method.output;
+  fs::remove_all(dir);
+}
