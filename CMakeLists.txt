@@ -8,6 +8,12 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# `cmake --install build --prefix P`: bin/isopoint, its libraries in lib/ (found through a
+# relative RPATH) and share/isopoint/shaders, found relative to the executable: the tree works
+# wherever it is moved, with no source tree beside it.
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
 option(ISOPOINT_BUILD_TESTS "Build the test suite" ON)
 # The sanitizer build (share/sanitize.sh): AddressSanitizer + UndefinedBehaviorSanitizer on all of
 # isopoint's code; with clang also coverage for libFuzzer and the fuzz targets in tests/fuzz.
@@ -44,14 +50,14 @@ find_program(GLAD_EXECUTABLE glad REQUIRED)
 set(GLAD_DIR ${CMAKE_BINARY_DIR}/glad)
 add_custom_command(
   OUTPUT ${GLAD_DIR}/src/gl.c ${GLAD_DIR}/include/glad/gl.h
-  COMMAND ${GLAD_EXECUTABLE} --quiet --api gl:core=4.5 --extensions GL_ARB_pipeline_statistics_query
+  COMMAND ${GLAD_EXECUTABLE} --quiet --api gl:core=4.5
           --out-path ${GLAD_DIR} --reproducible c
   COMMENT "Generating the GL 4.5 core loader with glad")
 add_library(isopoint_glad STATIC ${GLAD_DIR}/src/gl.c)
 target_include_directories(isopoint_glad PUBLIC ${GLAD_DIR}/include)
 set_target_properties(isopoint_glad PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-set(ISOPOINT_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+set(ISOPOINT_WARNINGS -Wall -Wextra)
 
 # --- core: math and algorithms, no GL, no files ----------------------------------------------
 add_library(isopoint_core
@@ -85,7 +91,9 @@ if(EGL_FOUND)
   target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)
   target_compile_definitions(isopoint_gpu PRIVATE ISOPOINT_HAVE_EGL=1)
 endif()
-target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURCE_DIR}/share")
+# The source tree's share/, for running from the build folder; an installed tree uses its own.
+target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURCE_DIR}/share"
+                                               ISOPOINT_INSTALLED_SHARE="${CMAKE_INSTALL_DATADIR}/isopoint")
 target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- app: the isopoint executable ------------------------------------------------------------
@@ -103,6 +111,11 @@ target_link_libraries(isopoint_view_lib PUBLIC isopoint_app_lib PRIVATE PkgConfi
 target_compile_options(isopoint_view_lib PRIVATE ${ISOPOINT_WARNINGS})
 add_executable(isopoint app/main.cpp)
 target_link_libraries(isopoint PRIVATE isopoint_app_lib isopoint_view_lib)
+
+install(TARGETS isopoint isopoint_core isopoint_volumes isopoint_gpu isopoint_app_lib isopoint_view_lib
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY share/shaders DESTINATION ${CMAKE_INSTALL_DATADIR}/isopoint)
 
 if(ISOPOINT_BUILD_TESTS)
   enable_testing()

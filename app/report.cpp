@@ -1,4 +1,5 @@
 #include "app/json.h"
+#include "gpu/program.h"
 #include "app/render_command.h"
 
 namespace isopoint {
@@ -12,6 +13,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("smooth", s.smooth);
   j.value("backend", s.backend);
   j.value("gl_renderer", run.renderer);
+  j.value("shaders", gpu::shareDirectory() + "/shaders");
   j.value("precision", gpu::precisionName(s.precision));
   j.value("width", s.width).value("height", s.height);
   if (run.sceneKind == SceneKind::Volume) {

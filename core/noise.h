@@ -13,8 +13,8 @@ namespace isopoint {
 /// `maxSamples` voxels are read (a regular stride), so a 512^3 CT costs milliseconds.
 [[nodiscard]] double estimateNoise(const Grid& grid, std::size_t maxSamples = 1u << 20);
 
-/// Noise (as a fraction of the nominal range) from which the box window is the default: the full
-/// bench measured the smooth window better at 0 and 0.02, the box better at 0.05 and 0.10.
+/// Noise (as a fraction of the nominal range) from which the box window is the default (README,
+/// "Beyond the paper": where each window won in the bench).
 inline constexpr double kBoxWindowNoiseFraction = 0.035;
 
 }  // namespace isopoint

@@ -11,8 +11,6 @@ GLuint VertexArrayTraits::create() { GLuint id = 0; glCreateVertexArrays(1, &id)
 void VertexArrayTraits::destroy(GLuint id) { glDeleteVertexArrays(1, &id); }
 GLuint FramebufferTraits::create() { GLuint id = 0; glCreateFramebuffers(1, &id); return id; }
 void FramebufferTraits::destroy(GLuint id) { glDeleteFramebuffers(1, &id); }
-GLuint QueryTraits::create() { GLuint id = 0; glGenQueries(1, &id); return id; }
-void QueryTraits::destroy(GLuint id) { glDeleteQueries(1, &id); }
 GLuint ShaderProgramTraits::create() { return glCreateProgram(); }
 void ShaderProgramTraits::destroy(GLuint id) { glDeleteProgram(id); }
 

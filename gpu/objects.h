@@ -50,10 +50,6 @@ struct FramebufferTraits {
   static GLuint create();
   static void destroy(GLuint id);
 };
-struct QueryTraits {
-  static GLuint create();
-  static void destroy(GLuint id);
-};
 struct ShaderProgramTraits {
   static GLuint create();
   static void destroy(GLuint id);
@@ -62,7 +58,6 @@ struct ShaderProgramTraits {
 using Buffer = GlObject<BufferTraits>;
 using VertexArray = GlObject<VertexArrayTraits>;
 using Framebuffer = GlObject<FramebufferTraits>;
-using Query = GlObject<QueryTraits>;
 using ProgramObject = GlObject<ShaderProgramTraits>;
 
 /// A texture knows its target, so it has its own class.

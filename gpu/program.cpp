@@ -1,6 +1,7 @@
 #include "gpu/program.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -12,6 +13,13 @@ namespace isopoint::gpu {
 
 std::string shareDirectory() {
   if (const char* env = std::getenv("ISOPOINT_SHARE"); env && *env) return env;
+  // An installed tree: <prefix>/bin/isopoint beside <prefix>/share/isopoint/shaders.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / ISOPOINT_INSTALLED_SHARE;
+    if (std::filesystem::is_directory(installed / "shaders", ec)) return installed.string();
+  }
   return ISOPOINT_SHARE_DIR;
 }
 

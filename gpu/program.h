@@ -20,7 +20,8 @@ class ShaderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Folder holding shaders/ (ISOPOINT_SHARE_DIR, or the environment variable ISOPOINT_SHARE).
+/// Folder holding shaders/: $ISOPOINT_SHARE; else an installed tree's share/isopoint beside the
+/// executable's bin/; else the source tree's share/ (running from the build folder).
 [[nodiscard]] std::string shareDirectory();
 
 /// One stage: its GL type and the files concatenated to make its source (after a #version line

@@ -23,6 +23,7 @@ isopoint_test(scene_test)
 isopoint_test(twins_test)
 isopoint_test(cli_test)
 add_dependencies(cli_test isopoint)
+target_compile_definitions(cli_test PRIVATE ISOPOINT_CMAKE="${CMAKE_COMMAND}" ISOPOINT_BUILD_DIR="${CMAKE_BINARY_DIR}")
 # Fixtures of the formats isopoint reads but does not write (MetaImage, DICOM via GDCM, VDB types).
 add_library(isopoint_test_fixtures STATIC fixtures.cpp)
 target_link_libraries(isopoint_test_fixtures PUBLIC isopoint_core PRIVATE gdcmMSFF OpenVDB::openvdb)

@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include <sys/stat.h>
+
 #include <OpenImageIO/imageio.h>
 
 namespace fs = std::filesystem;
@@ -230,4 +232,86 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
       count += std::abs(px[i] - c[0]) < 4 && std::abs(px[i + 1] - c[1]) < 4 && std::abs(px[i + 2] - c[2]) < 4;
     EXPECT_GT(count, 150) << c[0] << "," << c[1] << "," << c[2];
   }
+}
+
+TEST_F(Cli, InfoOnAPointFileGivesCountBoundsPropertiesAndNormals) {
+  // A cloud written here, with its expected answers computed here.
+  write("c.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                 "property float nx\nproperty float ny\nproperty float nz\nend_header\n"
+                 "1 2 3 0 0 1\n-4 0.5 7 0 1 0\n2 -6 1 1 0 0\n");
+  Result r = run("info " + path("c.ply"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("points       3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("normals      yes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bounds       (-4, -6, 1) to (2, 2, 7) mm"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("x float32"), std::string::npos) << r.output;
+  const std::string bunny = std::string(ISOPOINT_TEST_DATA) + "/points/bunny/bun_zipper.ply";
+  if (!fs::exists(bunny)) GTEST_SKIP() << "../shared/data is absent: the bunny part skipped";
+  r = run("info " + bunny);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("points       35947"), std::string::npos) << r.output;  // MANIFEST.md
+  EXPECT_NE(r.output.find("normals      no"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bounds       ("), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, PointScenesRenderWithTheirDefaultMethodAndRefuseVolumeMethods) {
+  const std::string report = path("r.json"), image = path("p.png");
+  Result r = run("render synthetic-points:sphere,count=5000 --size 64x64 -o " + image + " --report " + report);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(image));
+  const std::string json = slurp(report);
+  EXPECT_NE(json.find("\"method\": \"points\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"scene\": \"points\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"points\": 5000"), std::string::npos) << json;
+  fs::remove(image);
+  r = run("render synthetic-points:sphere,count=500 --method raycast -o " + image);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("methods that do: points"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(image));
+  r = run("render synthetic:sphere,n=16 --method points -o " + image);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("predictor, pss, raycast, mesh"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(image));
+}
+
+TEST_F(Cli, HostilePointFilesFailNamingTheFileAndWriteNothing) {
+  const std::string image = path("out.png");
+  struct Case {
+    std::string name, bytes, reason;
+  };
+  const std::vector<Case> cases = {
+      {"lying.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1099511627776\nproperty float x\nproperty float y\n"
+                    "property float z\nend_header\n0123456789ab", "truncated or a lying count"},
+      {"noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "no end_header"},
+      {"columns.xyz", "1 2 3\n4 5 6 7\n", "columns"},
+      {"nan.xyz", "1 2 3\nnan 1 1\n", "line 2"},
+  };
+  for (const Case& c : cases) {
+    const std::string file = write(c.name, c.bytes);
+    Result r = run("render " + file + " -o " + image);
+    EXPECT_EQ(r.code, 1) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(c.reason), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_FALSE(fs::exists(image)) << c.name;
+  }
+  // A FIFO named like a point file: refused at once, never opened for reading.
+  const std::string fifo = path("pipe.ply");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  Result r = run("info " + fifo);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, AnInstalledTreeRendersAfterItIsMovedWithItsOwnShaders) {
+  const fs::path first = dir_ / "prefix", moved = dir_ / "elsewhere";
+  const std::string install = std::string(ISOPOINT_CMAKE) + " --install " + ISOPOINT_BUILD_DIR + " --prefix " + first.string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(install.c_str()), 0);
+  fs::rename(first, moved);
+  const std::string report = path("r.json");
+  const std::string cmd = "env -u ISOPOINT_SHARE " + (moved / "bin" / "isopoint").string() +
+                          " render synthetic:sphere,n=16 --size 32x32 --report " + report + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string json = slurp(report);
+  EXPECT_NE(json.find("\"shaders\": \"" + (moved / "share" / "isopoint" / "shaders").string() + "\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"hit_pixels\": "), std::string::npos);
 }

@@ -9,7 +9,7 @@ layout(location = 1) out vec4 outNormal;
 // The counting pass runs after the timed pass against its final depth (GL_LEQUAL, no depth
 // writes), so the depth test may run before the shader: exactly the fragments the timed pass
 // shaded are counted, and the timed pass itself carries no atomics (atomics would turn its early
-// depth test into a late one: measured 2.5x slower on llvmpipe). The layout is
+// depth test into a late one; README, GL facts). The layout is
 // gpu/pss_slice_method.cpp's Counter table.
 layout(early_fragment_tests) in;
 layout(std430, binding = 0) buffer Counters {
