@@ -12,6 +12,7 @@
 #include "app/json.h"
 #include "app/plot.h"
 #include "app/render_command.h"
+#include "volumes/scenes.h"
 
 namespace isopoint {
 
@@ -117,6 +118,14 @@ int runBench(const BenchSettings& b) {
   for (const std::string& in : timeOnly)
     for (const auto& [name, s] : vars)
       if (name == "pss" || name == "raycast" || name == "mesh") cases.push_back({in, name, s});
+  // Point scenes (their default method): points on the same analytic surfaces, with truth.
+  RenderSettings pointSettings;
+  pointSettings.countFragments = full;
+  std::vector<std::string> pointInputs = {"synthetic-points:sphere,count=20000", "synthetic-points:torus,count=20000"};
+  if (full) pointInputs.push_back("synthetic-points:sphere,count=20000,sigma=0.1");
+  if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/cgal/kitten.xyz"))
+    pointInputs.push_back(b.dataDir + "/points/cgal/kitten.xyz");
+  for (const std::string& in : pointInputs) cases.push_back({in, "points", pointSettings});
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
   JsonWriter json;
@@ -131,6 +140,7 @@ int runBench(const BenchSettings& b) {
         "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n";
   std::vector<std::string> seriesNames;
   for (const auto& v : vars) seriesNames.push_back(v.first);
+  seriesNames.push_back("points");
   std::vector<PlotPoint> points;
   int done = 0;
   for (BenchCase& c : cases) {
@@ -140,9 +150,9 @@ int runBench(const BenchSettings& b) {
     s.height = h;
     s.frames = frames;
     auto t0 = std::chrono::steady_clock::now();
-    Grid grid = loadVolume(s.input, s.load);
+    Scene scene = loadScene(s.input, s.load, renderBytesPerPoint(s));
     double loadMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    RenderRun run = renderGrid(std::move(grid), s, ctx.get());
+    RenderRun run = renderScene(std::move(scene), s, ctx.get());
     run.timingsMs["load"] = loadMs;
     run.timingsMs["total"] += loadMs;
     // A record is the render report with the variant's name added.

@@ -214,7 +214,8 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
     for (int i : {8, 9, 10, 11, 12, 13}) EXPECT_EQ(std::isfinite(std::stod(cells[i])), truth) << line;
   }
   EXPECT_GE(rows, 20);
-  EXPECT_EQ(variants, (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "raycast", "raycast-smooth", "mesh"}));
+  EXPECT_EQ(variants,
+            (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "raycast", "raycast-smooth", "mesh", "points"}));
   std::string json = slurp(path("bench/bench.json"));
   EXPECT_NE(json.find("\"gl_renderer\""), std::string::npos);
   EXPECT_NE(json.find("\"machine\""), std::string::npos);
