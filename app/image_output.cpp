@@ -35,6 +35,7 @@ void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, 
   const std::string ext = lowerExtension(path);
   if (ext != ".png" && ext != ".exr") throw std::runtime_error(path + ": unsupported image type (use .png or .exr)");
   const int w = hits.width, h = hits.height;
+  requireWritableTarget(path);
   fs::path tmp = temporarySibling(path);
   auto out = OIIO::ImageOutput::create(tmp.string());
   if (!out) throw std::runtime_error(path + ": cannot create image writer (" + OIIO::geterror() + ")");
@@ -73,6 +74,8 @@ void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, 
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
+    // OpenImageIO names the temporary file: the user gave the target.
+    for (std::size_t at; (at = err.find(tmp.string())) != std::string::npos;) err.replace(at, tmp.string().size(), path);
     throw std::runtime_error(path + ": cannot write image (" + err + ")");
   }
   commit(tmp, path);

@@ -1,7 +1,9 @@
 // The isopoint executable: subcommands over the library in app/, core/, volumes/ and gpu/.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -16,6 +18,16 @@
 using namespace isopoint;
 
 namespace {
+
+// NaN and infinity pass CLI11's range checks (every comparison with NaN is false): refuse them first.
+const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) return "'" + text + "' is not a finite number";
+      return {};
+    },
+    "FINITE");
 
 constexpr const char* kInputHelp =
     "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .mha .mhd .vdb, raw), a DICOM series folder, or synthetic:NAME[,k=v...]; "
@@ -54,40 +66,40 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::IsMember({"none", "curvature"}));
   cmd.add_option("input", s.input, kInputHelp);
   addLoadOptions(cmd, s.load, load);
-  auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)");
-  auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T");
+  auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
+  auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T")->check(kFinite);
   iso->excludes(grad);
   std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds):";
   for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
   cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
-      ->check(CLI::Range(0.1, 20.0));
+      ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
-  cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0));
+  cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
   if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
   if (!viewer) cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
   cmd.add_option("--size", size, "image size WxH (default 512x512)");
   cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii)[,panx=F,pany=F]; default 30,20,3");
-  cmd.add_option("--fov", s.camera.fovDeg, "vertical field of view in degrees (default 30)")->check(CLI::Range(1.0, 170.0));
+  cmd.add_option("--fov", s.camera.fovDeg, "vertical field of view in degrees (default 30)")->check(CLI::Range(1.0, 170.0))->check(kFinite);
   cmd.add_flag("--ortho", s.camera.ortho, "orthographic projection");
   if (!viewer) cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
   if (!viewer) cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
   cmd.add_option("--range", range, "LO,HI: the contrast kappa and tau scale with (default: the input's range)");
-  cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber);
-  cmd.add_option("--k", s.pss.k, "slice spacing b = k h, 0.5 < k < 1 (default 0.75)")->check(CLI::Range(0.05, 2.0));
-  cmd.add_option("--epsilon", s.pss.epsilon, "acceptance distance in voxels (default 0.05)")->check(CLI::PositiveNumber);
-  cmd.add_option("--kappa", s.pss.kappa, "iso weight width, fraction of range^2 (default 0.03)")->check(CLI::PositiveNumber);
-  cmd.add_option("--tau", s.pss.tau, "iso threshold |v-f| <= tau range (default 0.35)")->check(CLI::PositiveNumber);
-  cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber)->check(kFinite);
+  cmd.add_option("--k", s.pss.k, "slice spacing b = k h, 0.5 < k < 1 (default 0.75)")->check(CLI::Range(0.05, 2.0))->check(kFinite);
+  cmd.add_option("--epsilon", s.pss.epsilon, "acceptance distance in voxels (default 0.05)")->check(CLI::PositiveNumber)->check(kFinite);
+  cmd.add_option("--kappa", s.pss.kappa, "iso weight width, fraction of range^2 (default 0.03)")->check(CLI::PositiveNumber)->check(kFinite);
+  cmd.add_option("--tau", s.pss.tau, "iso threshold |v-f| <= tau range (default 0.35)")->check(CLI::PositiveNumber)->check(kFinite);
+  cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0))->check(kFinite);
   cmd.add_option("--radius", s.pss.radius, "neighbourhood radius in voxels, 1..4 (default 2: 5x5x5)")->check(CLI::Range(1, 4));
   cmd.add_option("--window", window, "neighbour weights: auto (default: box when the estimated noise >= 3.5% of the range, else smooth) | smooth | box (the paper's)")->check(CLI::IsMember({"auto", "smooth", "box"}));
   cmd.add_option("--fit-points", fitPoints, "what fits see of a voxel: projected (default) | centres (the paper's)")
       ->check(CLI::IsMember({"projected", "centres"}));
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
   cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
-      ->check(CLI::NonNegativeNumber);
-  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber);
+      ->check(CLI::NonNegativeNumber)->check(kFinite);
+  cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber)->check(kFinite);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   if (!viewer) cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
   if (!viewer) cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
@@ -110,9 +122,9 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
   viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
   viewCmd->add_option("--interactive-scale", view.interactiveScale, "largest resolution of frames while moving, per axis (default 0.25)")
-      ->check(CLI::Range(0.05, 1.0));
+      ->check(CLI::Range(0.05, 1.0))->check(kFinite);
   viewCmd->add_option("--interactive-ms", view.interactiveTargetMs, "frame time the interactive resolution adapts to (default 100)")
-      ->check(CLI::Range(10.0, 5000.0));
+      ->check(CLI::Range(10.0, 5000.0))->check(kFinite);
   viewCmd->add_option("--tile", view.tileSize, "refinement tile size in pixels (default 128)")->check(CLI::Range(16, 4096));
   InfoSettings info;
   LoadText infoLoad;
@@ -138,8 +150,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // app.exit prints the message; --help exits 0, every other parse error is a usage error (2).
-    return app.exit(e) == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // Every other parse error is a usage error: exit 2, said as isopoint's own messages are.
+    std::string command;
+    for (const CLI::App* sub : app.get_subcommands()) command = sub->get_name();
+    std::fprintf(stderr, "isopoint%s%s: %s\nRun isopoint%s%s --help for the options.\n", command.empty() ? "" : " ",
+                 command.c_str(), e.what(), command.empty() ? "" : " ", command.c_str());
+    return 2;
   }
   if (infoCmd->parsed() || convertCmd->parsed()) {
     const char* name = infoCmd->parsed() ? "info" : "convert";

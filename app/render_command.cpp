@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "app/image_output.h"
+#include "core/atomic_file.h"
 #include "core/noise.h"
 #include "core/occupancy.h"
 #include "core/shading.h"
@@ -242,6 +243,8 @@ RenderRun runRender(const RenderSettings& s) {
   if (!s.output.empty() && !isSupportedImagePath(s.output))
     throw UsageError(s.output + ": unsupported image type (use .png or .exr)");
   if (!s.method.empty() && !findMethod(s.method)) (void)resolveMethod(s.method, SceneKind::Volume);  // names the methods
+  if (!s.output.empty()) requireWritableTarget(s.output);  // before the work, not after it
+  if (!s.report.empty()) requireWritableTarget(s.report);
   auto t0 = Clock::now();
   LoadOptions load = s.load;
   load.bytesPerVoxel = renderBytesPerVoxel(s);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "app/render_command.h"
+#include "core/atomic_file.h"
 #include "volumes/formats.h"
 #include "volumes/points.h"
 
@@ -106,7 +107,12 @@ int runInfo(const InfoSettings& s, std::ostream& out) {
 
   RenderSettings defaults;
   const double renderPerVoxel = renderBytesPerVoxel(defaults);
-  const glm::ivec3 kept = sampledDims(h.dims, s.load.sampling);
+  glm::ivec3 kept;
+  try {
+    kept = sampledDims(h.dims, s.load.sampling);
+  } catch (const std::invalid_argument& e) {
+    throw VolumeError(s.input, e.what());
+  }
   const double keptVoxels = double(kept.x) * kept.y * kept.z;
   const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
   if (s.load.sampling.crop || s.load.sampling.downsample > 1) out << "kept         " << dimsText(kept) << " (after --crop / --downsample)\n";
@@ -115,13 +121,7 @@ int runInfo(const InfoSettings& s, std::ostream& out) {
       << "; budget " << formatBytes(double(budget)) << "\n";
   LoadOptions load = s.load;
   load.bytesPerVoxel = 4.0;
-  Grid g;
-  try {
-    g = loadVolume(s.input, load);
-  } catch (const VolumeError& e) {
-    out << "values       not read: " << e.what() << "\n";
-    return 1;
-  }
+  Grid g = loadVolume(s.input, load);  // a failure goes to stderr with exit 1, after the header above
   auto [lo, hi] = finiteRange(g.values);
   double sum = 0;
   std::size_t finite = 0;
@@ -136,6 +136,7 @@ int runInfo(const InfoSettings& s, std::ostream& out) {
 }
 
 int runConvert(const ConvertSettings& s, std::ostream& out) {
+  requireWritableTarget(s.output);
   if (writableFormatOf(s.output).empty())
     throw std::invalid_argument(s.output + ": cannot write this format (by extension: .nrrd, .nii, .nii.gz, .vdb)");
   std::error_code ec;

@@ -1,5 +1,10 @@
 #include "core/atomic_file.h"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -8,6 +13,21 @@
 namespace isopoint {
 
 namespace fs = std::filesystem;
+
+void requireWritableTarget(const std::string& path) {
+  const fs::path target(path);
+  std::error_code ec;
+  if (path.empty()) throw std::runtime_error("an output needs a file name");
+  if (fs::is_directory(target, ec)) throw std::runtime_error(path + ": is a directory; give a file name");
+  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  if (!fs::exists(dir, ec)) {
+    fs::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(path + ": cannot create its folder " + dir.string() + " (" + ec.message() + ")");
+  }
+  if (!fs::is_directory(dir, ec)) throw std::runtime_error(path + ": " + dir.string() + " is not a folder");
+  if (access(dir.c_str(), W_OK) != 0)
+    throw std::runtime_error(path + ": its folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
+}
 
 std::string temporarySiblingPath(const std::string& path) {
   const fs::path target(path);
@@ -25,10 +45,14 @@ std::string temporarySiblingPath(const std::string& path) {
 
 void commitTemporary(const std::string& temporary, const std::string& path) {
   std::error_code ec;
-  fs::rename(temporary, path, ec);
-  if (ec) {
+  if (fs::is_directory(path, ec)) {
     fs::remove(temporary, ec);
-    throw std::runtime_error(path + ": cannot write file (" + ec.message() + ")");
+    throw std::runtime_error(path + ": is a directory; give a file name");
+  }
+  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    fs::remove(temporary, ec);
+    throw std::runtime_error(path + ": cannot write file (" + std::strerror(error) + ")");
   }
 }
 
@@ -37,12 +61,15 @@ void writeFileAtomically(const std::string& path, const std::string& bytes) {
   {
     std::ofstream out(file.path(), std::ios::binary);
     if (!out || !out.write(bytes.data(), std::streamsize(bytes.size())) || !out.flush())
-      throw std::runtime_error(path + ": cannot write file");
+      throw std::runtime_error(path + ": cannot write file (" + std::strerror(errno) + ")");
   }
   file.commit();
 }
 
-PendingFile::PendingFile(std::string target) : target_(std::move(target)), temporary_(temporarySiblingPath(target_)) {}
+PendingFile::PendingFile(std::string target) : target_(std::move(target)) {
+  requireWritableTarget(target_);
+  temporary_ = temporarySiblingPath(target_);
+}
 
 PendingFile::~PendingFile() {
   if (committed_) return;

@@ -7,6 +7,10 @@
 
 namespace isopoint {
 
+/// Throws std::runtime_error naming `path` unless a file can be written there: it is not a
+/// directory, and its folder exists (or can be created) and is writable. Callers check before the
+/// work that makes the output, so a bad target costs nothing.
+void requireWritableTarget(const std::string& path);
 /// A temporary path beside `path` (same folder, created if missing, same extension).
 [[nodiscard]] std::string temporarySiblingPath(const std::string& path);
 /// Renames the finished temporary file onto `path`; removes it and throws if that fails.
@@ -18,6 +22,7 @@ void writeFileAtomically(const std::string& path, const std::string& bytes);
 /// (an exception while writing leaves neither a partial target nor a stray temporary).
 class PendingFile {
  public:
+  /// Checks the target (requireWritableTarget) and names its temporary.
   explicit PendingFile(std::string target);
   ~PendingFile();
   PendingFile(const PendingFile&) = delete;

@@ -78,7 +78,7 @@ TEST(Hostile, NrrdHeadersThatLie) {
       {"nohead.nrrd", head + "sizes: 4 3 2\n", "no blank line"},
       {"gzip.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\nencoding: gzip\n\n" + randomBytes(64, 2), "gzip"},
       {"pattern.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\ndata file: %s%n 1 2 1\n", "exactly one %d"},
-      {"missing.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\ndata file: nowhere.raw\n", "cannot open"},
+      {"missing.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\ndata file: nowhere.raw\n", "its data file 'nowhere.raw' (" },
   };
   expectRefusals(dir, cases);
 }
@@ -138,7 +138,7 @@ TEST(Hostile, MetaImageHeadersThatLie) {
       {"type.mha", mha("4 3 2", "MET_QUATERNION", ""), "ElementType"},
       {"nan.mha", "ObjectType = Image\nNDims = 3\nElementSpacing = 1 nan 1\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + std::string(24, '\x01'), "not a finite number"},
       {"zlib.mha", mha("4 3 2", "MET_UCHAR", randomBytes(40, 6), "CompressedData = True\n"), "corrupt"},
-      {"missing.mhd", "NDims = 3\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = gone.raw\n", "cannot open"},
+      {"missing.mhd", "NDims = 3\nDimSize = 4 3 2\nElementType = MET_UCHAR\nElementDataFile = gone.raw\n", "its ElementDataFile 'gone.raw' ("},
   };
   expectRefusals(dir, cases);
 }

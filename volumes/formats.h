@@ -20,6 +20,8 @@ struct DataPart {
   std::uint64_t skipDecoded = 0;  ///< bytes to pass over after decompression (NRRD byte skip, .nii.gz vox_offset)
   bool fromEnd = false;        ///< raw data at the end of the file (NRRD byte skip -1, MetaImage HeaderSize -1)
   std::uint64_t length = 0;    ///< sample bytes this part holds
+  std::string owner;           ///< the header naming this file, when it is another file
+  std::string role;            ///< what the file is to the owner ("its data file 'x.raw'", as written)
 };
 
 /// A parsed header: geometry, sample layout and the parts that hold the samples, in order.

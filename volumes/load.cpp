@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "volumes/formats.h"
+#include "volumes/input_file.h"
 
 namespace isopoint {
 
@@ -85,7 +86,7 @@ OpenedVolume openVolume(const std::string& input, const LoadOptions& options) {
       return openSynthetic(input);
     }
     std::error_code ec;
-    if (!std::filesystem::exists(input, ec)) throw VolumeError(input, "no such file");
+    if (!std::filesystem::is_directory(input, ec)) (void)requireRegularFile(input);
     const std::string format = formatOf(input);
     OpenedVolume v;
     if (format == "DICOM") v = openDicom(input, options.series);

@@ -149,6 +149,8 @@ ParsedHeader parseMetaImageHeader(const std::string& path, const std::uint8_t* f
     std::filesystem::path p = std::filesystem::path(dataFile).is_absolute() ? std::filesystem::path(dataFile)
                                                                             : std::filesystem::path(path).parent_path() / dataFile;
     part.path = p.string();
+    part.owner = path;
+    part.role = "its ElementDataFile '" + dataFile + "'";
     // HeaderSize (a raw file with a preamble) skips bytes; -1 means "the data is at the end".
     if (fields.count("HeaderSize")) {
       std::vector<double> hs = numbers(fields["HeaderSize"], "HeaderSize", path);

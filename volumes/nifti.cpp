@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "volumes/formats.h"
+#include "volumes/input_file.h"
 
 namespace isopoint {
 
@@ -176,6 +177,10 @@ ParsedHeader parseNiftiHeader(const std::string& path, const std::uint8_t* bytes
   }
   DataPart part;
   part.path = dataPath;
+  if (dataPath != path) {
+    part.owner = path;
+    part.role = "its samples file '" + std::filesystem::path(dataPath).filename().string() + "'";
+  }
   part.gzip = gzip;
   if (gzip) part.skipDecoded = offset;
   else part.offset = offset;
@@ -201,6 +206,7 @@ OpenedVolume openNifti(const std::string& path) {
     if (std::filesystem::exists(base + ".img", ec)) dataPath = base + ".img";
     else if (std::filesystem::exists(base + ".img.gz", ec)) dataPath = base + ".img.gz";
     else throw VolumeError(path, "the .img (or .img.gz) beside this .hdr is missing");
+    (void)requireRegularFile(dataPath, path, "its samples file '" + std::filesystem::path(dataPath).filename().string() + "'");
     dataGzip = isGzip(readFilePrefix(dataPath, 2));
   }
   return openParsed(parseNiftiHeader(path, header.data(), header.size(), dataPath, dataGzip));

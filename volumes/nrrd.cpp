@@ -225,7 +225,7 @@ ParsedHeader parseNrrdHeader(const std::string& path, const std::uint8_t* bytes,
 
   // Which files hold the data: each holds an equal share of the samples.
   std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  std::vector<std::string> files;
+  std::vector<std::string> files, written;  // resolved, and as the header wrote them
   if (!attached) {
     std::string df = fields["data file"];
     if (df.rfind("LIST", 0) == 0) {
@@ -242,6 +242,12 @@ ParsedHeader parseNrrdHeader(const std::string& path, const std::uint8_t* bytes,
       if (conv == std::string::npos || fmt.find('%', conv) != std::string::npos ||
           fmt.find_first_not_of("0123456789", pct + 1) != conv)
         throw VolumeError(path, "malformed NRRD header: 'data file' pattern needs exactly one %d");
+      // A width the header may ask for: printf pads to it (a width of 999999999 ran for minutes).
+      if (conv - pct - 1 > 2)
+        throw VolumeError(path, "malformed NRRD header: the field width of '" + fmt + "' is over 99 digits");
+      if (std::uint64_t((hi - lo) / step + 1) > std::uint64_t(out.header.dims.z))
+        throw VolumeError(path, "malformed NRRD header: 'data file' series '" + df + "' names " + std::to_string((hi - lo) / step + 1) +
+                                    " files, more than the " + std::to_string(out.header.dims.z) + " slices of the volume");
       for (long i = lo; step > 0 ? i <= hi : i >= hi; i += step) {
         char buf[4096];
         std::snprintf(buf, sizeof buf, fmt.c_str(), int(i));
@@ -251,6 +257,7 @@ ParsedHeader parseNrrdHeader(const std::string& path, const std::uint8_t* bytes,
       files.push_back(df);
     }
     if (files.empty()) throw VolumeError(path, "malformed NRRD header: 'data file' names no file");
+    written = files;
     for (std::string& f : files)
       if (!std::filesystem::path(f).is_absolute()) f = (dir / f).string();
   } else {
@@ -260,9 +267,14 @@ ParsedHeader parseNrrdHeader(const std::string& path, const std::uint8_t* bytes,
     throw VolumeError(path, "malformed NRRD header: " + std::to_string(files.size()) + " data files cannot share " +
                                 std::to_string(out.sampleBytes) + " sample bytes equally");
   const std::uint64_t share = out.sampleBytes / files.size();
-  for (const std::string& f : files) {
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string& f = files[i];
     DataPart part;
     part.path = f;
+    if (!attached) {
+      part.owner = path;
+      part.role = "its data file '" + written[i] + "'";
+    }
     part.offset = attached ? pos : 0;
     part.lineSkip = lineSkip;
     part.gzip = gzipped;

@@ -2,6 +2,7 @@
 #include <fstream>
 
 #include "volumes/formats.h"
+#include "volumes/input_file.h"
 
 namespace isopoint {
 
@@ -68,6 +69,7 @@ void decodeSamplesInto(const std::uint8_t* bytes, std::size_t count, SampleType 
 }
 
 std::vector<std::uint8_t> readFileBytes(const std::string& path) {
+  (void)requireRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
   in.seekg(0, std::ios::end);
@@ -80,6 +82,7 @@ std::vector<std::uint8_t> readFileBytes(const std::string& path) {
 }
 
 std::vector<std::uint8_t> readFilePrefix(const std::string& path, std::size_t limit) {
+  (void)requireRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
   std::vector<std::uint8_t> data(limit);
@@ -127,6 +130,7 @@ OpenedVolume openRaw(const std::string& path, const LoadOptions& options) {
   p.type = type;
   p.bigEndian = big;
   p.sampleBytes = checkedSampleBytes(path, std::uint64_t(d.x), std::uint64_t(d.y), std::uint64_t(d.z), sampleSize(type));
+  (void)requireRegularFile(path);
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
   const std::streamoff size = in.tellg();
@@ -145,7 +149,11 @@ OpenedVolume openRaw(const std::string& path, const LoadOptions& options) {
   p.header.dims = d;
   p.header.sampleType = sampleTypeName(type);
   p.header.spacing = options.spacing.value_or(glm::dvec3(1.0));
-  p.parts.push_back({path, options.rawOffset, 0, false, 0, false, p.sampleBytes});
+  DataPart part;
+  part.path = path;
+  part.offset = options.rawOffset;
+  part.length = p.sampleBytes;
+  p.parts.push_back(part);
   return openParsed(std::move(p));
 }
 

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "volumes/formats.h"
+#include "volumes/input_file.h"
 
 namespace isopoint {
 
@@ -26,6 +27,7 @@ namespace {
 std::string sizeText(std::uint64_t n) { return std::to_string(n) + " bytes"; }
 
 std::ifstream openInput(const std::string& path) {
+  (void)requireRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
   return in;
@@ -43,8 +45,8 @@ class FileRegion final : public ByteStream {
   FileRegion(const std::string& path, std::uint64_t offset, std::uint64_t length) : path_(path), in_(openInput(path)) {
     const std::uint64_t size = fileSize(in_, path);
     if (offset > size || size - offset < length)
-      throw VolumeError(path, "truncated: the samples need " + sizeText(length) + " from offset " + std::to_string(offset) +
-                                  ", the file has " + sizeText(size));
+      throw VolumeError(path, "truncated: the samples need " + sizeText(length) + " after its first " + sizeText(offset) +
+                                  " (" + std::to_string(offset + length) + " in all), the file has " + sizeText(size));
     in_.seekg(std::streamoff(offset));
     left_ = length;
   }
@@ -368,9 +370,41 @@ std::unique_ptr<ByteStream> openPart(const DataPart& part) {
   return openFileRegion(part.path, offset, part.length);
 }
 
+// Deflate inflates at most 1032 bytes from each compressed byte (a 258-byte match in 2 bits).
+constexpr std::uint64_t kMaxInflateRatio = 1032;
+
+// Every part is a regular file holding the bytes its header claims, checked before a sample is
+// read or the grid allocated: a list's later files would otherwise be found missing, blocking or
+// short only after the grid was allocated.
+void checkParts(const std::vector<DataPart>& parts) {
+  for (const DataPart& part : parts) {
+    const std::uint64_t size = requireRegularFile(part.path, part.owner, part.role);
+    if (part.gzip) {
+      const std::uint64_t compressed = size > part.offset ? size - part.offset : 0;
+      const double most = double(compressed) * double(kMaxInflateRatio) + 1024.0;
+      const double need = double(part.length) + double(part.skipDecoded);
+      if (need > most)
+        throw VolumeError(part.path, "the compressed stream holds " + sizeText(compressed) + ", from which at most " +
+                                         formatBytes(most) + " can inflate, but the header needs " + formatBytes(need) +
+                                         " (a lying header or a truncated file)");
+    } else if (part.lineSkip <= 0 && !part.fromEnd) {
+      std::uint64_t end = 0;
+      if (__builtin_add_overflow(part.offset, part.skipDecoded, &end) || __builtin_add_overflow(end, part.length, &end) ||
+          end > size)
+        throw VolumeError(part.path, "truncated: the samples need " + sizeText(part.length) + " after its first " +
+                                         sizeText(part.offset + part.skipDecoded) + " (" +
+                                         std::to_string(part.offset + part.skipDecoded + part.length) + " in all), the file has " +
+                                         sizeText(size));
+    } else if (part.length > size) {
+      throw VolumeError(part.path, "truncated: the samples need " + sizeText(part.length) + ", the file has " + sizeText(size));
+    }
+  }
+}
+
 }  // namespace
 
 OpenedVolume openParsed(ParsedHeader parsed) {
+  checkParts(parsed.parts);
   OpenedVolume v;
   std::unique_ptr<ByteStream> bytes;
   if (parsed.parts.size() == 1) {
