@@ -58,12 +58,15 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
+std::string lengthUnit = "max", fallback = "on";
+
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
                       std::string& light, std::string& colour, bool viewer = false) {
   cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
-  cmd.add_option("--colour", colour, "colour map: none (default) | curvature (red convex, blue concave)")
-      ->check(CLI::IsMember({"none", "curvature"}));
+  cmd.add_option("--colour", colour,
+                 "colour map: none (default) | curvature (red convex, blue concave) | method (PSS hits and fallback hits in two tints)")
+      ->check(CLI::IsMember({"none", "curvature", "method"}));
   cmd.add_option("input", s.input, kInputHelp);
   addLoadOptions(cmd, s.load, load);
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
@@ -94,11 +97,16 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0))->check(kFinite);
   cmd.add_option("--radius", s.pss.radius, "neighbourhood radius in voxels, 1..4 (default 2: 5x5x5)")->check(CLI::Range(1, 4));
   cmd.add_option("--window", window, "neighbour weights: auto (default: box when the estimated noise >= 3.5% of the range, else smooth) | smooth | box (the paper's)")->check(CLI::IsMember({"auto", "smooth", "box"}));
-  cmd.add_option("--fit-points", fitPoints, "what fits see of a voxel: projected (default) | centres (the paper's)")
-      ->check(CLI::IsMember({"projected", "centres"}));
+  cmd.add_option("--fit-points", fitPoints,
+                 "what fits see of a voxel: crossings (its edges' iso-crossings, the default) | projected | centres (the paper's)")
+      ->check(CLI::IsMember({"projected", "centres", "crossings"}));
+  cmd.add_option("--fallback", fallback, "iso-surfaces: pixels the projection leaves empty, or hits behind the first trilinear crossing, get that crossing: on (default) | off")
+      ->check(CLI::IsMember({"on", "off"}));
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
   cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
+  cmd.add_option("--length-unit", lengthUnit, "what the voxel lengths are on anisotropic grids: max (default) | mean | min spacing")
+      ->check(CLI::IsMember({"min", "mean", "max"}));
   cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber)->check(kFinite);
   cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   if (!viewer) cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
@@ -112,7 +120,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   RenderSettings s;
   LoadText load;
-  std::string size, camera, method, precision = "f32", gl = "osmesa", window = "auto", fitPoints = "projected", range, light, colour = "none";
+  std::string size, camera, method, precision = "f32", gl = "osmesa", window = "auto", fitPoints = "crossings", range, light, colour = "none";
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, load, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
   ViewSettings view;
@@ -203,10 +211,14 @@ int main(int argc, char** argv) {
       s.shading.lightAzimuthDeg = azEl.x;
       s.shading.lightElevationDeg = azEl.y;
     }
-    s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : ColourMap::None;
+    s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
     s.method = method;
+    s.pss.fallback = fallback == "on";
+    s.pss.lengthUnit = lengthUnit == "max"    ? PssParams::LengthUnit::MaxSpacing
+                       : lengthUnit == "mean" ? PssParams::LengthUnit::MeanSpacing
+                                              : PssParams::LengthUnit::MinSpacing;
     s.precision = gpu::parsePrecision(precision);
-    s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : FitPoints::Projected;
+    s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : fitPoints == "crossings" ? FitPoints::Crossings : FitPoints::Projected;
     s.autoWindow = window == "auto";
     s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;
     s.gl = gl == "egl" ? gpu::ContextKind::Egl : gpu::ContextKind::OSMesa;

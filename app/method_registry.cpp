@@ -19,6 +19,7 @@ namespace {
 std::vector<std::string> pssCounterNames() {
   std::vector<std::string> names;
   for (const auto& [name, value] : ExtractStats{}.named()) names.push_back(name);
+  names.push_back("fallback");  // pixels given the trilinear crossing (counted on the image)
   return names;
 }
 

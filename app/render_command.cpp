@@ -217,6 +217,13 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
   if (!run.timingsMs.count("total")) run.timingsMs["total"] = msSince(tTotal);
   run.hitPixels = run.hits.hitCount();
   run.nanPixels = countNonFinite(run.hits);
+  const auto& names = entry.counters;
+  if (std::find(names.begin(), names.end(), "fallback") != names.end()) {
+    std::uint64_t fallback = 0;
+    for (std::size_t i = 0; i < run.hits.normal.size(); ++i)
+      fallback += run.hits.position[i].w > 0.5f && run.hits.normal[i].w > 0.5f;
+    run.counters.emplace_back("fallback", fallback);
+  }
   if (prepared->truth) run.error = measureError(run.hits, camera, prepared->truthBox(), prepared->lengthUnit, *prepared->truth);
   return run;
 }

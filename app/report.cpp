@@ -42,7 +42,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("guard", run.pss.guard);
   j.value("raycast_step", s.raycastParams.step);
   j.value("band", run.pss.band);
-  j.value("fit_points", run.pss.fitPoints == FitPoints::Projected ? "projected" : "centres");
+  j.value("fit_points", fitPointsName(run.pss.fitPoints));
   j.value("polish", run.pss.polish);
   j.value("window", run.pss.window == NeighbourWindow::Smooth ? "smooth" : "box");
   j.value("window_auto", s.autoWindow);

@@ -65,10 +65,11 @@ LatticePss makeKernel(const PssVolume& vol, const PssParams& p, const PssConstan
   k.uGuard = c.guard;
   k.uBand = c.band;
   k.uA1 = c.a1;
-  k.uWindowRadius = c.windowRadius;
+  k.uWindowAxes = c.windowAxes;
   k.uMaxShift = c.maxShift;
-  k.uRadius = c.radius;
+  k.uBoxHalf = c.boxHalf;
   k.uProjectVoxels = c.projectVoxels ? 1 : 0;
+  k.uFitCrossings = c.fitCrossings ? 1 : 0;
   k.uPredictorIterations = c.predictorIterations;
   k.uCorrectorIterations = std::max(p.correctorIterations, 0);
   k.uCorrectorInnerIterations = c.correctorInnerIterations;
@@ -142,9 +143,22 @@ PssParams paramsFor(const PssConstants& c, PssMethod method) {
 
 glm::dvec3 LocalPolynomial::normalAt(double x, double y) const { return kernel::polynomialNormalAt(toKernel(*this), x, y); }
 
+const char* fitPointsName(FitPoints f) {
+  switch (f) {
+    case FitPoints::Centres: return "centres";
+    case FitPoints::Projected: return "projected";
+    case FitPoints::Crossings: return "crossings";
+  }
+  return "crossings";
+}
+
 PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   PssConstants c;
+  const glm::dvec3 s = grid.spacing;
   double unit = grid.minSpacing();
+  if (p.lengthUnit == PssParams::LengthUnit::MeanSpacing) unit = std::cbrt(s.x * s.y * s.z);
+  if (p.lengthUnit == PssParams::LengthUnit::MaxSpacing) unit = std::max(s.x, std::max(s.y, s.z));
+  c.lengthUnit = unit;
   double range = grid.nominalRange() > 0 ? grid.nominalRange() : 1.0;
   c.h = p.h * unit;
   c.b = p.k * c.h;
@@ -156,8 +170,22 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.a2 = 1.0 - p.a1;
   c.radius = std::clamp(p.radius, 1, kernel::PSS_MAX_RADIUS);
   c.projectVoxels = p.fitPoints == FitPoints::Projected;
+  c.fitCrossings = p.fitPoints == FitPoints::Crossings;
+  c.fallbackSlack = std::max(c.b, unit);
   c.maxShift = unit;
-  c.windowRadius = p.window == NeighbourWindow::Smooth ? c.radius + 0.5 : 0.0;
+  // The window's semi-axes in mm: (r + 1/2) length units, and never under r + 1/2 voxels along an
+  // axis coarser than the unit (so a coarse axis keeps neighbours on both sides of the surface),
+  // at most PSS_MAX_RADIUS + 1/2 voxels along any axis (the neighbour arrays hold
+  // (2 PSS_MAX_RADIUS + 2)^3 voxels).
+  glm::dvec3 axes;
+  for (int a = 0; a < 3; ++a)
+    axes[a] = std::min((c.radius + 0.5) * std::max(s[a], unit), (kernel::PSS_MAX_RADIUS + 0.5) * s[a]);
+  c.windowAxes = p.window == NeighbourWindow::Smooth ? axes : glm::dvec3(0.0);
+  c.neighbourRadius = 1;
+  for (int a = 0; a < 3; ++a) {
+    c.boxHalf[a] = std::clamp(int(std::lround(axes[a] / s[a] - 0.5)), 1, kernel::PSS_MAX_RADIUS);
+    c.neighbourRadius = std::max(c.neighbourRadius, std::clamp(int(std::ceil(axes[a] / s[a] - 0.5)), 1, kernel::PSS_MAX_RADIUS));
+  }
   c.predictorIterations = std::max(p.predictorIterations, 1);
   c.correctorInnerIterations = std::max(p.correctorInnerIterations, 1);
   return c;

@@ -26,9 +26,13 @@ enum class PssMethod { Predictor, PredictorCorrector };
 /// smooth spherical window of radius (radius + 1/2) voxels (not in the paper; README).
 enum class NeighbourWindow { Box, Smooth };
 
-/// What the fits see of a voxel: its centre (paper 001), or its first-order projection onto the
-/// iso-surface (not in the paper; README).
-enum class FitPoints { Centres, Projected };
+/// What the fits see of a voxel: its centre (paper 001), its first-order projection onto the
+/// iso-surface, or the iso-crossings of its edges that face the current normal (the last two not
+/// in the paper; README).
+enum class FitPoints { Centres, Projected, Crossings };
+
+/// The --fit-points spelling: "centres", "projected", "crossings".
+const char* fitPointsName(FitPoints f);
 
 /// Parameters of the projection; lengths are in voxels of the smallest spacing, kappa and tau
 /// are fractions of the grid's nominal value range (README "Parameters" gives the defaults).
@@ -43,13 +47,20 @@ struct PssParams {
   double a1 = 0.7;               ///< corrector weight Q = a1 g + (1 - a1) g3
   int radius = 2;                ///< neighbourhood (2 radius + 1)^3 voxels around q
   NeighbourWindow window = NeighbourWindow::Smooth;
-  FitPoints fitPoints = FitPoints::Projected;
+  FitPoints fitPoints = FitPoints::Crossings;
   int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
   bool polish = false;           ///< after acceptance, move to the ray-polynomial hit and fit again (not in the paper)
   double band = 2.0;             ///< candidates need |v - f| / |grad f| <= band (voxels; 0: off, the paper)
   double guard = 0.5;            ///< hit consistency: |f(r) - v| / |grad f(r)| <= guard (voxels)
+  /// Iso-surfaces: a pixel the projection leaves empty, or hits further than max(b, 1 voxel)
+  /// behind the ray's first crossing of the trilinear iso-surface, gets that crossing (not in
+  /// the paper; core/ray_extract.h).
+  bool fallback = true;
+  /// What a "voxel" of the lengths above is on an anisotropic grid: the smallest, the geometric
+  /// mean or the largest spacing (the default: README "Anisotropic voxels").
+  enum class LengthUnit { MinSpacing, MeanSpacing, MaxSpacing } lengthUnit = LengthUnit::MaxSpacing;
 };
 
 /// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.
@@ -60,12 +71,24 @@ struct PssVolume {
   SurfaceSpec surface;
 };
 
+/// Whether the renderer's trilinear fallback runs: on iso-surfaces of a volume that has a gradient
+/// somewhere (a plateau exactly at the iso-value holds no surface, though the ray caster's sign
+/// test would show its box).
+inline bool pssFallbackApplies(const PssParams& p, const PssVolume& v) {
+  return p.fallback && v.surface.kind == SurfaceKind::Iso && v.maxGradient > 0.0;
+}
+
 /// Absolute (mm, value-unit) constants derived once from PssParams and the grid.
 struct PssConstants {
   double h, b, epsilon, kappa, guard, band, a1, a2;
   int radius;
-  double windowRadius;  ///< voxel indices; 0 for the box
+  double lengthUnit;    ///< mm: what the lengths in PssParams are multiples of
+  glm::dvec3 windowAxes;  ///< the smooth window's semi-axes (mm); 0 for the box
+  glm::ivec3 boxHalf;   ///< the box's half widths in voxels per axis
+  int neighbourRadius;  ///< the window's half extent along the finest axis, in voxels (1..PSS_MAX_RADIUS): sizes the neighbour arrays
   bool projectVoxels;
+  double fallbackSlack; ///< mm along the ray: a slice hit this far behind the first crossing is replaced
+  bool fitCrossings;    ///< iso-surfaces: the lattice edges' iso-crossings are the fit points
   double maxShift;      ///< mm, bound on a projected voxel's shift
   int predictorIterations, correctorInnerIterations;
 };

@@ -1,5 +1,7 @@
 #include "core/ray_extract.h"
 
+#include "core/raycast.h"
+
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -49,6 +51,7 @@ HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera&
   img.normal.assign(img.position.size(), glm::vec4(0.0f));
   const PssConstants c = pssConstants(params, vol.grid);
   stats = ExtractStats{};
+  const bool fallback = pssFallbackApplies(params, vol);
   std::mutex statsMutex;
   std::atomic<int> rowsDone{0};
   tbb::parallel_for(0, img.height, [&](int y) {
@@ -76,6 +79,15 @@ HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera&
         img.position[id] = glm::vec4(glm::vec3(step.hit), 1.0f);
         img.normal[id] = glm::vec4(glm::vec3(step.normal), 0.0f);
         break;
+      }
+      if (!fallback) continue;
+      const std::size_t id = std::size_t(y) * img.width + x;
+      const bool hit = img.position[id].w > 0.5f;
+      const double tEnd = hit ? glm::dot(glm::dvec3(img.position[id]) - ray.origin, ray.dir) - c.fallbackSlack : 1e300;
+      glm::dvec3 p, n;
+      if (raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{}, ray, p, n, tEnd)) {
+        img.position[id] = glm::vec4(glm::vec3(p), 1.0f);
+        img.normal[id] = glm::vec4(glm::vec3(n), 1.0f);
       }
     }
     {

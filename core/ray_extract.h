@@ -49,7 +49,10 @@ struct HitImage {
 using ProgressFn = std::function<void(double)>;
 
 /// Slices front to back per pixel ray: at each slice point in an occupied brick that passes the
-/// feature threshold run pssRayStep; the first hit ends the ray (the GPU's depth test).
+/// feature threshold run pssRayStep; the first hit ends the ray (the GPU's depth test). With
+/// params.fallback (iso-surfaces), a pixel left empty, or hit more than fallbackSlack behind the
+/// ray's first crossing of the trilinear iso-surface, gets that crossing (core/raycast.h
+/// raycastFirstHit), its normal's w set to 1.
 [[nodiscard]] HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera& camera,
                                   const BrickOccupancy& occupancy, const SlicePlan& plan, ExtractStats& stats,
                                   const ProgressFn& progress = {});

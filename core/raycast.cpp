@@ -20,9 +20,11 @@ glm::dvec3 trilinearGradientAt(const Grid& grid, const std::vector<glm::vec3>& g
 }  // namespace
 
 bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy, double iso,
-                     const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal) {
+                     const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal, double tMax) {
   double t0, t1;
   if (!rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1)) return false;
+  t1 = std::min(t1, tMax);
+  if (!(t1 > t0)) return false;
   const double dt = params.step * grid.minSpacing();
   double tPrev = t0, sPrev = 0.0;
   double t = t0;

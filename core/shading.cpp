@@ -40,6 +40,7 @@ std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera, c
       int x = int(i % std::size_t(hits.width)), y = int(i / std::size_t(hits.width));
       base = curvatureTint(base, screenCurvature(hits, x, y) * float(options.curvatureScale));
     }
+    if (hit && options.colourMap == ColourMap::Method) base = methodTint(base, hits.normal[i].w);
     glm::vec3 p(hits.position[i]), n(hits.normal[i]), eye(camera.eye()), fwd(camera.forward());
     glm::vec3 c = !hit ? kBackground
                   : l == glm::vec3(0.0f) ? phongHeadLight(p, n, eye, fwd, camera.ortho(), base)

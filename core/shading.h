@@ -26,8 +26,12 @@ inline constexpr glm::vec3 kBackground{0.07f, 0.08f, 0.10f};
   return glm::min(base * (0.12f + 0.78f * diffuse) + glm::vec3(0.22f * specular), glm::vec3(1.0f));
 }
 
-/// How hits are coloured: bone with a light, or tinted by the surface's mean curvature.
-enum class ColourMap { None, Curvature };
+/// How hits are coloured: bone with a light, tinted by the surface's mean curvature, or by the
+/// method that made the hit (the PSS's own hits in bone, its fallback's in kFallbackColour).
+enum class ColourMap { None, Curvature, Method };
+
+/// The tint of fallback hits under ColourMap::Method (the GLSL twin shade.frag uses the same).
+inline constexpr glm::vec3 kFallbackColour{0.95f, 0.55f, 0.10f};
 
 /// Shading choices shared by `render` (--light, --colour) and the viewer's panel.
 struct ShadingOptions {
@@ -59,6 +63,12 @@ struct ShadingOptions {
 /// from central differences of the normal against the position across neighbouring hits; 0 where
 /// no neighbour hits. Screen-space, so it is an estimate at the pixel's footprint.
 [[nodiscard]] float screenCurvature(const HitImage& hits, int x, int y);
+
+/// The base colour of a hit under a colour map that depends on the hit alone (Method): the
+/// fallback's hits carry 1 in the normal's w.
+[[nodiscard]] inline glm::vec3 methodTint(const glm::vec3& base, float fallbackFlag) {
+  return fallbackFlag > 0.5f ? kFallbackColour : base;
+}
 
 /// Base colour tinted by curvature t in [-1, 1]: red convex, blue concave.
 [[nodiscard]] inline glm::vec3 curvatureTint(const glm::vec3& base, float t) {

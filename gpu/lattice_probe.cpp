@@ -16,7 +16,7 @@ std::vector<std::string> files() {
 
 LatticeProbe::LatticeProbe(const PssVolume& volume, const PssParams& params, TexturePrecision precision)
     : texture_(volume.grid, volume.gradient, volume.maxGradient, precision),
-      program_({{GL_COMPUTE_SHADER, files()}}, pssDefines(params, volume.surface), pssUniformNames()),
+      program_({{GL_COMPUTE_SHADER, files()}}, pssDefines(params, pssConstants(params, volume.grid), volume.surface), pssUniformNames()),
       rays_(Buffer::create()),
       steps_(Buffer::create()) {
   setPssUniforms(program_, texture_, volume.grid, volume.surface, params, pssConstants(params, volume.grid));

@@ -9,17 +9,17 @@ std::vector<std::string> pssKernelFiles() {
           "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl"};
 }
 
-std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& p, const SurfaceSpec& s) {
-  return {{"NB_RADIUS", std::to_string(std::clamp(p.radius, 1, kernel::PSS_MAX_RADIUS))},
+std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& p, const PssConstants& c, const SurfaceSpec& s) {
+  return {{"NB_RADIUS", std::to_string(c.neighbourRadius)},
           {"SURFACE_GRADIENT", s.kind == SurfaceKind::Gradient ? "1" : "0"},
           {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"}};
 }
 
 std::vector<std::string> pssUniformNames() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
-  for (const char* n : {"uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard", "uA1", "uRadius",
+  for (const char* n : {"uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard", "uA1", "uBoxHalf",
                         "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections",
-                        "uWindowRadius", "uProjectVoxels", "uMaxShift", "uPolish", "uBand"})
+                        "uWindowAxes", "uProjectVoxels", "uFitCrossings", "uMaxShift", "uPolish", "uBand"})
     u.emplace_back(n);
   return u;
 }
@@ -35,13 +35,14 @@ void setPssUniforms(Program& program, const VolumeTexture& texture, const Grid& 
   program.set("uEpsilon", float(c.epsilon));
   program.set("uGuard", float(c.guard));
   program.set("uA1", float(c.a1));
-  program.set("uRadius", c.radius);
+  program.set("uBoxHalf", c.boxHalf);
   program.set("uPredictorIterations", c.predictorIterations);
   program.set("uCorrectorIterations", std::max(params.correctorIterations, 0));
   program.set("uCorrectorInnerIterations", c.correctorInnerIterations);
   program.set("uReintersections", std::max(params.reintersections, 0));
-  program.set("uWindowRadius", float(c.windowRadius));
+  program.set("uWindowAxes", glm::vec3(c.windowAxes));
   program.set("uProjectVoxels", c.projectVoxels ? 1 : 0);
+  program.set("uFitCrossings", c.fitCrossings ? 1 : 0);
   program.set("uMaxShift", float(c.maxShift));
   program.set("uPolish", params.polish ? 1 : 0);
   program.set("uBand", float(c.band));

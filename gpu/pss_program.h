@@ -15,8 +15,9 @@ namespace isopoint::gpu {
 /// The kernel sources, in order, that precede a stage's own file (share/shaders/kernel/).
 [[nodiscard]] std::vector<std::string> pssKernelFiles();
 
-/// NB_RADIUS, SURFACE_GRADIENT and METHOD_CORRECTOR for the parameters and surface.
-[[nodiscard]] std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& params, const SurfaceSpec& surface);
+/// NB_RADIUS (the neighbour arrays' size), SURFACE_GRADIENT and METHOD_CORRECTOR.
+[[nodiscard]] std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& params, const PssConstants& constants,
+                                                                         const SurfaceSpec& surface);
 
 /// The lattice provider's and the projection's uniforms.
 [[nodiscard]] std::vector<std::string> pssUniformNames();

@@ -1,13 +1,15 @@
 #include "gpu/pss_slice_method.h"
 
 #include "gpu/pss_program.h"
+#include "gpu/ray_march.h"
 
 namespace isopoint::gpu {
 
 namespace {
 
-std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& p, const SurfaceSpec& s, bool counting) {
-  auto d = pssDefines(p, s);
+std::vector<std::pair<std::string, std::string>> shaderDefines(const PssParams& p, const PssConstants& c, const SurfaceSpec& s,
+                                                               bool counting) {
+  auto d = pssDefines(p, c, s);
   d.emplace_back("COUNT_FRAGMENTS", counting ? "1" : "0");
   return d;
 }
@@ -40,11 +42,22 @@ PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& oc
       constants_(pssConstants(params, volume.grid)),
       surface_(volume.surface),
       volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
-      program_(stages(), shaderDefines(params, volume.surface, false), pssUniformNames()),
+      program_(stages(), shaderDefines(params, pssConstants(params, volume.grid), volume.surface, false), pssUniformNames()),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()),
       counters_(Buffer::create()) {
   setStaticUniforms(program_);
+  if (pssFallbackApplies(params, volume)) {
+    bricks_ = brickTexture(occupancy);
+    std::vector<std::string> uniforms = rayMarchUniformNames();
+    uniforms.emplace_back("uFallbackSlack");
+    fallback_ = std::make_unique<Program>(
+        std::vector<ShaderStage>{{GL_VERTEX_SHADER, {"fullscreen.vert"}},
+                                 {GL_FRAGMENT_SHADER, {"camera.glsl", "raycast_march.glsl", "fallback.frag"}}},
+        std::vector<std::pair<std::string, std::string>>{}, uniforms);
+    setRayMarchUniforms(*fallback_, volume_, grid_, surface_.iso, occupancy, RaycastParams{});
+    fallback_->set("uFallbackSlack", float(constants_.fallbackSlack));
+  }
   glNamedBufferData(counters_.id(), kCounterCount * sizeof(GLuint), nullptr, GL_DYNAMIC_READ);
   glEnableVertexArrayAttrib(vao_.id(), 0);
   glVertexArrayAttribFormat(vao_.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
@@ -80,18 +93,34 @@ void PssSliceMethod::bindState(const Program& program) const {
   glBindVertexArray(vao_.id());
 }
 
-void PssSliceMethod::draw(const FrameTargets&) {
+void PssSliceMethod::draw(const FrameTargets& targets) {
   program_.validate();
   bindState(program_);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
   glDrawArrays(GL_TRIANGLES, 0, vertexCount_);  // front to back, in the order of the slices
   checkGlError("PSS slice passes");
+  if (fallback_) drawFallback(targets);
+}
+
+void PssSliceMethod::drawFallback(const FrameTargets& targets) {
+  fallback_->validate();
+  targets.bindAccumulation();
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  glBindTextureUnit(0, volume_.texture().id());
+  glBindTextureUnit(1, bricks_.id());
+  glBindTextureUnit(2, targets.position().id());
+  fallback_->use();
+  glDrawArrays(GL_TRIANGLES, 0, 3);  // one triangle over the viewport (fullscreen.vert)
+  glEnable(GL_DEPTH_TEST);
+  targets.bindExtraction();
+  checkGlError("PSS fallback pass");
 }
 
 Counters PssSliceMethod::countFragments(const FrameTargets&) {
   if (!countingProgram_) {
-    countingProgram_ = std::make_unique<Program>(stages(), shaderDefines(params_, surface_, true), pssUniformNames());
+    countingProgram_ = std::make_unique<Program>(stages(), shaderDefines(params_, constants_, surface_, true), pssUniformNames());
     setStaticUniforms(*countingProgram_);
   }
   countingProgram_->validate();

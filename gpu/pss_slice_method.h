@@ -24,6 +24,8 @@ class PssSliceMethod final : public SceneMethod {
   void draw(const FrameTargets& targets) override;
   /// The fragments carry their slice's depth, within b of the hit.
   [[nodiscard]] bool exactDepth() const override { return false; }
+  /// With the fallback, its hits go through the accumulation targets (fallback.frag).
+  [[nodiscard]] bool blends() const override { return bool(fallback_); }
   [[nodiscard]] Counters countFragments(const FrameTargets& targets) override;
   /// The counts of the last countFragments(), by field.
   [[nodiscard]] const ExtractStats& stats() const { return stats_; }
@@ -38,6 +40,8 @@ class PssSliceMethod final : public SceneMethod {
   VolumeTexture volume_;
   Program program_;
   std::unique_ptr<Program> countingProgram_;  // built on first use
+  Texture bricks_;                            // for the fallback's march
+  std::unique_ptr<Program> fallback_;         // iso-surfaces with params.fallback
   VertexArray vao_;
   Buffer vertices_, counters_;
   GLsizei vertexCount_ = 0;
@@ -47,6 +51,7 @@ class PssSliceMethod final : public SceneMethod {
 
   void setStaticUniforms(Program& program) const;
   void bindState(const Program& program) const;
+  void drawFallback(const FrameTargets& targets);
 };
 
 }  // namespace isopoint::gpu

@@ -23,6 +23,13 @@ void Renderer::clear(const std::vector<SceneMethod*>& layers) {
     targets_.clearAccumulation();
 }
 
+void Renderer::beginLayer(const SceneMethod& method, bool first) {
+  // A blending layer sums into the accumulation targets and its normalisation writes wherever
+  // they hold anything, so an earlier layer's sums must not be there to be written again, mixed
+  // with its own.
+  if (!first && method.blends()) targets_.clearAccumulation();
+}
+
 void Renderer::drawScissored(SceneMethod& method, int x0, int y0, int x1, int y1) {
   camera_.bind();
   targets_.bindExtraction();
@@ -69,6 +76,7 @@ FrameResult Renderer::render(const std::vector<SceneMethod*>& layers, const Came
   auto tw = std::chrono::steady_clock::now();
   clear(layers);
   for (std::size_t i = 0; i < layers.size(); ++i) {
+    beginLayer(*layers[i], i == 0);
     drawScissored(*layers[i], 0, 0, 1, 1);
     finishLayer(*layers[i], i + 1 < layers.size());
   }
@@ -77,6 +85,7 @@ FrameResult Renderer::render(const std::vector<SceneMethod*>& layers, const Came
   auto t0 = std::chrono::steady_clock::now();
   clear(layers);
   for (std::size_t i = 0; i < layers.size(); ++i) {
+    beginLayer(*layers[i], i == 0);
     drawInBands(*layers[i], progress, double(i) / layers.size(), 1.0 / layers.size());
     finishLayer(*layers[i], i + 1 < layers.size());
   }

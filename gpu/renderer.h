@@ -56,6 +56,7 @@ class Renderer {
 
  private:
   void clear(const std::vector<SceneMethod*>& layers);
+  void beginLayer(const SceneMethod& method, bool first);
   void drawScissored(SceneMethod& method, int x0, int y0, int x1, int y1);
   void drawInBands(SceneMethod& method, const ProgressFn& progress, double done, double share);
   void finishLayer(SceneMethod& method, bool another);

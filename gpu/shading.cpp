@@ -15,7 +15,7 @@ ShadingPass::ShadingPass()
 void ShadingPass::run(const FrameTargets& targets, const Camera& camera) {
   targets.beginShading();
   program_.set("uLightDir", lightDirection(options_, camera));
-  program_.set("uColourMap", options_.colourMap == ColourMap::Curvature ? 1 : 0);
+  program_.set("uColourMap", options_.colourMap == ColourMap::Curvature ? 1 : options_.colourMap == ColourMap::Method ? 2 : 0);
   program_.set("uCurvatureScale", float(options_.curvatureScale));
   program_.validate();
   glDisable(GL_DEPTH_TEST);

@@ -154,13 +154,10 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
   // Iso 0.3 crosses the shell's profile at radii 10.6 + d and 9.4 - d, Phi(-d / 0.6) = 0.3
   // (d = 0.6 x 0.5244 = 0.3146). Seen from outside, every pixel's ray that meets the shell meets
   // the outer wall first: its hit should be the ray's entry into the sphere of radius `outer`.
-  // Known weakness (README, weak spots; another issue fixes it): the window around an outer
-  // crossing also holds the inner wall, the fit fails epsilon and the ray goes on, so many pixels
-  // show the inner wall or nothing. Measured at 64² (OSMesa llvmpipe), of 688 pixels whose ray
-  // clearly meets the shell: 505 hit, 147 (0.214) on the wall they meet first (at most 0.26 voxel
-  // off it), 287 on an inner wall, 71 on the far outer wall; 183 are empty. The test holds
-  // today's floor and what always holds: every hit lies on its pixel's ray and on a true wall,
-  // never between them. Raise the floor towards 1 when the weakness is fixed.
+  // The paper's fit sees both walls inside one window, fails epsilon and goes on (measured at 64²
+  // with voxel fit points: 0.214 of these pixels on the wall they meet first); the crossings that
+  // face the current normal see the near wall alone (measured: 688 of 688, at most 0.158 voxel
+  // off it). Every hit lies on its pixel's ray and on a true wall, never between them.
   const double outer = 10.6 + 0.6 * 0.5244005127080407, inner = 9.4 - 0.6 * 0.5244005127080407;
   const Camera cam(s.camera, shell.boxMin(), shell.boxMax(), sr.hits.width, sr.hits.height);
   std::size_t shellPixels = 0, atEntry = 0, onInner = 0, shellHits = 0;
@@ -192,8 +189,8 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
   std::printf("thin shell: %zu shell pixels, %zu hits: %zu on the wall they meet first (worst %.3f voxel off it), "
               "%zu on an inner wall\n", shellPixels, shellHits, atEntry, worstEntry, onInner);
   ASSERT_GT(shellPixels, 500u);
-  EXPECT_GE(double(atEntry) / double(shellPixels), 0.2) << "fewer pixels than today show the wall they meet first";
-  EXPECT_LT(worstEntry, 0.3);
+  EXPECT_GE(double(atEntry) / double(shellPixels), 0.99) << "pixels show a wall behind the one their ray meets first";
+  EXPECT_LT(worstEntry, 0.2);
   // Anisotropic 1 x 1 x 2 mm sphere against its truth.
   s.iso.reset();
   RenderRun ar = renderGrid(makeSynthetic("synthetic:sphere,n=40,radius=12,sz=2,blur=2"), s, &context());

@@ -240,51 +240,58 @@ TEST(PssHardCases, ThinShellGivesAHitOnTheNearSurface) {
   EXPECT_GT(glm::dot(step.normal, -dir), 0.9);
 }
 
-TEST(PssHardCases, ThinShellFromManyDirectionsKnownWeakness) {
-  // Known weakness (README, weak spots: thin shells; another issue fixes it): from outside, the
-  // first wall every ray meets is the outer one, so every first hit should be at the ray's entry
-  // into the sphere of radius `outer`. Measured on these 40 rays (CPU reference, default
-  // parameters): 10 hit that entry (at most 0.28 voxel from it, where a lone sphere gives 0.06),
-  // 14 an inner wall, 4 the far outer wall, 12 nothing. The fit at the outer crossing also sees
-  // the inner wall, fails epsilon, and the ray goes on. This test holds the floor of what works
-  // today (one ray of slack) and the property that always holds: every hit lies on a true wall
-  // (measured within 0.24 voxel), never between them. Raise the floor towards 40 when it is fixed.
+TEST(PssHardCases, ThinShellFromManyDirectionsHitsTheFirstWall) {
+  // From outside, the first wall every ray meets is the outer one, so every first hit must be at
+  // the ray's entry into the sphere of radius `outer` (issue 12: >= 99 % on the right wall). The
+  // paper's fit (voxels projected along their gradients) sees both walls inside one window, fails
+  // epsilon and goes on: measured on these 40 rays, 10 hit that entry, 14 an inner wall, 4 the far
+  // outer wall and 12 nothing. The iso-crossings that face the current normal (the default) see
+  // the near wall alone: measured 40 of 40 at the entry, worst 0.128 voxel from it.
   const glm::dvec3 centre(15.5);
   const double d = profileOffset(0.3, 0.6), outer = 10.6 + d, inner = 9.4 - d;
   VolumeFixture fx(thinShell(centre), 0.3);
-  PssParams params;
-  int atEntry = 0, onInner = 0, elsewhereOnOuter = 0, misses = 0;
-  double worstEntry = 0;
-  const int rays = 40;
-  for (int i = 0; i < rays; ++i) {
-    // Directions on a Fibonacci sphere, each ray offset sideways by up to 8 voxels (all meet the shell).
-    const double z = 1.0 - (2.0 * i + 1.0) / rays, phi = 2.399963229728653 * i;
-    const glm::dvec3 dir(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z);
-    const glm::dvec3 side = glm::normalize(glm::cross(dir, glm::dvec3(0.3, 0.4, 0.5)));
-    const glm::dvec3 origin = centre + 8.0 * ((i * 7) % 10) / 9.0 * side - 14.0 * dir;
-    const std::optional<double> entry = sphereEntry(origin, dir, centre, outer);
-    ASSERT_TRUE(entry) << "ray " << i << " misses the shell";
-    RayStep step = firstHitAlongRay(fx, params, origin, dir, 28.0);
-    if (step.status != PssStatus::Hit) {
-      ++misses;
-      continue;
+  for (FitPoints fitPoints : {FitPoints::Crossings, FitPoints::Projected}) {
+    PssParams params;
+    params.fitPoints = fitPoints;
+    int atEntry = 0, onInner = 0, elsewhereOnOuter = 0, misses = 0;
+    double worstEntry = 0;
+    const int rays = 40;
+    for (int i = 0; i < rays; ++i) {
+      // Directions on a Fibonacci sphere, each ray offset sideways by up to 8 voxels (all meet the shell).
+      const double z = 1.0 - (2.0 * i + 1.0) / rays, phi = 2.399963229728653 * i;
+      const glm::dvec3 dir(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z);
+      const glm::dvec3 side = glm::normalize(glm::cross(dir, glm::dvec3(0.3, 0.4, 0.5)));
+      const glm::dvec3 origin = centre + 8.0 * ((i * 7) % 10) / 9.0 * side - 14.0 * dir;
+      const std::optional<double> entry = sphereEntry(origin, dir, centre, outer);
+      ASSERT_TRUE(entry) << "ray " << i << " misses the shell";
+      RayStep step = firstHitAlongRay(fx, params, origin, dir, 28.0);
+      if (step.status != PssStatus::Hit) {
+        ++misses;
+        continue;
+      }
+      const double radius = glm::length(step.hit - centre);
+      ASSERT_LT(std::min(std::abs(radius - outer), std::abs(radius - inner)), 0.3) << "ray " << i << ": between the walls, radius " << radius;
+      const double fromEntry = glm::length(step.hit - (origin + *entry * dir));
+      if (fromEntry < 0.9) {  // the next wall along any ray is at least 1.83 voxels further
+        ++atEntry;
+        worstEntry = std::max(worstEntry, fromEntry);
+      } else if (std::abs(radius - inner) < 0.3) {
+        ++onInner;
+      } else {
+        ++elsewhereOnOuter;
+      }
     }
-    const double radius = glm::length(step.hit - centre);
-    ASSERT_LT(std::min(std::abs(radius - outer), std::abs(radius - inner)), 0.3) << "ray " << i << ": between the walls, radius " << radius;
-    const double fromEntry = glm::length(step.hit - (origin + *entry * dir));
-    if (fromEntry < 0.9) {  // the next wall along any ray is at least 1.83 voxels further
-      ++atEntry;
-      worstEntry = std::max(worstEntry, fromEntry);
-    } else if (std::abs(radius - inner) < 0.3) {
-      ++onInner;
+    std::printf("thin shell, %s, %d rays: %d at the first wall (worst %.3f voxel from it), %d on an inner wall, %d on the far outer wall, %d misses\n",
+                fitPointsName(fitPoints), rays, atEntry, worstEntry, onInner, elsewhereOnOuter, misses);
+    if (fitPoints == FitPoints::Crossings) {
+      EXPECT_EQ(atEntry, rays) << "a ray hit a wall behind the one it meets first, or nothing";
+      EXPECT_LT(worstEntry, 0.2);
     } else {
-      ++elsewhereOnOuter;
+      // The paper's scheme stays a variant; its floor (one ray of slack) keeps it from getting worse.
+      EXPECT_GE(atEntry, 9);
+      EXPECT_LT(worstEntry, 0.35);
     }
   }
-  std::printf("thin shell, %d rays: %d at the first wall (worst %.3f voxel from it), %d on an inner wall, %d on the far outer wall, %d misses\n",
-              rays, atEntry, worstEntry, onInner, elsewhereOnOuter, misses);
-  EXPECT_GE(atEntry, 9) << "fewer rays than today hit the wall they meet first";
-  EXPECT_LT(worstEntry, 0.35);
 }
 
 TEST(PssHardCases, IsoExactlyOnVoxelValuesAndExtremeValuesStayFinite) {
@@ -296,42 +303,52 @@ TEST(PssHardCases, IsoExactlyOnVoxelValuesAndExtremeValuesStayFinite) {
   g.nominalMin = lo;
   g.nominalMax = hi;
   VolumeFixture fx(std::move(g), 3071.0);
-  PssParams params;
-  PssConstants c = pssConstants(params, fx.grid);
-  for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
-    params.method = m;
-    // Five voxels before the step and five into the plateau the Sobel stencil sees one value, so
-    // the gradient is exactly zero: no normal, no fit.
-    for (double x : {0.05, 0.15}) {
-      const glm::dvec3 r(x, 0.095, 0.095);
-      EXPECT_EQ(pssProject(fx.volume(), params, c, r).status, PssStatus::ZeroGradient) << x;
-      RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
-      EXPECT_EQ(step.status, PssStatus::ZeroGradient) << x;
-      EXPECT_EQ(step.projections, 0) << x;
+  for (FitPoints fitPoints : {FitPoints::Crossings, FitPoints::Projected})
+    for (PssMethod m : {PssMethod::Predictor, PssMethod::PredictorCorrector}) {
+      PssParams params;
+      params.fitPoints = fitPoints;
+      params.method = m;
+      PssConstants c = pssConstants(params, fx.grid);
+      SCOPED_TRACE(fitPointsName(fitPoints));
+      // Five voxels before the step and five into the plateau the Sobel stencil sees one value, so
+      // the gradient is exactly zero: no normal, no fit.
+      for (double x : {0.05, 0.15}) {
+        const glm::dvec3 r(x, 0.095, 0.095);
+        EXPECT_EQ(pssProject(fx.volume(), params, c, r).status, PssStatus::ZeroGradient) << x;
+        RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
+        EXPECT_EQ(step.status, PssStatus::ZeroGradient) << x;
+        EXPECT_EQ(step.projections, 0) << x;
+      }
+      // Beside the step the fits run on the extreme values and must stay finite: the volume varies
+      // along x only, so the normal is +-x and the projection moves r along x alone.
+      for (double x : {0.095, 0.1, 0.105}) {
+        const glm::dvec3 r(x, 0.095, 0.095);
+        Projection pr = pssProject(fx.volume(), params, c, r);
+        ASSERT_EQ(pr.status, PssStatus::Hit) << x;
+        ASSERT_TRUE(finite(pr.point) && finite(pr.poly.n)) << x;
+        EXPECT_NEAR(std::abs(pr.poly.n.x), 1.0, 1e-9) << x;
+        EXPECT_NEAR(pr.point.y, 0.095, 1e-9) << x;
+        EXPECT_NEAR(pr.point.z, 0.095, 1e-9) << x;
+        RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
+        if (fitPoints == FitPoints::Crossings) {
+          // The surface wanted is the plateau's face x = 0.1, where every x-edge crossing lies
+          // (t = 1 on the high voxel): the fit lands on it exactly and the ray hits it.
+          EXPECT_NEAR(pr.point.x, 0.1, 1e-9) << x;
+          ASSERT_EQ(step.status, PssStatus::Hit) << x;
+          EXPECT_NEAR(step.hit.x, 0.1, 1e-9) << x;
+        } else {
+          // Known limitation of voxel fit points: the plateau voxels have no gradient to project
+          // them onto the face and all weigh fully, so the fit settles on their centroid about one
+          // voxel into the plateau (measured x = 0.1096 to 0.1113); from 0.095 and 0.1 the fit's
+          // plane lies past the ball of radius b (0.0075 mm), and from 0.105 the restart lands
+          // inside the plateau, where the gradient is zero: a clean miss.
+          EXPECT_GT(pr.point.x, 0.1) << x;
+          EXPECT_LT(pr.point.x, 0.115) << x;
+          EXPECT_EQ(step.status, x < 0.103 ? PssStatus::LeftBall : PssStatus::ZeroGradient) << x;
+          EXPECT_EQ(step.projections, 1) << x;
+        }
+      }
     }
-    // Beside the step the fits run on the extreme values and must stay finite: the volume varies
-    // along x only, so the normal is +-x and the projection moves r along x alone.
-    for (double x : {0.095, 0.1, 0.105}) {
-      const glm::dvec3 r(x, 0.095, 0.095);
-      Projection pr = pssProject(fx.volume(), params, c, r);
-      ASSERT_EQ(pr.status, PssStatus::Hit) << x;
-      ASSERT_TRUE(finite(pr.point) && finite(pr.poly.n)) << x;
-      EXPECT_NEAR(std::abs(pr.poly.n.x), 1.0, 1e-9) << x;
-      EXPECT_NEAR(pr.point.y, 0.095, 1e-9) << x;
-      EXPECT_NEAR(pr.point.z, 0.095, 1e-9) << x;
-      // Known limitation: the surface wanted is the plateau's face x = 0.1, but the plateau voxels
-      // have no gradient to project them onto it and all weigh fully, so the fit settles on their
-      // centroid about one voxel into the plateau (measured x = 0.1096 to 0.1113).
-      EXPECT_GT(pr.point.x, 0.1) << x;
-      EXPECT_LT(pr.point.x, 0.115) << x;
-      // So the ray misses, cleanly: from 0.095 and 0.1 the fit's plane lies past the ball of
-      // radius b (0.0075 mm), and from 0.105 the restart lands inside the plateau, where the
-      // gradient is zero. A hit would have to be on the face x = 0.1.
-      RayStep step = pssRayStep(fx.volume(), params, c, r, glm::dvec3(1, 0, 0));
-      EXPECT_EQ(step.status, x < 0.103 ? PssStatus::LeftBall : PssStatus::ZeroGradient) << x;
-      EXPECT_EQ(step.projections, 1) << x;
-    }
-  }
 }
 
 TEST(PssHardCases, TenMillimetreSpacingWorksInWorldUnits) {
@@ -364,6 +381,8 @@ TEST(PssHardCases, CollinearNeighboursMakeThePolynomialSystemSingular) {
   VolumeFixture fx(indicatorGrid(20, [](int, int j, int k) { return j == 10 && k == 10; }), 0.9);
   PssParams params;
   params.band = 0;  // the band would skip most of these candidates: here the projection is on trial
+  // The singular system is one of voxel fit points; the crossings of the tube (below) are not on one line.
+  params.fitPoints = FitPoints::Projected;
   PssConstants c = pssConstants(params, fx.grid);
   // The true iso-surface is a tube about the wire: (1 - |dy|)(1 - |dz|) = 0.9, within 0.1 voxel
   // of its axis (y, z) = (10, 10).
@@ -390,6 +409,20 @@ TEST(PssHardCases, CollinearNeighboursMakeThePolynomialSystemSingular) {
       EXPECT_TRUE(step.worst.events & kernel::EVENT_POLYNOMIAL_SINGULAR) << x << "," << y;
       EXPECT_NE(step.status, PssStatus::Hit) << x << "," << y << ": hit at " << step.hit.y << "," << step.hit.z;
     }
+  // With the default fit points (the tube's edge crossings) a ray either hits the tube or misses
+  // cleanly; what it hits lies on the tube, within 0.15 voxel of its axis.
+  PssParams crossings;
+  crossings.band = 0;
+  int tubeHits = 0;
+  for (double y : {10.0, 10.05})
+    for (double x : {5.0, 8.3, 12.7}) {
+      RayStep step = firstHitAlongRay(fx, crossings, glm::dvec3(x, y, 3.1), glm::dvec3(0, 0, 1), 14.0);
+      if (step.status != PssStatus::Hit) continue;
+      ++tubeHits;
+      EXPECT_TRUE(finite(step.hit) && finite(step.normal));
+      EXPECT_LT(std::hypot(step.hit.y - 10.0, step.hit.z - 10.0), 0.15) << x << "," << y << ": off the tube";
+    }
+  std::printf("wire, crossings: %d of 6 rays hit the tube\n", tubeHits);
 }
 
 TEST(PssHardCases, CoplanarNeighboursProjectOntoTheirPlane) {
@@ -414,18 +447,31 @@ TEST(PssHardCases, CoplanarNeighboursProjectOntoTheirPlane) {
   }
 }
 
-TEST(PssHardCases, OneVoxelSheetThinnerThanHIsACleanMiss) {
-  // The same layer as ones in zeros, iso 0.9: two iso planes 0.2 voxel apart. The fit merges them
-  // onto the ridge z = 10, where the gradient vanishes, so the restart there has no normal: a
-  // clean miss, never a NaN (README, weak spots: structures thinner than h vanish).
+TEST(PssHardCases, OneVoxelSheetThinnerThanHIsACleanMissOrItsNearFace) {
+  // The same layer as ones in zeros, iso 0.9: two iso planes 0.2 voxel apart, at z = 9.9 and 10.1.
+  // Voxel fit points merge them onto the ridge z = 10, where the gradient vanishes, so the restart
+  // there has no normal: a clean miss, never a NaN (README, weak spots: structures thinner than h).
+  // The crossings facing the normal see the near plane alone; the fit lands on it, but the Sobel
+  // gradient across a one-voxel sheet is a tenth of the true one, so the guard may refuse the hit
+  // (measured: it does, on all three rays; the renderer's fallback then shows the crossing). A hit,
+  // if any, must be on the near plane.
   VolumeFixture fx(indicatorGrid(20, [](int, int, int k) { return k == 10; }), 0.9);
-  PssParams params;
-  for (double x : {6.0, 9.5, 13.2}) {
-    int candidates = 0;
-    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(x, 8.0, 3.0), glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 14.0,
-                                    &candidates);
-    EXPECT_GT(candidates, 0) << "the ray never reached the sheet, x = " << x;
-    EXPECT_EQ(step.status, PssStatus::ZeroGradient) << "x = " << x << ", status " << int(step.status);
+  for (FitPoints fitPoints : {FitPoints::Projected, FitPoints::Crossings}) {
+    PssParams params;
+    params.fitPoints = fitPoints;
+    for (double x : {6.0, 9.5, 13.2}) {
+      int candidates = 0;
+      RayStep step = firstHitAlongRay(fx, params, glm::dvec3(x, 8.0, 3.0), glm::normalize(glm::dvec3(0.3, 0.2, 1.0)), 14.0,
+                                      &candidates);
+      EXPECT_GT(candidates, 0) << "the ray never reached the sheet, x = " << x;
+      if (fitPoints == FitPoints::Projected) {
+        EXPECT_EQ(step.status, PssStatus::ZeroGradient) << "x = " << x << ", status " << int(step.status);
+      } else if (step.status == PssStatus::Hit) {
+        EXPECT_NEAR(step.hit.z, 9.9, 0.05) << "x = " << x;
+      } else {
+        EXPECT_TRUE(finite(step.hit)) << "x = " << x;
+      }
+    }
   }
 }
 
@@ -451,16 +497,28 @@ TEST(PssHardCases, IsotropicClusterHasNoUniqueNormalAndStaysFinite) {
     EXPECT_TRUE(finite(pr.point) && finite(pr.poly.n));
     EXPECT_NEAR(glm::length(pr.poly.n), 1.0, 1e-9);
   }
-  // Known limitation, like the wire and the sheet (README, weak spots): the true surface is a box
-  // of half side 1.1 (trilinear iso 0.9), but the window of radius 2.5 holds the whole block, the
-  // fit merges opposite faces and every ray ends in a clean miss. Measured: 0 of 3 rays hit. Each
-  // ray does reach candidates by the block. Should a change make it visible, check that hits lie
-  // on the box (max |hit - 10| within 1.1 +- 0.2) and update this.
-  for (glm::dvec3 dir : {glm::dvec3(0, 0, 1), glm::normalize(glm::dvec3(1, 1, 1)), glm::normalize(glm::dvec3(0.2, -0.4, 1))}) {
-    int candidates = 0;
-    RayStep step = firstHitAlongRay(fx, params, glm::dvec3(10.0) - 8.0 * dir, dir, 16.0, &candidates);
-    EXPECT_GT(candidates, 0);
-    EXPECT_NE(step.status, PssStatus::Hit) << "hit at " << step.hit.x << "," << step.hit.y << "," << step.hit.z;
+  // The true surface is a box of half side 1.1 (trilinear iso 0.9). With voxel fit points the
+  // window of radius 2.5 holds the whole block, the fit merges opposite faces and every ray ends
+  // in a clean miss (measured: 0 of 3). The crossings that face the normal (the default) see the
+  // near faces alone: every ray hits the box.
+  for (FitPoints fitPoints : {FitPoints::Crossings, FitPoints::Projected}) {
+    PssParams rays = params;
+    rays.fitPoints = fitPoints;
+    for (glm::dvec3 dir : {glm::dvec3(0, 0, 1), glm::normalize(glm::dvec3(1, 1, 1)), glm::normalize(glm::dvec3(0.2, -0.4, 1))}) {
+      int candidates = 0;
+      RayStep step = firstHitAlongRay(fx, rays, glm::dvec3(10.0) - 8.0 * dir, dir, 16.0, &candidates);
+      EXPECT_GT(candidates, 0);
+      if (fitPoints == FitPoints::Projected) {
+        EXPECT_NE(step.status, PssStatus::Hit) << "hit at " << step.hit.x << "," << step.hit.y << "," << step.hit.z;
+        continue;
+      }
+      ASSERT_EQ(step.status, PssStatus::Hit);
+      // The trilinear iso-surface is the face at max |hit - 10| = 1.1 and, along the diagonal, the
+      // corner (1 - u)^3 = 0.9 at 1.035; the smooth fit rounds that corner (measured 0.899).
+      const glm::dvec3 e = glm::abs(step.hit - glm::dvec3(10.0));
+      EXPECT_GT(std::max({e.x, e.y, e.z}), 0.85) << "inside the box: " << step.hit.x << "," << step.hit.y << "," << step.hit.z;
+      EXPECT_LT(std::max({e.x, e.y, e.z}), 1.2) << "outside the box: " << step.hit.x << "," << step.hit.y << "," << step.hit.z;
+    }
   }
 }
 
@@ -478,12 +536,16 @@ TEST(PssHardCases, SharpCubeCornerIsRoundedByLessThanAVoxel) {
       glm::dvec3 origin = glm::dvec3(23.5) - 6.0 * dir + u * side1 + v * side2;
       RayStep step = firstHitAlongRay(fx, params, origin, dir, 25.0);
       if (u == 0 && v == 0) {
-        // The apex itself: the fit rounds it 0.43 voxel inward, past the guard (0.5 voxel of
-        // first-order distance): a clean miss. --guard 0.75 hits it (README, guard).
-        EXPECT_EQ(step.status, PssStatus::GuardRejected);
-        PssParams wider = params;
-        wider.guard = 0.75;
-        RayStep again = firstHitAlongRay(fx, wider, origin, dir, 25.0);
+        // The apex itself: the crossings that face the normal keep the fit on the corner's faces,
+        // so it hits; voxel fit points round it 0.43 voxel inward, past the guard (0.5 voxel of
+        // first-order distance): a clean miss, which --guard 0.75 turns into a hit (README, guard).
+        ASSERT_EQ(step.status, PssStatus::Hit);
+        EXPECT_LT(truth.distance(step.hit), 0.45);
+        PssParams projected = params;
+        projected.fitPoints = FitPoints::Projected;
+        EXPECT_EQ(firstHitAlongRay(fx, projected, origin, dir, 25.0).status, PssStatus::GuardRejected);
+        projected.guard = 0.75;
+        RayStep again = firstHitAlongRay(fx, projected, origin, dir, 25.0);
         ASSERT_EQ(again.status, PssStatus::Hit);
         EXPECT_LT(truth.distance(again.hit), 0.45);
         continue;
@@ -500,7 +562,7 @@ TEST(PssHardCases, SharpCubeCornerIsRoundedByLessThanAVoxel) {
     }
   EXPECT_EQ(hits, 48);
   EXPECT_LT(worstFace, 0.08);    // flat faces away from edges: epsilon plus the plane bias
-  EXPECT_LT(worstCorner, 0.75);  // the smooth fit rounds the corner, by under a voxel
+  EXPECT_LT(worstCorner, 0.3);   // the smooth fit rounds the corner (measured 0.199; voxel fit points 0.43)
   std::printf("cube: worst distance on faces %.3f, near edges %.3f voxel\n", worstFace, worstCorner);
 }
 
@@ -509,6 +571,8 @@ TEST(PssHardCases, BrentWithoutABracketEndsInsideItsIntervalAndStaysFinite) {
   // interval [-b, b], so Brent cannot bracket it and must stop at the interval's end.
   VolumeFixture fx(makeSynthetic("synthetic:sphere,n=48"), 0.5);
   PssParams params;
+  // Voxel fit points: 3 voxels out, the crossings facing the normal would still reach the sphere.
+  params.fitPoints = FitPoints::Projected;
   PssConstants c = pssConstants(params, fx.grid);
   const Shape& truth = *fx.grid.truth;
   glm::dvec3 onSurface = glm::dvec3(23.5) + 16.0 * glm::normalize(glm::dvec3(0.3, 0.5, 0.8));

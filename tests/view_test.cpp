@@ -416,7 +416,7 @@ TEST(Viewer, ScriptedScreenshotsMatchRenderAndFollowTheCameraAndIso) {
                             << "screenshot " << p("a.png") << "\n"
                             << "camera azimuth=120,elevation=10,distance=2.5\n"
                             << "screenshot " << p("b.png") << "\n"
-                            << "iso 150\n"
+                            << "iso -500\n"
                             << "screenshot " << p("c.png") << "\n"
                             << "quit\n";
   Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input +
@@ -425,7 +425,7 @@ TEST(Viewer, ScriptedScreenshotsMatchRenderAndFollowTheCameraAndIso) {
   const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 128x128 --no-count ";
   ASSERT_EQ(shell(render + "--camera azimuth=30,elevation=20,distance=3 -o " + p("ra.png")).code, 0);
   ASSERT_EQ(shell(render + "--camera azimuth=120,elevation=10,distance=2.5 -o " + p("rb.png")).code, 0);
-  ASSERT_EQ(shell(render + "--camera azimuth=120,elevation=10,distance=2.5 --iso 150 -o " + p("rc.png")).code, 0);
+  ASSERT_EQ(shell(render + "--camera azimuth=120,elevation=10,distance=2.5 --iso=-500 -o " + p("rc.png")).code, 0);
   // (a) The refined screenshot is the render: the same renderer, the same tiles of one frame.
   // Threshold: 99.5% of pixels within 2 levels.
   std::printf("exact agreement with render: %.4f %.4f %.4f\n", agreement(p("a.png"), p("ra.png"), 0),
@@ -435,7 +435,7 @@ TEST(Viewer, ScriptedScreenshotsMatchRenderAndFollowTheCameraAndIso) {
   EXPECT_GE(agreement(p("c.png"), p("rc.png"), 2), 0.995);
   // (b) A camera change and an iso change change the picture.
   EXPECT_LT(agreement(p("a.png"), p("b.png"), 16), 0.9);
-  EXPECT_LT(agreement(p("b.png"), p("c.png"), 16), 0.97);
+  EXPECT_LT(agreement(p("b.png"), p("c.png"), 16), 0.95);  // iso -500 shows the skin over the skull at 400 (measured 0.913)
   // The report holds the interactive and refined frame times.
   std::ifstream rep(p("view.json"));
   std::stringstream text;

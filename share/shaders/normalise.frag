@@ -11,10 +11,11 @@ void main() {
   if (!(p.w > 0.0)) discard;
   vec3 position = p.xyz / p.w;
   vec3 dir = viewRayThrough(position);
-  vec3 n = texelFetch(uAccumNormal, px, 0).xyz;
+  vec4 accumulated = texelFetch(uAccumNormal, px, 0);
+  vec3 n = accumulated.xyz;
   float len = length(n);
   n = len > 0.0 ? n / len : -dir;
   if (dot(n, dir) > 0.0) n = -n;
   outPosition = vec4(position, 1.0);
-  outNormal = vec4(n, 0.0);
+  outNormal = vec4(n, accumulated.w > 0.5 ? 1.0 : 0.0);  // w: the PSS fallback's flag
 }

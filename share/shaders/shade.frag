@@ -5,7 +5,7 @@ layout(binding = 1) uniform sampler2D uNormal;
 uniform vec3 uBaseColour;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;         // towards the light; zero: the head light
-uniform int uColourMap;         // 0 none, 1 curvature
+uniform int uColourMap;         // 0 none, 1 curvature, 2 method (the fallback's hits in kFallbackColour)
 uniform float uCurvatureScale;  // |H| * scale = 1 saturates the map (mm)
 layout(location = 0) out vec4 outColour;
 
@@ -50,6 +50,9 @@ vec3 curvatureTint(vec3 base, float t) {
   return t >= 0.0 ? mix(base, convex, min(t, 1.0)) : mix(base, concave, min(-t, 1.0));
 }
 
+// core/shading.h methodTint and kFallbackColour.
+vec3 methodTint(vec3 base, float fallbackFlag) { return fallbackFlag > 0.5 ? vec3(0.95, 0.55, 0.10) : base; }
+
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   vec4 p = texelFetch(uPosition, px, 0);
@@ -57,9 +60,11 @@ void main() {
     outColour = vec4(uBackground, 0.0);
     return;
   }
-  vec3 n = texelFetch(uNormal, px, 0).xyz;
+  vec4 normal = texelFetch(uNormal, px, 0);
+  vec3 n = normal.xyz;
   vec3 base = uBaseColour;
   if (uColourMap == 1) base = curvatureTint(base, screenCurvature(px) * uCurvatureScale);
+  if (uColourMap == 2) base = methodTint(base, normal.w);
   vec3 c = uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
                                   : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
   outColour = vec4(c, 1.0);

@@ -33,6 +33,7 @@ KCONST int EIGENVECTOR_WORK = 8;   // EIGEN_ITERATIONS
 // Fits.
 KCONST real WEIGHT_FLOOR = 1e-12;           // total weight below it: no neighbours worth fitting
 KCONST real ZERO_GRADIENT = 1e-9;           // of max |grad f|: no initial normal
+KCONST real CROSSING_FACING = 0.25;         // cosine from which a crossing's gradient fully faces the normal; its weight falls to 0 at 90 degrees
 KCONST real SETTLE_TOLERANCE = 1e-3;        // of h: the predictor and corrector iterations stop when t moves less
 KCONST real GUARD_GRADIENT_FRACTION = 0.5;  // gradient surfaces: the hit needs half the threshold
 

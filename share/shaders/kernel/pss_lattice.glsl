@@ -16,10 +16,11 @@ UNIFORM real uEpsilon;      // acceptance ||P(r) - r|| <= epsilon (mm)
 UNIFORM real uGuard;        // hit consistency |f(r) - v| / |grad f(r)| <= guard (mm)
 UNIFORM real uBand;         // candidates need |v - f| / |grad f| <= band (mm; 0: off)
 UNIFORM real uA1;           // corrector weights Q = a1 g + (1 - a1) g3
-UNIFORM real uWindowRadius; // smooth window radius in voxel indices; 0: the paper's box
+UNIFORM vec3 uWindowAxes;   // smooth window semi-axes along x, y, z (mm); 0: the box
 UNIFORM real uMaxShift;     // bound on a projected voxel's shift (mm)
-UNIFORM int uRadius;        // the box's radius in voxels
+UNIFORM ivec3 uBoxHalf;     // the box's half widths in voxels along each axis
 UNIFORM int uProjectVoxels; // fits see first-order projections of voxels (1) or their centres (0)
+UNIFORM int uFitCrossings;  // iso-surfaces: fits see the iso-crossings of the lattice's edges instead
 UNIFORM int uPredictorIterations;
 UNIFORM int uCorrectorIterations;
 UNIFORM int uCorrectorInnerIterations;
@@ -79,30 +80,31 @@ vec3 fitPoint(vec3 p, vec4 texel) {
   return p - shift;
 }
 
-// The voxels around `centre` (no spatial search, paper 001, section 5.1). The paper's box is the
-// (2 r + 1)^3 voxels around the nearest voxel; it jumps as the centre crosses a voxel boundary,
-// and so do the fits (contour rings in the shading). The smooth window (not in the paper, the
-// default) takes every voxel within rho = r + 1/2 voxel indices of the centre (so anisotropic
-// grids keep the same count per axis), weighted (1 - d^2/rho^2)^2, which vanishes where voxels
-// enter or leave.
+// The voxels around `centre` (no spatial search, paper 001, section 5.1), in physical space: an
+// anisotropic grid has fewer voxels along its coarse axis, not a window stretched along it. The
+// paper's box is the voxels within uBoxHalf of the nearest voxel; it jumps as the centre crosses
+// a voxel boundary, and so do the fits (contour rings in the shading). The smooth window (not in
+// the paper, the default) takes every voxel within rho mm of the centre, weighted
+// (1 - d^2/rho^2)^2, which vanishes where voxels enter or leave.
 void neighbourRange(vec3 centre, OUT(ivec3) lo, OUT(ivec3) hi) {
   vec3 idx = (centre - uOrigin) / uSpacing;
-  if (uWindowRadius > 0.0) {
-    lo = ivec3(ceil(idx - uWindowRadius));
-    hi = ivec3(floor(idx + uWindowRadius));
+  if (uWindowAxes.x > 0.0) {
+    vec3 extent = uWindowAxes / uSpacing;
+    lo = ivec3(ceil(idx - extent));
+    hi = ivec3(floor(idx + extent));
   } else {
     ivec3 ci = ivec3(floor(idx + 0.5));
-    lo = ci - uRadius;
-    hi = ci + uRadius;
+    lo = ci - uBoxHalf;
+    hi = ci + uBoxHalf;
   }
   lo = max(lo, ivec3(0));
   hi = min(hi, uDims - 1);
 }
 
 real windowWeight(vec3 fromCentre) {
-  if (!(uWindowRadius > 0.0)) return 1.0;
-  vec3 di = fromCentre / uSpacing;
-  real u = 1.0 - dot(di, di) / (uWindowRadius * uWindowRadius);
+  if (!(uWindowAxes.x > 0.0)) return 1.0;
+  vec3 e = fromCentre / uWindowAxes;
+  real u = 1.0 - dot(e, e);
   return u > 0.0 ? u * u : 0.0;
 }
 
@@ -118,9 +120,59 @@ real nbW[NB_MAX];
 real nbSqLen[NB_MAX];
 int nbCount;
 
+// One fit point: to the plane fit, the quadric, or the stored neighbours, as `what` asks.
+void feedFitPoint(vec3 d, real g, real w, int what, INOUT(PlaneFit) plane, INOUT(QuadricFit) quadric) {
+  if ((what & GATHER_PLANE) != 0) planeFitAdd(plane, d, g);
+  if ((what & GATHER_QUADRIC) != 0) quadricFitAdd(quadric, d, g);
+  if ((what & GATHER_STORE) != 0 && nbCount < NB_MAX) {
+    nbD[nbCount] = d;
+    nbG[nbCount] = g;
+    nbW[nbCount] = w;
+    nbCount += 1;
+  }
+}
+
+// The iso-crossing on the edge from voxel v (at p, texel0) to v + 1 along `axis` (not in paper
+// 001): where the value passes the iso-value between the two, by linear interpolation — a point of
+// the trilinear iso-surface the ray caster shows, whatever the spacing, where a voxel's
+// first-order projection needs a gradient that a coarse axis under-samples. It lies on the
+// iso-surface, so its feature weight is one: it weighs its window weight times its facing. A
+// crossing whose interpolated gradient turns away from `facing` (the current normal) belongs to
+// another wall (a thin shell's inner side, the far side of a plate): its weight falls linearly
+// from 1 at cos = CROSSING_FACING to 0 at 90 degrees, so close walls do not pull the fit between
+// them, and no crossing switches on or off abruptly as the normal turns.
+void feedCrossing(ivec3 v, vec3 p, vec4 texel0, int axis, vec3 centre, vec3 relativeTo, vec3 facing, int what,
+                  INOUT(PlaneFit) plane, INOUT(QuadricFit) quadric) {
+  ivec3 v1 = v;
+  v1[axis] += 1;
+  if (v1[axis] >= uDims[axis]) return;
+  vec4 texel1 = latticeTexel(v1);
+  real f0 = texel0.x, f1 = texel1.x;
+  if ((f0 < uIso) == (f1 < uIso)) return;
+  real t = (uIso - f0) / (f1 - f0);
+  vec3 g = mix(vec3(texel0.y, texel0.z, texel0.w), vec3(texel1.y, texel1.z, texel1.w), t);
+  real glen = length(g);
+  real facingWeight = glen > 0.0 ? clamp(dot(g, facing) / (CROSSING_FACING * glen), 0.0, 1.0) : 1.0;
+  if (!(facingWeight > 0.0)) return;
+  vec3 c = p;
+  c[axis] += t * uSpacing[axis];
+  real w = windowWeight(c - centre) * facingWeight;
+  if (w > 0.0) feedFitPoint(c - relativeTo, w, w, what, plane, quadric);
+}
+
+// A voxel's three forward edges, written out: a loop here would count against llvmpipe's
+// 65535 loop iterations per shader invocation (README, GL facts).
+void feedCrossings(ivec3 v, vec3 p, vec4 texel0, vec3 centre, vec3 relativeTo, vec3 facing, int what, INOUT(PlaneFit) plane,
+                   INOUT(QuadricFit) quadric) {
+  feedCrossing(v, p, texel0, 0, centre, relativeTo, facing, what, plane, quadric);
+  feedCrossing(v, p, texel0, 1, centre, relativeTo, facing, what, plane, quadric);
+  feedCrossing(v, p, texel0, 2, centre, relativeTo, facing, what, plane, quadric);
+}
+
 // The one loop over a lattice neighbourhood: every voxel of the window around `centre`, as a fit
-// point relative to `relativeTo` with weight window x feature, fed to what `what` asks for.
-void gatherLattice(vec3 centre, vec3 relativeTo, int what, INOUT(PlaneFit) plane, INOUT(QuadricFit) quadric) {
+// point relative to `relativeTo` with weight window x feature (or its edges' iso-crossings facing
+// `facing`), fed to what `what` asks for.
+void gatherLattice(vec3 centre, vec3 relativeTo, vec3 facing, int what, INOUT(PlaneFit) plane, INOUT(QuadricFit) quadric) {
   ivec3 lo, hi;
   neighbourRange(centre, lo, hi);
   if ((what & GATHER_STORE) != 0) nbCount = 0;
@@ -132,19 +184,14 @@ void gatherLattice(vec3 centre, vec3 relativeTo, int what, INOUT(PlaneFit) plane
         kernelWork += 1;
         ivec3 v = ivec3(x, y, z);
         vec3 p = uOrigin + vec3(v) * uSpacing;
+        vec4 texel = latticeTexel(v);
+        if (uFitCrossings != 0 && !kSurfaceGradient) {
+          feedCrossings(v, p, texel, centre, relativeTo, facing, what, plane, quadric);
+          continue;
+        }
         real w = windowWeight(p - centre);
         if (!(w > 0.0)) continue;
-        vec4 texel = latticeTexel(v);
-        vec3 d = fitPoint(p, texel) - relativeTo;
-        real g = w * featureWeight(texel);
-        if ((what & GATHER_PLANE) != 0) planeFitAdd(plane, d, g);
-        if ((what & GATHER_QUADRIC) != 0) quadricFitAdd(quadric, d, g);
-        if ((what & GATHER_STORE) != 0) {
-          nbD[nbCount] = d;
-          nbG[nbCount] = g;
-          nbW[nbCount] = w;
-          nbCount += 1;
-        }
+        feedFitPoint(fitPoint(p, texel) - relativeTo, w * featureWeight(texel), w, what, plane, quadric);
       }
     }
   }
@@ -174,12 +221,12 @@ int predictorProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) coun
   // The paper's box follows q to the nearest voxel and jumps with it: the iteration then swings
   // between two boxes and never settles (a quarter of the candidates on a sphere). The box stays
   // on r's voxel while t and n iterate; the smooth window moves with q (its weights do not jump).
-  const bool box = !(uWindowRadius > 0.0);
+  const bool box = !(uWindowAxes.x > 0.0);
   for (int it = 0; it < uPredictorIterations && fit == FIT_NEED_ANOTHER_PASS; ++it) {
     kernelWork += 1 + EIGENVECTOR_WORK;
     counts.predictor += 1;
     planeFitInit(plane);
-    gatherLattice(box ? r : q, r, GATHER_PLANE, plane, quadric);
+    gatherLattice(box ? r : q, r, n, GATHER_PLANE, plane, quadric);
     if (planeFitFinalize(plane) != FIT_OK) return STATUS_NO_WEIGHT;
     real tNew = planeFitOffset(plane, n);
     vec3 nNew = smallestEigenvector(planeFitCovarianceAbout(plane, tNew * n), n);
@@ -191,7 +238,7 @@ int predictorProject(vec3 r, OUT(LocalPolynomial) poly, INOUT(KernelCounts) coun
   }
   if (fit != FIT_OK) counts.events = counts.events | EVENT_PREDICTOR_UNSETTLED;
   quadricFitInit(quadric, q, n, uH);
-  gatherLattice(q, q, GATHER_QUADRIC, plane, quadric);
+  gatherLattice(q, q, n, GATHER_QUADRIC, plane, quadric);
   kernelWork += SOLVE4_WORK;
   int status = quadricFitFinalize(quadric);
   poly = quadric.poly;
@@ -230,7 +277,7 @@ int correctorProject(INOUT(LocalPolynomial) poly, INOUT(KernelCounts) counts) {
   vec3 n = poly.n;
   PlaneFit plane;
   QuadricFit quadric;
-  gatherLattice(P, P, GATHER_STORE, plane, quadric);
+  gatherLattice(P, P, n, GATHER_STORE, plane, quadric);
   real invH2 = 1.0 / (uH * uH);
   real a2 = 1.0 - uA1;
   for (int i = 0; i < nbCount && workLeft(); ++i) {

@@ -1,0 +1,33 @@
+#include "gpu/ray_march.h"
+
+namespace isopoint::gpu {
+
+Texture brickTexture(const BrickOccupancy& occupancy) {
+  Texture t = Texture::create(GL_TEXTURE_3D);
+  const glm::ivec3 bd = occupancy.brickDims();
+  glTextureStorage3D(t.id(), 1, GL_R8UI, bd.x, bd.y, bd.z);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(t.id(), 0, 0, 0, 0, bd.x, bd.y, bd.z, GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupancy.flags().data());
+  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  checkGlError("brick texture");
+  return t;
+}
+
+std::vector<std::string> rayMarchUniformNames() {
+  std::vector<std::string> u = VolumeTexture::uniformNames();
+  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims"}) u.emplace_back(n);
+  return u;
+}
+
+void setRayMarchUniforms(Program& program, const VolumeTexture& texture, const Grid& grid, double iso,
+                         const BrickOccupancy& occupancy, const RaycastParams& params) {
+  texture.setUniforms(program, grid);
+  program.set("uIso", float(iso));
+  program.set("uStep", float(params.step * grid.minSpacing()));
+  program.set("uBisections", params.bisections);
+  program.set("uBrickSize", occupancy.brickSize());
+  program.set("uBrickDims", occupancy.brickDims());
+}
+
+}  // namespace isopoint::gpu

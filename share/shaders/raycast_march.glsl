@@ -1,0 +1,109 @@
+// First-hit iso-surface ray marching through the trilinear volume: a fixed step, empty bricks
+// skipped, the first crossing refined by bisection, the normal from the interpolated gradient.
+// The GLSL twin of core/raycast.cpp; the ray-cast baseline (raycast.frag) and the PSS's fallback
+// (fallback.frag) share it.
+layout(binding = 0) uniform sampler3D uVolume;     // r: normalised value, gba: encoded gradient
+layout(binding = 1) uniform usampler3D uBricks;    // 1 where a brick can hold the surface
+uniform ivec3 uDims;
+uniform vec3 uOrigin;
+uniform vec3 uSpacing;
+uniform float uValueMin;
+uniform float uValueScale;
+uniform float uGradScale;
+uniform float uGradBias;
+uniform float uMaxGradient;
+uniform float uIso;
+uniform float uStep;
+uniform int uBisections;
+uniform int uBrickSize;
+uniform ivec3 uBrickDims;
+
+float valueAt(vec3 p) {
+  vec3 tc = ((p - uOrigin) / uSpacing + 0.5) / vec3(uDims);
+  return uValueMin + uValueScale * texture(uVolume, tc).r;
+}
+
+vec3 gradientAt(vec3 p) {
+  vec3 tc = ((p - uOrigin) / uSpacing + 0.5) / vec3(uDims);
+  return uMaxGradient * (texture(uVolume, tc).gba * uGradScale + uGradBias);
+}
+
+bool rayBox(vec3 o, vec3 d, vec3 lo, vec3 hi, out float t0, out float t1) {
+  t0 = 0.0;
+  t1 = 1e30;
+  for (int a = 0; a < 3; ++a) {
+    if (abs(d[a]) < 1e-15) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    float ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+  }
+  return t0 <= t1;
+}
+
+ivec3 brickOf(vec3 p) {
+  vec3 idx = (p - uOrigin) / uSpacing;
+  return clamp(ivec3(floor(idx / float(uBrickSize))), ivec3(0), uBrickDims - 1);
+}
+
+float exitDistance(vec3 p, vec3 d) {
+  ivec3 b = brickOf(p);
+  vec3 lo = uOrigin + vec3(b * uBrickSize) * uSpacing;
+  vec3 hi = uOrigin + vec3(max(min(b * uBrickSize + uBrickSize, uDims - 1), b * uBrickSize)) * uSpacing;
+  float t = 1e30;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] > 1e-12) t = min(t, (hi[a] - p[a]) / d[a]);
+    else if (d[a] < -1e-12) t = min(t, (lo[a] - p[a]) / d[a]);
+  }
+  return max(t, 0.0);
+}
+
+
+// The first crossing of the ray o + t d with the iso-surface for t in [t0, tEnd] (tEnd within the
+// box); false when there is none.
+bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out vec3 normal) {
+  hit = vec3(0.0);
+  normal = vec3(0.0);
+  float dt = uStep;
+  float tPrev = t0, sPrev = 0.0;
+  float t = t0;
+  for (int it = 0; it < 1 << 20; ++it) {
+    vec3 here = o + t * d;
+    if (t < tEnd && texelFetch(uBricks, brickOf(here), 0).r == 0u) {
+      tPrev = t;
+      sPrev = valueAt(here) - uIso;
+      float exitT = t + exitDistance(here, d);
+      t = t0 + (floor((exitT - t0) / dt) + 1.0) * dt;
+      if (t > tEnd && tPrev < tEnd) t = tEnd;
+      else if (t > tEnd) return false;
+      continue;
+    }
+    float s = valueAt(here) - uIso;
+    if (t > t0 && ((sPrev < 0.0) != (s < 0.0) || s == 0.0)) {
+      float a = tPrev, b = t, sa = sPrev;
+      for (int i = 0; i < uBisections; ++i) {
+        float m = 0.5 * (a + b);
+        float sm = valueAt(o + m * d) - uIso;
+        if ((sm < 0.0) == (sa < 0.0)) {
+          a = m;
+          sa = sm;
+        } else {
+          b = m;
+        }
+      }
+      hit = o + 0.5 * (a + b) * d;
+      vec3 g = gradientAt(hit);
+      float len = length(g);
+      normal = len > 0.0 ? g / len : -d;
+      if (dot(normal, d) > 0.0) normal = -normal;
+      return true;
+    }
+    if (t >= tEnd) return false;
+    tPrev = t;
+    sPrev = s;
+    t = min(t + dt, tEnd);
+  }
+  return false;
+}
