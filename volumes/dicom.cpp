@@ -2,6 +2,10 @@
 // which decodes the compressed transfer syntaxes too). Headers are scanned first (series, position,
 // orientation, sizes, rescale), slices sorted by position along the slice normal, not by file name,
 // and the slice spacing taken from the positions; pixels are read one slice at a time.
+//
+// GDCM trusts its input: a corrupt file can make it assert, crash or allocate gigabytes. So GDCM
+// parses only inside a worker process (volumes/isolated_reader.h): the parent lists the folder,
+// the worker scans every header, works out the series and reads the pixels of each slice asked for.
 #include <gdcmImageReader.h>
 #include <gdcmTrace.h>
 #include <gdcmReader.h>
@@ -10,16 +14,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "volumes/formats.h"
+#include "volumes/isolated_reader.h"
 
 namespace isopoint {
 
 namespace {
+
+constexpr std::uint64_t kMiB = std::uint64_t(1) << 20;
 
 struct SliceInfo {
   std::string file;
@@ -46,6 +55,14 @@ std::vector<double> numbersOf(const std::string& text) {
     out.push_back(v);
   }
   return out;
+}
+
+// Whether a file carries the DICOM file preamble ("DICM" after 128 bytes): one that does and that
+// GDCM cannot parse is a corrupt slice, an error; one that does not is some other file, skipped.
+bool hasDicomPreamble(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[132] = {};
+  return in.read(head, sizeof head) && std::memcmp(head + 128, "DICM", 4) == 0;
 }
 
 // Reads the header of one file (up to the pixel data); false when it is not DICOM.
@@ -102,76 +119,91 @@ bool scanHeader(const std::string& path, SliceInfo& s, std::string& why) {
   return true;
 }
 
-class DicomSlices final : public SliceSource {
- public:
-  DicomSlices(std::vector<SliceInfo> slices, glm::ivec3 d) : slices_(std::move(slices)) { dims = d; }
-  void read(float* out) override {
-    const SliceInfo& s = slices_.at(std::size_t(k_++));
-    gdcm::ImageReader reader;
-    reader.SetFileName(s.file.c_str());
-    if (!reader.Read()) throw VolumeError(s.file, "cannot read the DICOM pixel data");
-    const gdcm::Image& image = reader.GetImage();
-    if (int(image.GetDimension(0)) != dims.x || int(image.GetDimension(1)) != dims.y)
-      throw VolumeError(s.file, "image size differs from the series' " + std::to_string(dims.x) + "x" + std::to_string(dims.y));
-    const gdcm::PixelFormat pf = image.GetPixelFormat();
-    if (pf.GetSamplesPerPixel() != 1) throw VolumeError(s.file, "colour DICOM images are not read (one sample per pixel needed)");
-    SampleType type;
-    switch (pf.GetScalarType()) {
-      case gdcm::PixelFormat::UINT8: type = SampleType::U8; break;
-      case gdcm::PixelFormat::INT8: type = SampleType::I8; break;
-      case gdcm::PixelFormat::UINT16: type = SampleType::U16; break;
-      case gdcm::PixelFormat::INT16: type = SampleType::I16; break;
-      case gdcm::PixelFormat::UINT32: type = SampleType::U32; break;
-      case gdcm::PixelFormat::INT32: type = SampleType::I32; break;
-      case gdcm::PixelFormat::FLOAT32: type = SampleType::F32; break;
-      case gdcm::PixelFormat::FLOAT64: type = SampleType::F64; break;
-      default:
-        throw VolumeError(s.file, std::string("DICOM pixel format ") + pf.GetScalarTypeAsString() + " is not read");
-    }
-    const std::size_t count = std::size_t(dims.x) * std::size_t(dims.y);
-    const std::size_t need = count * sampleSize(type);
-    if (image.GetBufferLength() < need) throw VolumeError(s.file, "truncated DICOM pixel data");
-    buffer_.resize(image.GetBufferLength());
-    if (!image.GetBuffer(reinterpret_cast<char*>(buffer_.data()))) throw VolumeError(s.file, "cannot decode the DICOM pixel data");
-    decodeSamplesInto(buffer_.data(), count, type, false, out);  // GDCM hands out host byte order
-    if (s.slope != 1.0 || s.intercept != 0.0)
-      for (std::size_t i = 0; i < count; ++i) out[i] = float(s.slope * out[i] + s.intercept);
+// The pixels of one slice, as floats with its own rescale; `buffer` is reused from slice to slice.
+void readPixels(const SliceInfo& s, glm::ivec3 dims, std::vector<std::uint8_t>& buffer, float* out) {
+  gdcm::ImageReader reader;
+  reader.SetFileName(s.file.c_str());
+  if (!reader.Read()) throw VolumeError(s.file, "cannot read the DICOM pixel data");
+  const gdcm::Image& image = reader.GetImage();
+  if (int(image.GetDimension(0)) != dims.x || int(image.GetDimension(1)) != dims.y)
+    throw VolumeError(s.file, "image size differs from the series' " + std::to_string(dims.x) + "x" + std::to_string(dims.y));
+  const gdcm::PixelFormat pf = image.GetPixelFormat();
+  if (pf.GetSamplesPerPixel() != 1) throw VolumeError(s.file, "colour DICOM images are not read (one sample per pixel needed)");
+  SampleType type;
+  switch (pf.GetScalarType()) {
+    case gdcm::PixelFormat::UINT8: type = SampleType::U8; break;
+    case gdcm::PixelFormat::INT8: type = SampleType::I8; break;
+    case gdcm::PixelFormat::UINT16: type = SampleType::U16; break;
+    case gdcm::PixelFormat::INT16: type = SampleType::I16; break;
+    case gdcm::PixelFormat::UINT32: type = SampleType::U32; break;
+    case gdcm::PixelFormat::INT32: type = SampleType::I32; break;
+    case gdcm::PixelFormat::FLOAT32: type = SampleType::F32; break;
+    case gdcm::PixelFormat::FLOAT64: type = SampleType::F64; break;
+    default:
+      throw VolumeError(s.file, std::string("DICOM pixel format ") + pf.GetScalarTypeAsString() + " is not read");
   }
-  void skip() override { ++k_; }
+  const std::size_t count = std::size_t(dims.x) * std::size_t(dims.y);
+  const std::size_t need = count * sampleSize(type);
+  if (image.GetBufferLength() < need) throw VolumeError(s.file, "truncated DICOM pixel data");
+  buffer.resize(image.GetBufferLength());
+  if (!image.GetBuffer(reinterpret_cast<char*>(buffer.data()))) throw VolumeError(s.file, "cannot decode the DICOM pixel data");
+  decodeSamplesInto(buffer.data(), count, type, false, out);  // GDCM hands out host byte order
+  if (s.slope != 1.0 || s.intercept != 0.0)
+    for (std::size_t i = 0; i < count; ++i) out[i] = float(s.slope * out[i] + s.intercept);
+}
+
+// Everything GDCM parses of a series folder: it runs in the worker only.
+class DicomReader final : public TrustingReader {
+ public:
+  DicomReader(std::string folder, std::vector<std::string> files, std::string series, std::uint64_t largestFile)
+      : folder_(std::move(folder)), files_(std::move(files)), series_(std::move(series)), largestFile_(largestFile) {}
+
+  IsolatedHeader readHeader(WorkerLink& link) override;
+
+  void readSlice(int k, float* out, WorkerLink& link) override {
+    const SliceInfo& s = slices_.at(std::size_t(k));
+    link.reading(s.file);
+    readPixels(s, dims_, buffer_, out);
+  }
 
  private:
+  std::string folder_;
+  std::vector<std::string> files_;
+  std::string series_;
+  std::uint64_t largestFile_;
   std::vector<SliceInfo> slices_;
+  glm::ivec3 dims_{0};
   std::vector<std::uint8_t> buffer_;
-  int k_ = 0;
 };
 
-}  // namespace
+// "a, b, c and 4 more"
+std::string someNames(const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < 5; ++i) out += (i ? ", " : "") + names[i];
+  if (names.size() > 5) out += " and " + std::to_string(names.size() - 5) + " more";
+  return out;
+}
 
-OpenedVolume openDicom(const std::string& folder, const std::string& series) {
-  gdcm::Trace::WarningOff();  // GDCM prints to stderr by default; the reader reports its own errors
-  gdcm::Trace::ErrorOff();
-  namespace fs = std::filesystem;
-  std::vector<std::string> files;
-  std::error_code ec;
-  for (const fs::directory_entry& e : fs::directory_iterator(folder, ec)) {
-    const std::string name = e.path().filename().string();
-    if (!name.empty() && name[0] != '.' && e.is_regular_file(ec)) files.push_back(e.path().string());
-  }
-  if (ec) throw VolumeError(folder, "cannot list the folder (" + ec.message() + ")");
-  std::sort(files.begin(), files.end());
+IsolatedHeader DicomReader::readHeader(WorkerLink& link) {
+  const std::string& folder = folder_;
+  const std::string& series = series_;
   std::map<std::string, std::vector<SliceInfo>> bySeries;
-  std::size_t notDicom = 0;
-  for (const std::string& f : files) {
+  std::vector<std::string> notDicom, notImages;
+  for (const std::string& f : files_) {
+    link.reading(f);
     SliceInfo s;
     std::string why;
     if (!scanHeader(f, s, why)) {
-      ++notDicom;
+      // A slice is never dropped silently: a DICOM file GDCM cannot parse is an error.
+      if (why.empty() && hasDicomPreamble(f)) throw VolumeError(f, "GDCM cannot parse this DICOM file (its header is corrupt or truncated)");
+      (why.empty() ? notDicom : notImages).push_back(std::filesystem::path(f).filename().string());
       continue;
     }
     bySeries[s.series].push_back(s);
   }
+  link.reading(folder);
   if (bySeries.empty())
-    throw VolumeError(folder, "is a folder without DICOM images (" + std::to_string(files.size()) + " files; a volume file or a DICOM series folder is needed)");
+    throw VolumeError(folder, "is a folder without DICOM images (" + std::to_string(files_.size()) + " files; a volume file or a DICOM series folder is needed)");
   std::vector<SliceInfo> slices;
   if (!series.empty()) {
     if (!bySeries.count(series)) throw VolumeError(folder, "has no DICOM series '" + series + "'");
@@ -209,8 +241,8 @@ OpenedVolume openDicom(const std::string& folder, const std::string& series) {
   std::sort(slices.begin(), slices.end(),
             [&](const SliceInfo& a, const SliceInfo& b) { return glm::dot(a.position, normal) < glm::dot(b.position, normal); });
 
-  OpenedVolume v;
-  VolumeHeader& h = v.header;
+  IsolatedHeader ih;
+  VolumeHeader& h = ih.header;
   h.format = "DICOM";
   h.encoding = std::to_string(slices.size()) + " files";
   h.dims = glm::ivec3(first.columns, first.rows, int(slices.size()));
@@ -246,9 +278,67 @@ OpenedVolume openDicom(const std::string& folder, const std::string& series) {
   h.slope = first.slope;
   h.intercept = first.intercept;
   if (varying) h.notes.push_back("rescale slope/intercept vary by slice: each slice is scaled with its own");
-  if (notDicom) h.notes.push_back(std::to_string(notDicom) + " files in the folder are not DICOM and were skipped");
-  v.slices = std::make_unique<DicomSlices>(std::move(slices), h.dims);
-  return v;
+  if (!notDicom.empty())
+    h.notes.push_back(std::to_string(notDicom.size()) + " files in the folder are not DICOM and were skipped: " + someNames(notDicom));
+  if (!notImages.empty())
+    h.notes.push_back(std::to_string(notImages.size()) + " DICOM files in the folder hold no image and were skipped: " + someNames(notImages));
+  // Reading a slice holds one file as GDCM parsed it (a few times its size), its decoded pixels
+  // in GDCM's buffer and in ours, and the float slice.
+  const std::uint64_t slicePixels = std::uint64_t(h.dims.x) * std::uint64_t(h.dims.y);
+  ih.sampleBytes = 128 * kMiB + 4 * largestFile_ + 4 * 8 * slicePixels;
+  ih.sampleCpuSeconds = 20 + 0.5 * double(slices.size());
+  dims_ = h.dims;
+  slices_ = std::move(slices);
+  return ih;
+}
+
+// Why an entry of a series folder cannot be a slice, or "" when it can.
+std::string notAFile(const std::filesystem::file_status& st) {
+  namespace fs = std::filesystem;
+  switch (st.type()) {
+    case fs::file_type::regular: return "";
+    case fs::file_type::fifo: return "is a FIFO";
+    case fs::file_type::socket: return "is a socket";
+    case fs::file_type::block:
+    case fs::file_type::character: return "is a device";
+    case fs::file_type::not_found: return "is a broken symbolic link";
+    default: return "is not a regular file";
+  }
+}
+
+}  // namespace
+
+OpenedVolume openDicom(const std::string& folder, const std::string& series, std::uint64_t budget) {
+  gdcm::Trace::WarningOff();  // GDCM prints to stderr by default; the reader reports its own errors
+  gdcm::Trace::ErrorOff();
+  namespace fs = std::filesystem;
+  std::vector<std::string> files;
+  std::uint64_t largest = 0;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name[0] == '.') continue;
+    std::error_code sec;
+    const fs::file_status st = e.status(sec);  // follows symbolic links; opens nothing
+    if (fs::is_directory(st)) continue;        // a sub-folder is not a slice
+    // GDCM would block on a FIFO (or never reach the end of a device): refused here, before any
+    // open, naming it. A file swapped for one after this check meets the worker's stall deadline.
+    const std::string why = notAFile(st);
+    if (!why.empty())
+      throw VolumeError(e.path().string(), why + ", not a regular file: a DICOM series folder must hold only files");
+    files.push_back(e.path().string());
+    largest = std::max<std::uint64_t>(largest, e.file_size(sec));
+  }
+  if (ec) throw VolumeError(folder, "cannot list the folder (" + ec.message() + ")");
+  std::sort(files.begin(), files.end());
+  IsolationSettings settings;
+  settings.reader = "the DICOM reader (GDCM)";
+  settings.budget = budget;
+  // The header scan holds one file's data set (pixel data skipped) at a time: a few times the
+  // largest file, plus GDCM's and the C++ runtime's own buffers.
+  settings.headerBytes = 128 * kMiB + 8 * largest;
+  settings.headerCpuSeconds = 20 + 0.02 * double(files.size());
+  return openIsolated(folder, settings, [&] { return std::make_unique<DicomReader>(folder, files, series, largest); });
 }
 
 }  // namespace isopoint

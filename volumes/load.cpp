@@ -87,13 +87,14 @@ OpenedVolume openVolume(const std::string& input, const LoadOptions& options) {
     std::error_code ec;
     if (!std::filesystem::exists(input, ec)) throw VolumeError(input, "no such file");
     const std::string format = formatOf(input);
+    const std::uint64_t budget = options.maxMemory ? options.maxMemory : defaultMemoryBudget();
     OpenedVolume v;
-    if (format == "DICOM") v = openDicom(input, options.series);
-    else if (format == "DICOM file") v = openDicom(std::filesystem::path(input).parent_path().string(), options.series);
+    if (format == "DICOM") v = openDicom(input, options.series, budget);
+    else if (format == "DICOM file") v = openDicom(std::filesystem::path(input).parent_path().string(), options.series, budget);
     else if (format == "NRRD") v = openNrrd(input);
     else if (format == "NIfTI") v = openNifti(input);
     else if (format == "MetaImage") v = openMetaImage(input);
-    else if (format == "VDB") v = openVdb(input, options.gridName);
+    else if (format == "VDB") v = openVdb(input, options.gridName, budget);
     else v = openRaw(input, options);
     if (options.spacing) v.header.spacing = *options.spacing;
     return v;

@@ -18,6 +18,12 @@ namespace isopoint {
 class VolumeError : public std::runtime_error {
  public:
   VolumeError(const std::string& input, const std::string& reason) : std::runtime_error(input + ": " + reason) {}
+  /// An error whose message already names its input, passed on as it is (a reader's own error,
+  /// relayed from the worker process it ran in).
+  [[nodiscard]] static VolumeError relayed(const std::string& message) { return VolumeError(message); }
+
+ private:
+  explicit VolumeError(const std::string& message) : std::runtime_error(message) {}
 };
 
 /// How to read inputs that carry no header (raw) or hold several grids (VDB, DICOM folders), and
@@ -63,9 +69,11 @@ struct LoadOptions {
 [[nodiscard]] OpenedVolume openNifti(const std::string& path);
 /// MetaImage: .mha (LOCAL data) or .mhd with its data file; raw or zlib-compressed.
 [[nodiscard]] OpenedVolume openMetaImage(const std::string& path);
-[[nodiscard]] OpenedVolume openVdb(const std::string& path, const std::string& gridName);
-/// A folder holding one DICOM series (or `series` chosen among several).
-[[nodiscard]] OpenedVolume openDicom(const std::string& folder, const std::string& series);
+/// OpenVDB reads in a worker process (volumes/isolated_reader.h) whose allowances `budget` caps.
+[[nodiscard]] OpenedVolume openVdb(const std::string& path, const std::string& gridName, std::uint64_t budget);
+/// A folder holding one DICOM series (or `series` chosen among several); GDCM parses in a worker
+/// process whose allowances `budget` caps.
+[[nodiscard]] OpenedVolume openDicom(const std::string& folder, const std::string& series, std::uint64_t budget);
 [[nodiscard]] OpenedVolume openSynthetic(const std::string& spec);
 [[nodiscard]] Grid makeSynthetic(const std::string& spec);
 /// Checks a synthetic spec and returns the dims it would generate, without generating it.

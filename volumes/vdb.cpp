@@ -1,31 +1,49 @@
 // The only translation unit that includes OpenVDB (its headers take ~20 s to compile).
+//
+// OpenVDB trusts its input: past isopoint's framing check (below, in the parent) a corrupt file
+// can still crash it, abort it or make it allocate what a length field says. So everything
+// OpenVDB reads of a file (the grid metadata, the tree, the dense slices) runs in a worker
+// process (volumes/isolated_reader.h); the parent receives the header and then the slices.
 #include <openvdb/openvdb.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "volumes/formats.h"
+#include "volumes/isolated_reader.h"
 
 namespace isopoint {
 
 namespace {
 
-// Slices of one scalar grid, read from the file when the first slice is asked for (so the
-// memory budget is checked on the header before the tree is loaded).
-template <class GridT>
-class VdbSlices final : public SliceSource {
+constexpr std::uint64_t kMiB = std::uint64_t(1) << 20;
+
+// The z-slices of one typed grid, densified one at a time by a serial accessor loop (no TBB in
+// the worker); the tree is read from the file when the first slice is asked for, so the memory
+// budget is checked on the header before the tree is loaded.
+class GridSlices {
  public:
-  VdbSlices(std::string path, std::string name, openvdb::Coord min, glm::ivec3 d) : path_(std::move(path)), name_(std::move(name)), min_(min) {
-    dims = d;
-  }
-  void read(float* out) override {
+  virtual ~GridSlices() = default;
+  virtual void read(int k, float* out) = 0;
+};
+
+template <class GridT>
+class TypedGridSlices final : public GridSlices {
+ public:
+  TypedGridSlices(std::string path, std::string name, openvdb::Coord min, glm::ivec3 dims)
+      : path_(std::move(path)), name_(std::move(name)), min_(min), dims_(dims) {}
+  void read(int k, float* out) override {
     if (!grid_) load();
-    typename GridT::ConstAccessor acc = grid_->getConstAccessor();
-    const openvdb::Coord base = min_ + openvdb::Coord(0, 0, k_++);
-    for (int j = 0; j < dims.y; ++j)
-      for (int i = 0; i < dims.x; ++i)
-        out[std::size_t(j) * std::size_t(dims.x) + std::size_t(i)] = float(acc.getValue(base + openvdb::Coord(i, j, 0)));
+    try {  // delayed loading: a leaf is read from the file when a value of it is first asked for
+      typename GridT::ConstAccessor acc = grid_->getConstAccessor();
+      const openvdb::Coord base = min_ + openvdb::Coord(0, 0, k);
+      for (int j = 0; j < dims_.y; ++j)
+        for (int i = 0; i < dims_.x; ++i)
+          out[std::size_t(j) * std::size_t(dims_.x) + std::size_t(i)] = float(acc.getValue(base + openvdb::Coord(i, j, 0)));
+    } catch (const openvdb::Exception& e) {
+      throw VolumeError(path_, "cannot read grid '" + name_ + "' at slice " + std::to_string(k) + " (" + e.what() + ")");
+    }
   }
-  void skip() override { ++k_; }
 
  private:
   void load() {
@@ -41,22 +59,35 @@ class VdbSlices final : public SliceSource {
   }
   std::string path_, name_;
   openvdb::Coord min_;
+  glm::ivec3 dims_;
   typename GridT::Ptr grid_;
-  int k_ = 0;
 };
 
 bool isScalarType(const std::string& t) {
   return t == "float" || t == "double" || t == "int32" || t == "int64" || t == "bool";
 }
 
-std::unique_ptr<SliceSource> slicesOf(const std::string& type, const std::string& path, const std::string& name,
-                                      openvdb::Coord min, glm::ivec3 dims) {
-  if (type == "float") return std::make_unique<VdbSlices<openvdb::FloatGrid>>(path, name, min, dims);
-  if (type == "double") return std::make_unique<VdbSlices<openvdb::DoubleGrid>>(path, name, min, dims);
-  if (type == "int32") return std::make_unique<VdbSlices<openvdb::Int32Grid>>(path, name, min, dims);
-  if (type == "int64") return std::make_unique<VdbSlices<openvdb::Int64Grid>>(path, name, min, dims);
-  if (type == "bool") return std::make_unique<VdbSlices<openvdb::BoolGrid>>(path, name, min, dims);
+// Bytes per voxel of a dense tree of `type` values (leaf values and masks), for the allowance of a
+// file that does not say how much memory its tree takes.
+double denseTreeBytesPerVoxel(const std::string& type) { return type == "double" || type == "int64" ? 9.0 : type == "bool" ? 1.0 : 5.0; }
+
+std::unique_ptr<GridSlices> slicesOf(const std::string& type, const std::string& path, const std::string& name,
+                                     openvdb::Coord min, glm::ivec3 dims) {
+  if (type == "float") return std::make_unique<TypedGridSlices<openvdb::FloatGrid>>(path, name, min, dims);
+  if (type == "double") return std::make_unique<TypedGridSlices<openvdb::DoubleGrid>>(path, name, min, dims);
+  if (type == "int32") return std::make_unique<TypedGridSlices<openvdb::Int32Grid>>(path, name, min, dims);
+  if (type == "int64") return std::make_unique<TypedGridSlices<openvdb::Int64Grid>>(path, name, min, dims);
+  if (type == "bool") return std::make_unique<TypedGridSlices<openvdb::BoolGrid>>(path, name, min, dims);
   throw VolumeError(path, "grid '" + name + "' holds " + type + " values, which isopoint does not read");
+}
+
+// A FIFO or a device would block or never end: refused before it is opened.
+std::ifstream openRegularFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw VolumeError(path, "is not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw VolumeError(path, "cannot open file");
+  return in;
 }
 
 // OpenVDB trusts the length fields of a file: a truncated or corrupt file can make it allocate a
@@ -65,12 +96,12 @@ std::unique_ptr<SliceSource> slicesOf(const std::string& type, const std::string
 // or offset that runs past the end of the file. The layout is io::Archive's, file version >= 222.
 class VdbFraming {
  public:
-  VdbFraming(const std::string& path) : path_(path), in_(path, std::ios::binary) {
-    if (!in_) throw VolumeError(path, "cannot open file");
+  explicit VdbFraming(const std::string& path) : path_(path), in_(openRegularFile(path)) {
     in_.seekg(0, std::ios::end);
     size_ = std::uint64_t(std::max<std::streamoff>(0, in_.tellg()));
     in_.seekg(0);
   }
+  [[nodiscard]] std::uint64_t fileSize() const { return size_; }
   void check() {
     if (size_ < 8 || u64() != 0x56444220ull) throw VolumeError(path_, "not a VDB file (no VDB magic number)");
     const std::uint32_t version = u32();
@@ -136,96 +167,130 @@ class VdbFraming {
   std::uint64_t size_ = 0, pos_ = 0;
 };
 
-}  // namespace
+// What OpenVDB reads of a file, after the framing check: it runs in the worker only.
+class VdbReader final : public TrustingReader {
+ public:
+  VdbReader(std::string path, std::string gridName, std::uint64_t fileSize)
+      : path_(std::move(path)), gridName_(std::move(gridName)), fileSize_(fileSize) {}
 
-OpenedVolume openVdb(const std::string& path, const std::string& gridName) {
-  openvdb::initialize();
-  VdbFraming(path).check();
-  openvdb::GridPtrVecPtr metas;
-  try {
-    openvdb::io::File file(path);
-    file.open(false);
-    metas = file.readAllGridMetadata();
-    file.close();
-  } catch (const openvdb::Exception& e) {
-    throw VolumeError(path, std::string("cannot read VDB file (") + e.what() + ")");
-  } catch (const std::exception& e) {
-    throw VolumeError(path, std::string("cannot read VDB file (") + e.what() + ")");
-  }
-  std::string listing;
-  openvdb::GridBase::Ptr meta;
-  for (const openvdb::GridBase::Ptr& g : *metas) {
-    listing += (listing.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
-    if (meta) continue;
-    if (!gridName.empty() ? g->getName() == gridName : isScalarType(g->valueType())) meta = g;
-  }
-  if (metas->empty()) throw VolumeError(path, "holds no grids (empty or truncated?)");
-  if (!meta) {
-    if (!gridName.empty()) throw VolumeError(path, "has no grid named '" + gridName + "' (grids: " + listing + ")");
-    throw VolumeError(path, "holds no scalar grid (grids: " + listing + "); isopoint renders float, double, int32, int64 and bool grids");
-  }
-  const std::string type = meta->valueType();
-  if (!isScalarType(type))
-    throw VolumeError(path, "grid '" + meta->getName() + "' holds " + type +
-                                " values; isopoint renders scalar grids (float, double, int32, int64, bool): choose one with --grid (grids: " +
-                                listing + ")");
-  if (!meta->transform().isLinear())
-    throw VolumeError(path, "grid '" + meta->getName() + "' has a non-linear (frustum) transform, which isopoint does not resample");
-  openvdb::Vec3i lo, hi;
-  try {
-    lo = meta->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MIN);
-    hi = meta->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MAX);
-  } catch (const openvdb::Exception&) {  // written without statistics: read the tree for its box
+  IsolatedHeader readHeader(WorkerLink& link) override {
+    link.reading(path_);
+    const std::string& path = path_;
+    openvdb::GridPtrVecPtr metas;
     try {
       openvdb::io::File file(path);
-      file.open();
-      openvdb::CoordBBox box = file.readGrid(meta->getName())->evalActiveVoxelBoundingBox();
+      file.open(false);
+      metas = file.readAllGridMetadata();
       file.close();
-      lo = box.min().asVec3i();
-      hi = box.max().asVec3i();
-    } catch (const openvdb::Exception& e) {
-      throw VolumeError(path, std::string("cannot read grid '") + meta->getName() + "' (" + e.what() + ")");
+    } catch (const std::exception& e) {  // openvdb::Exception and the C++ runtime's alike
+      throw VolumeError(path, std::string("cannot read VDB file (") + e.what() + ")");
     }
+    std::string listing;
+    openvdb::GridBase::Ptr meta;
+    for (const openvdb::GridBase::Ptr& g : *metas) {
+      listing += (listing.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+      if (meta) continue;
+      if (!gridName_.empty() ? g->getName() == gridName_ : isScalarType(g->valueType())) meta = g;
+    }
+    if (metas->empty()) throw VolumeError(path, "holds no grids (empty or truncated?)");
+    if (!meta) {
+      if (!gridName_.empty()) throw VolumeError(path, "has no grid named '" + gridName_ + "' (grids: " + listing + ")");
+      throw VolumeError(path, "holds no scalar grid (grids: " + listing + "); isopoint renders float, double, int32, int64 and bool grids");
+    }
+    const std::string type = meta->valueType();
+    if (!isScalarType(type))
+      throw VolumeError(path, "grid '" + meta->getName() + "' holds " + type +
+                                  " values; isopoint renders scalar grids (float, double, int32, int64, bool): choose one with --grid (grids: " +
+                                  listing + ")");
+    if (!meta->transform().isLinear())
+      throw VolumeError(path, "grid '" + meta->getName() + "' has a non-linear (frustum) transform, which isopoint does not resample");
+    openvdb::Vec3i lo, hi;
+    try {
+      lo = meta->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MIN);
+      hi = meta->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MAX);
+    } catch (const openvdb::Exception&) {  // written without statistics: read the tree for its box
+      link.allowWholeBudget();             // what the tree takes is not known before reading it
+      try {
+        openvdb::io::File file(path);
+        file.open();
+        openvdb::CoordBBox box = file.readGrid(meta->getName())->evalActiveVoxelBoundingBox();
+        file.close();
+        lo = box.min().asVec3i();
+        hi = box.max().asVec3i();
+      } catch (const openvdb::Exception& e) {
+        throw VolumeError(path, std::string("cannot read grid '") + meta->getName() + "' (" + e.what() + ")");
+      }
+    }
+    if (hi.x() < lo.x() || hi.y() < lo.y() || hi.z() < lo.z())
+      throw VolumeError(path, "grid '" + meta->getName() + "' has no active voxels");
+    IsolatedHeader ih;
+    VolumeHeader& h = ih.header;
+    h.format = "VDB";
+    h.encoding = "sparse tree";
+    h.sampleType = type;
+    const std::uint64_t dx = std::uint64_t(std::int64_t(hi.x()) - lo.x() + 1), dy = std::uint64_t(std::int64_t(hi.y()) - lo.y() + 1),
+                        dz = std::uint64_t(std::int64_t(hi.z()) - lo.z() + 1);
+    (void)checkedSampleBytes(path, dx, dy, dz, 4);
+    h.dims = glm::ivec3(int(dx), int(dy), int(dz));
+    const openvdb::Coord min(lo.x(), lo.y(), lo.z());
+    const openvdb::math::Transform& xf = meta->transform();
+    const openvdb::Vec3d o = xf.indexToWorld(min);
+    h.origin = glm::dvec3(o.x(), o.y(), o.z());
+    for (int a = 0; a < 3; ++a) {
+      openvdb::Coord step = min;
+      step[a] += 1;
+      openvdb::Vec3d d = xf.indexToWorld(step) - o;
+      const double len = d.length();
+      if (!std::isfinite(len) || !(len > 0)) throw VolumeError(path, "grid '" + meta->getName() + "' has a degenerate transform");
+      h.spacing[a] = len;
+      h.directions[a] = glm::dvec3(d.x(), d.y(), d.z()) / len;
+    }
+    h.orientationSource = "transform";
+    if (openvdb::StringMetadata::Ptr sp = meta->getMetadata<openvdb::StringMetadata>("isopoint_space")) h.space = sp->value();
+    try {
+      h.readerBytes = std::uint64_t(meta->metaValue<openvdb::Int64>(openvdb::GridBase::META_FILE_MEM_BYTES));
+    } catch (const openvdb::Exception&) {
+    }
+    if (meta->getGridClass() == openvdb::GRID_LEVEL_SET) {
+      h.suggestedIso = 0.0;
+      h.notes.push_back("level set '" + meta->getName() + "': its surface is iso 0 (negative inside)");
+    } else if (meta->getGridClass() == openvdb::GRID_FOG_VOLUME) {
+      h.notes.push_back("fog volume '" + meta->getName() + "': densities 0 (outside) to 1");
+    }
+    if (metas->size() > 1) h.notes.push_back("grid '" + meta->getName() + "' of " + listing + " (choose with --grid)");
+    // The samples phase holds the tree (what the file says it takes in memory, or a dense tree
+    // of the box when it does not say, with a quarter more for OpenVDB's node bookkeeping), the
+    // file mapped for delayed loading, and a slice being densified and sent.
+    const double voxels = double(dx) * double(dy) * double(dz);
+    const double tree = h.readerBytes ? double(h.readerBytes) : voxels * denseTreeBytesPerVoxel(type);
+    ih.sampleBytes = std::uint64_t(std::min(1.8e19, double(128 * kMiB) + 1.25 * tree + double(fileSize_) + 2.0 * double(dx * dy) * 4));
+    ih.sampleCpuSeconds = 20 + voxels / 4e6;
+    slices_ = slicesOf(type, path, meta->getName(), min, h.dims);
+    return ih;
   }
-  if (hi.x() < lo.x() || hi.y() < lo.y() || hi.z() < lo.z())
-    throw VolumeError(path, "grid '" + meta->getName() + "' has no active voxels");
-  OpenedVolume v;
-  VolumeHeader& h = v.header;
-  h.format = "VDB";
-  h.encoding = "sparse tree";
-  h.sampleType = type;
-  const std::uint64_t dx = std::uint64_t(std::int64_t(hi.x()) - lo.x() + 1), dy = std::uint64_t(std::int64_t(hi.y()) - lo.y() + 1),
-                      dz = std::uint64_t(std::int64_t(hi.z()) - lo.z() + 1);
-  (void)checkedSampleBytes(path, dx, dy, dz, 4);
-  h.dims = glm::ivec3(int(dx), int(dy), int(dz));
-  const openvdb::Coord min(lo.x(), lo.y(), lo.z());
-  const openvdb::math::Transform& xf = meta->transform();
-  const openvdb::Vec3d o = xf.indexToWorld(min);
-  h.origin = glm::dvec3(o.x(), o.y(), o.z());
-  for (int a = 0; a < 3; ++a) {
-    openvdb::Coord step = min;
-    step[a] += 1;
-    openvdb::Vec3d d = xf.indexToWorld(step) - o;
-    const double len = d.length();
-    if (!std::isfinite(len) || !(len > 0)) throw VolumeError(path, "grid '" + meta->getName() + "' has a degenerate transform");
-    h.spacing[a] = len;
-    h.directions[a] = glm::dvec3(d.x(), d.y(), d.z()) / len;
-  }
-  h.orientationSource = "transform";
-  if (openvdb::StringMetadata::Ptr sp = meta->getMetadata<openvdb::StringMetadata>("isopoint_space")) h.space = sp->value();
-  try {
-    h.readerBytes = std::uint64_t(meta->metaValue<openvdb::Int64>(openvdb::GridBase::META_FILE_MEM_BYTES));
-  } catch (const openvdb::Exception&) {
-  }
-  if (meta->getGridClass() == openvdb::GRID_LEVEL_SET) {
-    h.suggestedIso = 0.0;
-    h.notes.push_back("level set '" + meta->getName() + "': its surface is iso 0 (negative inside)");
-  } else if (meta->getGridClass() == openvdb::GRID_FOG_VOLUME) {
-    h.notes.push_back("fog volume '" + meta->getName() + "': densities 0 (outside) to 1");
-  }
-  if (metas->size() > 1) h.notes.push_back("grid '" + meta->getName() + "' of " + listing + " (choose with --grid)");
-  v.slices = slicesOf(type, path, meta->getName(), min, h.dims);
-  return v;
+
+  void readSlice(int k, float* out, WorkerLink&) override { slices_->read(k, out); }
+
+ private:
+  std::string path_, gridName_;
+  std::uint64_t fileSize_;
+  std::unique_ptr<GridSlices> slices_;
+};
+
+}  // namespace
+
+OpenedVolume openVdb(const std::string& path, const std::string& gridName, std::uint64_t budget) {
+  openvdb::initialize();  // OpenVDB's type registries, once here: every worker inherits them
+  VdbFraming framing(path);
+  framing.check();
+  IsolationSettings settings;
+  settings.reader = "the VDB reader (OpenVDB)";
+  settings.budget = budget;
+  // The metadata OpenVDB reads lie within the file (the framing check has seen to that): a
+  // few times the file, plus OpenVDB's and the C++ runtime's own buffers.
+  settings.headerBytes = 128 * kMiB + 4 * framing.fileSize();
+  settings.headerCpuSeconds = 20 + double(framing.fileSize()) / double(64 * kMiB);
+  return openIsolated(path, settings, [&] { return std::make_unique<VdbReader>(path, gridName, framing.fileSize()); });
 }
 
 }  // namespace isopoint
