@@ -1,378 +1,44 @@
-// The worker process behind openIsolated (isolated_reader.h) and the protocol it speaks.
-//
-// One AF_UNIX stream socket pair joins parent and worker (a socket rather than two pipes so the
-// parent can send with MSG_NOSIGNAL: a dead worker is an error code, never a SIGPIPE in isopoint).
-//   worker -> parent, frames {u32 type, u32 0, u64 length} + payload:
-//     Reading{file}                   the file the reader works on now (progress; failures name it)
-//     Limits{bytes, kind, cpu s}      the allowance now in force (what a failure message quotes)
-//     Header{IsolatedHeader}          end of the header phase; the worker then waits
-//     Slice{dims.x * dims.y floats}   the slice asked for
-//     Error{text}                     the reader's exception, verbatim; the worker exits
-//     OutOfMemory{}                   an allocation failed under the allowance; the worker exits
-//   parent -> worker: Read{i32 k}, one per slice. The first is the go-ahead: the parent has
-//   checked the memory budget on the header, and only now does the worker read samples. The
-//   parent closing its end means "done": the worker exits.
-// A pipe carries the worker's stdout and stderr; the parent keeps its tail for the message when
-// the worker dies (an assertion's text). The worker never writes to isopoint's own streams.
+// The parent's side of volumes/isolated_reader.h: forks the worker (volumes/reader_worker.h),
+// receives its messages (volumes/worker_protocol.h) under the stall deadline, and turns however
+// the worker ended into a VolumeError.
 #include "volumes/isolated_reader.h"
 
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <tbb/task_arena.h>
-
 #include <cctype>
 #include <cerrno>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <new>
 #include <sstream>
 
 #include "volumes/load.h"
+#include "volumes/reader_worker.h"
+#include "volumes/worker_protocol.h"
 
 namespace isopoint {
 
 namespace {
 
-enum class Message : std::uint32_t { Reading = 1, Limits, Header, Slice, Error, OutOfMemory };
+using worker::Allowance;
+using worker::Frame;
+using worker::kMaxControlMessage;
+using worker::Message;
 
-/// What an address-space allowance was derived from, for the message when it is exceeded.
-enum class Allowance : std::uint8_t { Header, Samples, Budget };
-
-struct Frame {
-  std::uint32_t type = 0;
-  std::uint32_t reserved = 0;
-  std::uint64_t length = 0;
-};
-
-// A header, a file name or an error text; anything longer is a malformed message.
-constexpr std::uint64_t kMaxControlMessage = 1 << 20;
 // How much of the worker's stderr the parent keeps.
 constexpr std::size_t kDiagnosticTail = 8192;
-
-std::uint64_t saturatingAdd(std::uint64_t a, std::uint64_t b) { return a > ~b ? ~std::uint64_t(0) : a + b; }
 
 std::string seconds(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", s);
   return buf;
 }
-
-// ---- the messages' payloads -------------------------------------------------------------------
-
-class Packer {
- public:
-  void u8(std::uint8_t v) { raw(&v, 1); }
-  void i32(std::int32_t v) { raw(&v, 4); }
-  void u64(std::uint64_t v) { raw(&v, 8); }
-  void f64(double v) { raw(&v, 8); }
-  void str(const std::string& s) {
-    u64(s.size());
-    bytes_.append(s);
-  }
-  [[nodiscard]] const std::string& bytes() const { return bytes_; }
-
- private:
-  void raw(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
-  std::string bytes_;
-};
-
-// Throws std::runtime_error on a payload shorter than what it promises.
-class Unpacker {
- public:
-  explicit Unpacker(const std::string& bytes) : bytes_(bytes) {}
-  std::uint8_t u8() { std::uint8_t v; raw(&v, 1); return v; }
-  std::int32_t i32() { std::int32_t v; raw(&v, 4); return v; }
-  std::uint64_t u64() { std::uint64_t v; raw(&v, 8); return v; }
-  double f64() { double v; raw(&v, 8); return v; }
-  std::string str() {
-    const std::uint64_t n = u64();
-    if (n > bytes_.size() - pos_) throw std::runtime_error("a string runs past the message");
-    std::string s = bytes_.substr(pos_, std::size_t(n));
-    pos_ += std::size_t(n);
-    return s;
-  }
-  [[nodiscard]] bool done() const { return pos_ == bytes_.size(); }
-
- private:
-  void raw(void* p, std::size_t n) {
-    if (n > bytes_.size() - pos_) throw std::runtime_error("the message is too short");
-    std::memcpy(p, bytes_.data() + pos_, n);
-    pos_ += n;
-  }
-  const std::string& bytes_;
-  std::size_t pos_ = 0;
-};
-
-void packVec(Packer& p, const glm::dvec3& v) {
-  for (int a = 0; a < 3; ++a) p.f64(v[a]);
-}
-glm::dvec3 unpackVec(Unpacker& u) {
-  glm::dvec3 v;
-  for (int a = 0; a < 3; ++a) v[a] = u.f64();
-  return v;
-}
-
-std::string packHeader(const IsolatedHeader& ih) {
-  const VolumeHeader& h = ih.header;
-  Packer p;
-  p.str(h.format);
-  for (int a = 0; a < 3; ++a) p.i32(h.dims[a]);
-  p.str(h.sampleType);
-  p.str(h.encoding);
-  packVec(p, h.spacing);
-  packVec(p, h.origin);
-  for (int c = 0; c < 3; ++c) packVec(p, h.directions[c]);
-  p.str(h.space);
-  p.str(h.orientationSource);
-  p.f64(h.slope);
-  p.f64(h.intercept);
-  p.u8(h.suggestedIso ? 1 : 0);
-  p.f64(h.suggestedIso.value_or(0.0));
-  p.u64(h.notes.size());
-  for (const std::string& n : h.notes) p.str(n);
-  p.u64(h.readerBytes);
-  p.u64(ih.sampleBytes);
-  p.f64(ih.sampleCpuSeconds);
-  return p.bytes();
-}
-
-IsolatedHeader unpackHeader(const std::string& bytes) {
-  Unpacker u(bytes);
-  IsolatedHeader ih;
-  VolumeHeader& h = ih.header;
-  h.format = u.str();
-  for (int a = 0; a < 3; ++a) h.dims[a] = u.i32();
-  h.sampleType = u.str();
-  h.encoding = u.str();
-  h.spacing = unpackVec(u);
-  h.origin = unpackVec(u);
-  for (int c = 0; c < 3; ++c) h.directions[c] = unpackVec(u);
-  h.space = u.str();
-  h.orientationSource = u.str();
-  h.slope = u.f64();
-  h.intercept = u.f64();
-  const bool hasIso = u.u8() != 0;
-  const double iso = u.f64();
-  if (hasIso) h.suggestedIso = iso;
-  const std::uint64_t notes = u.u64();
-  if (notes > bytes.size()) throw std::runtime_error("more notes than bytes");
-  for (std::uint64_t i = 0; i < notes; ++i) h.notes.push_back(u.str());
-  h.readerBytes = u.u64();
-  ih.sampleBytes = u.u64();
-  ih.sampleCpuSeconds = u.f64();
-  if (!u.done()) throw std::runtime_error("bytes after the header");
-  if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1) throw std::runtime_error("dims that are not positive");
-  return ih;
-}
-
-// ---- the worker's side --------------------------------------------------------------------------
-
-bool sendAll(int fd, const void* data, std::size_t n) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::send(fd, p, n, MSG_NOSIGNAL);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return false;
-    p += w;
-    n -= std::size_t(w);
-  }
-  return true;
-}
-
-bool receiveAll(int fd, void* data, std::size_t n) {
-  char* p = static_cast<char*>(data);
-  while (n > 0) {
-    const ssize_t r = ::read(fd, p, n);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) return false;
-    p += r;
-    n -= std::size_t(r);
-  }
-  return true;
-}
-
-// The socket the worker's out-of-memory handler reports on. Set only in the worker, after the
-// fork: the handler below needs it and gets no argument.
-int outOfMemorySocket = -1;
-
-// The worker's new-handler: an allocation failed under RLIMIT_AS. Reported here, before the
-// library that asked can swallow the bad_alloc (or go on with a short buffer), and the worker ends.
-void reportOutOfMemory() {
-  const Frame f{std::uint32_t(Message::OutOfMemory), 0, 0};
-  (void)sendAll(outOfMemorySocket, &f, sizeof f);
-  _exit(1);
-}
-
-// The worker's virtual size: a fork inherits the parent's whole address space (its libraries,
-// Mesa's and LLVM's mappings, a sanitizer's shadow), so an allowance is counted on top of it.
-std::uint64_t virtualSize() {
-  std::ifstream statm("/proc/self/statm");
-  std::uint64_t pages = 0;
-  statm >> pages;
-  return pages * std::uint64_t(sysconf(_SC_PAGESIZE));
-}
-
-double cpuSecondsUsed() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-}
-
-class WorkerEnd final : public WorkerLink {
- public:
-  WorkerEnd(int socket, const IsolationSettings& settings, std::string input)
-      : socket_(socket), settings_(settings), current_(std::move(input)), base_(virtualSize()) {}
-
-  void reading(const std::string& file) override {
-    current_ = file;
-    Packer p;
-    p.str(file);
-    send(Message::Reading, p.bytes());
-  }
-  void allowWholeBudget() override { limit(settings_.budget, Allowance::Budget, cpu_); }
-
-  /// Sets the address-space and CPU limits of the phase that starts, and tells the parent.
-  void limit(std::uint64_t bytes, Allowance kind, double cpuSeconds) {
-    if (bytes >= settings_.budget) bytes = settings_.budget, kind = Allowance::Budget;
-    // The hard limit is the budget for every phase (or a lower one isopoint was started under);
-    // only the soft limit moves.
-    rlimit as{};
-    getrlimit(RLIMIT_AS, &as);
-    const auto within = [&](std::uint64_t v) { return as.rlim_max == RLIM_INFINITY ? rlim_t(v) : std::min(rlim_t(v), as.rlim_max); };
-    as.rlim_max = within(saturatingAdd(base_, settings_.budget));
-    as.rlim_cur = within(saturatingAdd(base_, bytes));
-    setrlimit(RLIMIT_AS, &as);
-    if (cpuSeconds != cpu_ || !cpuSet_) {
-      rlimit cpu{};
-      getrlimit(RLIMIT_CPU, &cpu);
-      const rlim_t soft = rlim_t(std::ceil(cpuSecondsUsed() + cpuSeconds));
-      cpu.rlim_cur = cpu.rlim_max == RLIM_INFINITY ? soft : std::min(soft, cpu.rlim_max);
-      setrlimit(RLIMIT_CPU, &cpu);  // past it the kernel sends SIGXCPU, which ends the worker
-      cpu_ = cpuSeconds;
-      cpuSet_ = true;
-    }
-    Packer p;
-    p.u64(bytes);
-    p.u8(std::uint8_t(kind));
-    p.f64(cpuSeconds);
-    send(Message::Limits, p.bytes());
-  }
-  void sendHeader(const IsolatedHeader& h) { send(Message::Header, packHeader(h)); }
-  void sendSlice(const std::vector<float>& slice) { send(Message::Slice, slice.data(), slice.size() * sizeof(float)); }
-  void sendError(const std::string& text) { send(Message::Error, text.substr(0, kMaxControlMessage)); }
-  /// The next slice the parent asks for; false when it has closed its end.
-  bool nextRequest(int& k) { return receiveAll(socket_, &k, sizeof k); }
-  [[nodiscard]] const std::string& current() const { return current_; }
-
- private:
-  void send(Message type, const std::string& payload) { send(type, payload.data(), payload.size()); }
-  void send(Message type, const void* data, std::size_t n) {
-    const Frame f{std::uint32_t(type), 0, n};
-    // A parent that stopped listening wants nothing more: end quietly.
-    if (!sendAll(socket_, &f, sizeof f) || !sendAll(socket_, data, n)) _exit(1);
-  }
-
-  int socket_;
-  IsolationSettings settings_;
-  std::string current_;
-  std::uint64_t base_;
-  double cpu_ = 0;
-  bool cpuSet_ = false;
-};
-
-// Makes the forked child a worker. It runs only code that is safe after a fork in a process that
-// may have had other threads (TBB's): no locks of the parent are taken on purpose, and everything
-// below is plain system calls.
-void becomeWorker(int& socket, int diagnostics, pid_t parent) {
-  prctl(PR_SET_PDEATHSIG, SIGKILL);  // the worker dies with the thread that forked it
-  if (getppid() != parent) _exit(1);  // ... which may already be gone
-  // Its two descriptors above stdio; every other descriptor of the parent's is closed, so that
-  // the worker holds no end of another worker's socket (that worker would then never see EOF)
-  // nor any file isopoint has open.
-  const int moved = fcntl(socket, F_DUPFD, 3);
-  if (moved < 0) _exit(1);
-  socket = moved;
-  const int null = open("/dev/null", O_RDONLY);
-  if (null >= 0) dup2(null, 0);
-  dup2(diagnostics, 1);  // stdout is isopoint's output (info's report): never the worker's
-  dup2(diagnostics, 2);
-  if (socket > 3) close_range(3, unsigned(socket - 1), 0);
-  close_range(unsigned(socket + 1), ~0u, 0);
-  // Default actions for the signals a crash, an abort or a limit raises: the parent reads them
-  // from the exit status. Without this a sanitizer's or libFuzzer's handler, inherited from the
-  // parent, would report the worker's death as an error of its own.
-  struct sigaction dfl {};
-  dfl.sa_handler = SIG_DFL;
-  sigemptyset(&dfl.sa_mask);
-  for (int s : {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT, SIGXCPU, SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaction(s, &dfl, nullptr);
-  struct sigaction ignore = dfl;
-  ignore.sa_handler = SIG_IGN;
-  sigaction(SIGPIPE, &ignore, nullptr);  // a parent that stopped reading is an error code on send
-  sigset_t none;
-  sigemptyset(&none);
-  sigprocmask(SIG_SETMASK, &none, nullptr);
-  const rlimit noCore{0, 0};
-  setrlimit(RLIMIT_CORE, &noCore);  // a crash on a corrupt file is expected: no core file
-  outOfMemorySocket = socket;
-  std::set_new_handler(reportOutOfMemory);
-}
-
-[[noreturn]] void runWorker(int socket, const std::string& input, const IsolationSettings& settings,
-                            const std::function<std::unique_ptr<TrustingReader>()>& makeReader) {
-  WorkerEnd link(socket, settings, input);
-  // No TBB algorithm runs on the worker's own paths (the dense copy is a serial loop), but
-  // OpenVDB's tree destructor uses tbb::parallel_for when it unwinds a failed read. The fork
-  // copied none of the parent's TBB threads: in a one-thread arena such a loop runs on this
-  // thread and never waits for workers that do not exist here.
-  tbb::task_arena arena(1);
-  arena.execute([&] {
-    std::unique_ptr<TrustingReader> reader;
-    try {
-      link.limit(settings.headerBytes, Allowance::Header, settings.headerCpuSeconds);
-      reader = makeReader();
-      const IsolatedHeader h = reader->readHeader(link);
-      link.sendHeader(h);
-      std::vector<float> slice;
-      int k = 0;
-      while (link.nextRequest(k)) {
-        if (slice.empty()) {  // the go-ahead: the parent's budget check has passed
-          link.limit(h.sampleBytes, Allowance::Samples, h.sampleCpuSeconds);
-          slice.resize(std::size_t(h.header.dims.x) * std::size_t(h.header.dims.y));
-        }
-        if (k < 0 || k >= h.header.dims.z) throw std::logic_error("slice " + std::to_string(k) + " was asked for, past the volume");
-        reader->readSlice(k, slice.data(), link);
-        link.sendSlice(slice);
-      }
-    } catch (const VolumeError& e) {
-      link.sendError(e.what());
-      _exit(1);
-    } catch (const std::exception& e) {
-      link.sendError(link.current() + ": " + e.what());
-      _exit(1);
-    } catch (...) {
-      link.sendError(link.current() + ": the reader failed with an unknown exception");
-      _exit(1);
-    }
-    // _exit, not exit() nor a return: the worker is a copy of the parent, whose atexit handlers,
-    // static destructors and unflushed stdio buffers are the parent's alone, and the reader is
-    // never torn down (OpenVDB's tree destructor is where corrupt files crashed). The worker's
-    // _exit calls are the one place library code ends a process.
-    _exit(0);
-  });
-  _exit(0);
-}
-
-// ---- the parent's side ----------------------------------------------------------------------
 
 /// A worker process from fork to reaping: sends requests, receives messages under the stall
 /// deadline, and turns however the worker ended into a VolumeError.
@@ -395,9 +61,7 @@ class WorkerProcess {
     if (pid_ == 0) {
       close(sv[0]);
       close(diag[0]);
-      int socket = sv[1];
-      becomeWorker(socket, diag[1], parent);
-      runWorker(socket, input, settings, makeReader);
+      worker::runReaderWorker(sv[1], diag[1], parent, input, settings, makeReader);
     }
     close(sv[1]);
     close(diag[1]);
@@ -426,7 +90,7 @@ class WorkerProcess {
   IsolatedHeader header() {
     const std::string payload = awaitMessage(Message::Header, nullptr, 0);
     try {
-      return unpackHeader(payload);
+      return worker::unpackHeader(payload);
     } catch (const std::exception& e) {
       malformed(e.what());
     }
@@ -435,7 +99,7 @@ class WorkerProcess {
   /// Asks for native slice k and reads it into out (`count` floats).
   void readSlice(int k, float* out, std::size_t count) {
     samplesAsked_ = true;
-    if (!sendAll(socket_, &k, sizeof k)) ended();
+    if (!worker::sendAll(socket_, &k, sizeof k)) ended();
     (void)awaitMessage(Message::Slice, out, count * sizeof(float));
   }
 
@@ -459,7 +123,7 @@ class WorkerProcess {
         case Message::Reading:
         case Message::Limits:
           try {
-            Unpacker u(payload);
+            worker::Unpacker u(payload);
             if (type == Message::Reading) {
               current_ = u.str();
             } else {
@@ -637,7 +301,7 @@ class WorkerProcess {
   // and only that report, is read as the worker running out of its allowance.
   [[nodiscard]] bool allocatorGaveUp() const {
     for (const char* s : {"Sanitizer: out of memory", "Sanitizer: requested allocation size", "allocation-size-too-big",
-                          "Sanitizer: allocator is out of memory", "libFuzzer: out-of-memory"})
+                          "Sanitizer: allocator is out of memory", "Sanitizer failed to allocate", "libFuzzer: out-of-memory"})
       if (diagnostic_.find(s) != std::string::npos) return true;
     return false;
   }
