@@ -18,6 +18,8 @@ isopoint_test(fields_test)
 isopoint_test(pss_test)
 isopoint_test(occupancy_test)
 isopoint_test(volumes_test)
+isopoint_test(isolated_reader_test)
+target_link_libraries(isolated_reader_test PRIVATE isopoint_test_fixtures)
 isopoint_test(gpu_test)
 isopoint_test(scene_test)
 isopoint_test(twins_test)
@@ -48,7 +50,7 @@ add_dependencies(view_test isopoint)
 # libFuzzer targets, in the sanitizer build with clang: each runs as a test for a bounded time over
 # the seed corpus in fuzz/corpus (new inputs it finds go to the build folder, not the repository).
 if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  foreach(target nrrd metaimage nifti raw synthetic points)
+  foreach(target nrrd metaimage nifti raw synthetic points vdb dicom)
     add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE isopoint_volumes)
     target_include_directories(fuzz_${target} PRIVATE ${CMAKE_SOURCE_DIR})
@@ -56,8 +58,14 @@ if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
     set(work ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus/${target})
     file(MAKE_DIRECTORY ${work})
+    # VDB and DICOM inputs go through the worker process: a worker stuck on an input is stopped
+    # by its own limits (20 s of CPU time, or 20 s without progress), which libFuzzer must outwait.
+    set(timeout 10)
+    if(target STREQUAL "vdb" OR target STREQUAL "dicom")
+      set(timeout 60)
+    endif()
     add_test(NAME fuzz.${target}
-             COMMAND fuzz_${target} -max_total_time=${ISOPOINT_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
+             COMMAND fuzz_${target} -max_total_time=${ISOPOINT_FUZZ_SECONDS} -timeout=${timeout} -rss_limit_mb=2048
                      -print_final_stats=1 ${work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target})
     set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 300)
   endforeach()
@@ -69,9 +77,9 @@ endif()
 # --target names is built one after the other).
 if(ISOPOINT_SANITIZE)
   add_custom_target(sanitize_targets)
-  add_dependencies(sanitize_targets isopoint solvers_test fields_test pss_test occupancy_test volumes_test formats_test
-                   hostile_test cli_test points_test)
+  add_dependencies(sanitize_targets isopoint solvers_test fields_test pss_test occupancy_test volumes_test
+                   isolated_reader_test formats_test hostile_test cli_test points_test)
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    add_dependencies(sanitize_targets fuzz_nrrd fuzz_metaimage fuzz_nifti fuzz_raw fuzz_synthetic fuzz_points)
+    add_dependencies(sanitize_targets fuzz_nrrd fuzz_metaimage fuzz_nifti fuzz_raw fuzz_synthetic fuzz_points fuzz_vdb fuzz_dicom)
   endif()
 endif()

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/grid.h"
 
@@ -40,5 +41,19 @@ struct CliResult {
   std::string output;
 };
 [[nodiscard]] CliResult runIsopoint(const std::string& args);
+
+/// How a run under a deadline ended.
+struct TimedRun {
+  int code = -1;          ///< exit status, -1 when a signal or the deadline ended it
+  int signal = 0;         ///< the signal that ended it, or 0
+  bool timedOut = false;  ///< killed at the deadline
+  std::string output;     ///< stdout and stderr together
+  double seconds = 0;
+  /// wait4's ru_maxrss: the peak RSS of the largest of isopoint and the workers it reaped (the
+  /// kernel keeps the maximum, not the sum, so twice it bounds isopoint plus one worker).
+  long peakKiB = 0;
+};
+/// Runs the isopoint executable with `args` (no shell), killed with SIGKILL past `deadline` seconds.
+[[nodiscard]] TimedRun runIsopointTimed(const std::vector<std::string>& args, double deadline);
 
 }  // namespace isopoint::test

@@ -3,13 +3,23 @@
 // abort), name the file and the reason, and leave no output file and no temporary behind.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <atomic>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "fixtures.h"
+#include "test_support.h"
 #include "volumes/writers.h"
 
 using namespace isopoint;
@@ -228,4 +238,254 @@ TEST(Hostile, DicomFoldersThatAreNotASeries) {
       {"dup", "<folder>", "same position"},
   };
   expectRefusals(dir, cases);
+}
+
+// ---- the libraries' own parsers (OpenVDB, GDCM), isolated in a worker process ------------------
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// ../shared/hostile (beside the shared data), or "" when absent.
+std::string hostileDir() {
+  const std::string data = dataDir();
+  if (data.empty()) return "";
+  const fs::path dir = fs::path(data).parent_path() / "hostile";
+  return fs::is_directory(dir) ? dir.string() : std::string();
+}
+
+void copyFolder(const std::string& from, const std::string& to) {
+  fs::create_directories(to);
+  for (const fs::directory_entry& e : fs::directory_iterator(from)) {
+    const fs::path target = fs::path(to) / e.path().filename();
+    fs::copy_file(e.path(), target, fs::copy_options::overwrite_existing);
+    fs::permissions(target, fs::perms::owner_read | fs::perms::owner_write);
+  }
+}
+
+// One kind of end a worker's failure message names.
+const char* const kWorkerReasons[] = {"crashed on this file", "aborted on this file", "needed more than", "made no progress",
+                                      "of CPU time", "without a result", "cannot read", "corrupt", "truncated"};
+
+bool namesAReason(const std::string& output) {
+  for (const char* r : kWorkerReasons)
+    if (output.find(r) != std::string::npos) return true;
+  return false;
+}
+
+// What a shared hostile file must end with: the file named, the reason, exit 1 within 30 s, the
+// peak RSS of isopoint and its worker under 1.5 GB, no output and no temporary file.
+void expectCleanRefusal(const TimedRun& r, const std::string& named, const std::string& reason, const std::string& what,
+                        TempFolder& out, std::size_t entries) {
+  EXPECT_FALSE(r.timedOut) << what;
+  EXPECT_EQ(r.signal, 0) << what << ": " << r.output;
+  EXPECT_EQ(r.code, 1) << what << ": " << r.output;
+  EXPECT_NE(r.output.find(named + ": "), std::string::npos) << what << " does not name " << named << ": " << r.output;
+  EXPECT_NE(r.output.find(reason), std::string::npos) << what << " should say '" << reason << "': " << r.output;
+  EXPECT_EQ(r.output.find("Sanitizer"), std::string::npos) << what << ": " << r.output;
+  EXPECT_EQ(r.output.find("runtime error"), std::string::npos) << what << ": " << r.output;
+  EXPECT_LT(r.seconds, 30.0) << what;
+  EXPECT_LT(r.peakKiB, 750 * 1024) << what << ": the sum of isopoint and its worker may exceed 1.5 GB";
+  EXPECT_FALSE(fs::exists(out.path("out.nrrd"))) << what << " left an output";
+  EXPECT_EQ(out.entries(), entries) << what << " left a temporary file";
+}
+
+}  // namespace
+
+// Each file of ../shared/hostile that OpenVDB or GDCM parses, through info and convert. The reason
+// for the files known when this was written is checked exactly; a new file must name some reason.
+TEST(Hostile, SharedFilesThatCrashedTheLibraries) {
+  const std::string hostile = hostileDir();
+  if (hostile.empty()) GTEST_SKIP() << "../shared/hostile is absent";
+  const std::map<std::string, std::string> reasons = {
+      {"vdb_segv.vdb", "cannot read grid 'density'"},
+      {"vdb_segv2.vdb", "cannot read grid 'density'"},
+      {"vdb_abort.vdb", "cannot read grid 'density'"},
+      {"dcm_assert_tag.1-002.dcm", "the DICOM reader (GDCM) aborted on this file (SIGABRT"},
+      {"dcm_assert_pixlen.1-002.dcm", "the DICOM reader (GDCM) aborted on this file (SIGABRT"},
+      {"dcm_hang_undefined_length.1-002.dcm", "the DICOM reader (GDCM) needed more than"},
+      {"dcm_hang_pixlen.1-002.dcm", "the DICOM reader (GDCM) needed more than"},
+  };
+  const std::string series = dataDir() + "/volumes/dicom_mr_3slices";
+  TempFolder dir("hostile_shared");
+  TempFolder out("hostile_shared_out");
+  std::size_t tried = 0;
+  for (const fs::directory_entry& e : fs::directory_iterator(hostile)) {
+    const std::string name = e.path().filename().string();
+    const bool vdb = name.size() > 4 && name.compare(name.size() - 4, 4, ".vdb") == 0;
+    const bool dicom = name.size() > 4 && name.compare(name.size() - 4, 4, ".dcm") == 0;
+    if (!vdb && !dicom) continue;
+    std::string input = e.path().string(), named = input;
+    if (dicom) {  // in place of one slice of a copy of the series it was made from
+      ASSERT_TRUE(fs::is_directory(series)) << series;
+      const std::size_t dot = name.find('.');
+      input = dir.path(name.substr(0, dot));
+      copyFolder(series, input);
+      named = input + "/" + name.substr(dot + 1);
+      fs::copy_file(e.path(), named, fs::copy_options::overwrite_existing);
+    }
+    const auto reason = reasons.find(name);
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"info", input}, std::vector<std::string>{"convert", input, out.path("out.nrrd")}}) {
+      const std::size_t entries = out.entries();
+      const TimedRun r = runIsopointTimed(args, 60);
+      const std::string what = args[0] + " " + name;
+      expectCleanRefusal(r, named, reason != reasons.end() ? reason->second : "", what, out, entries);
+      if (reason == reasons.end()) EXPECT_TRUE(namesAReason(r.output)) << what << ": " << r.output;
+      std::cout << "  " << what << ": exit " << r.code << " in " << r.seconds << " s, peak RSS " << r.peakKiB / 1024 << " MiB: "
+                << r.output.substr(r.output.rfind(named + ": ")) << std::flush;
+      ++tried;
+    }
+  }
+  EXPECT_GE(tried, 2 * reasons.size());
+}
+
+// A FIFO named like a slice (or like a .vdb) is refused by name, before anything opens it.
+TEST(Hostile, AFifoInPlaceOfAFileIsRefusedAtOnce) {
+  TempFolder dir("hostile_fifo");
+  Grid g;
+  g.dims = {8, 6, 4};
+  g.spacing = {0.5, 0.5, 2.0};
+  g.values.assign(g.voxelCount(), 100.0f);
+  writeDicomSeriesFixture(g, dir.path("series"), 0.0);
+  const std::string fifo = dir.path("series/IM0002.dcm");
+  fs::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  ASSERT_EQ(mkfifo(dir.path("grid.vdb").c_str(), 0600), 0);
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"info", dir.path("series")}, std::vector<std::string>{"convert", dir.path("series"), dir.path("o.nrrd")},
+        std::vector<std::string>{"info", dir.path("series/IM0001.dcm")}, std::vector<std::string>{"info", dir.path("grid.vdb")}}) {
+    const TimedRun r = runIsopointTimed(args, 20);
+    const std::string named = args[1] == dir.path("grid.vdb") ? args[1] : fifo;
+    EXPECT_EQ(r.code, 1) << args[1] << ": " << r.output;
+    EXPECT_NE(r.output.find(named + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
+    EXPECT_LT(r.seconds, 5.0) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir.path("o.nrrd")));
+}
+
+namespace {
+
+// Flips 1 to 8 bytes of `bytes` in [from, to): each byte xor a non-zero random value.
+std::string mutate(std::string bytes, std::size_t from, std::size_t to, std::mt19937& rng) {
+  const int flips = 1 + int(rng() % 8);
+  for (int f = 0; f < flips; ++f) {
+    const std::size_t at = from + rng() % (to - from);
+    bytes[at] = char(std::uint8_t(bytes[at]) ^ std::uint8_t(1 + rng() % 255));
+  }
+  return bytes;
+}
+
+struct MutationRun {
+  std::string input;
+  TimedRun run;
+};
+
+// Runs `info` on `count` variants, two at a time (the machines have two cores). `prepare(i, slot)`
+// writes variant i into the worker slot's files and returns the input to name.
+std::vector<MutationRun> runVariants(int count, const std::function<std::string(int, int)>& prepare) {
+  std::vector<MutationRun> runs(static_cast<std::size_t>(count));
+  std::atomic<int> next{0};
+  auto work = [&](int slot) {
+    for (int i = next++; i < count; i = next++) {
+      MutationRun& m = runs[std::size_t(i)];
+      m.input = prepare(i, slot);
+      m.run = runIsopointTimed({"info", m.input}, 30);
+    }
+  };
+  std::thread other(work, 1);
+  work(0);
+  other.join();
+  return runs;
+}
+
+// Every run ends within its deadline, by exit 0 or exit 1 (never by a signal), and every exit 1
+// names the input. Prints how they ended.
+void expectOnlyCleanEnds(const std::string& format, const std::vector<MutationRun>& runs) {
+  std::map<std::string, int> ends;
+  double slowest = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const TimedRun& r = runs[i].run;
+    const std::string what = format + " variant " + std::to_string(i);
+    EXPECT_FALSE(r.timedOut) << what << ": " << r.output;
+    EXPECT_EQ(r.signal, 0) << what << ": " << r.output;
+    EXPECT_TRUE(r.code == 0 || r.code == 1) << what << ": exit " << r.code << ": " << r.output;
+    if (r.code == 1) EXPECT_NE(r.output.find(runs[i].input), std::string::npos) << what << " does not name its input: " << r.output;
+    EXPECT_EQ(r.output.find("Sanitizer"), std::string::npos) << what << ": " << r.output;
+    slowest = std::max(slowest, r.seconds);
+    std::string end = r.code == 0 ? "read" : "refused, other reason";
+    for (const char* reason : kWorkerReasons)
+      if (r.code == 1 && r.output.find(reason) != std::string::npos) {
+        end = std::string("refused: ") + reason;
+        break;
+      }
+    ++ends[end];
+  }
+  std::cout << "  " << format << ": " << runs.size() << " variants, slowest " << slowest << " s;";
+  for (const auto& [end, n] : ends) std::cout << " " << end << " " << n << ";";
+  std::cout << "\n";
+}
+
+// Variants per format: $ISOPOINT_MUTATIONS, else 100.
+int mutationCount() {
+  const char* env = std::getenv("ISOPOINT_MUTATIONS");
+  return env && *env ? std::max(1, std::atoi(env)) : 100;
+}
+
+}  // namespace
+
+// Bytes flipped all through a VDB file and through DICOM slices, `isopoint info` on each variant:
+// whatever OpenVDB or GDCM make of them, isopoint ends cleanly (ISOPOINT_MUTATIONS variants of each
+// format, 100 by default; the seed is fixed, so a failure names a variant that fails again).
+TEST(Hostile, MutatedVdbAndDicomFilesEndCleanly) {
+  TempFolder dir("hostile_mutations");
+  std::mt19937 rng(20261215);
+  const int count = mutationCount();
+  // A VDB as `isopoint convert` writes one: a ramp with a constant block (tiles) and a level set.
+  Grid g;
+  g.dims = {20, 16, 12};
+  g.values.resize(g.voxelCount());
+  for (int k = 0; k < 12; ++k)
+    for (int j = 0; j < 16; ++j)
+      for (int i = 0; i < 20; ++i) g.values[g.index(i, j, k)] = k < 8 && j < 8 && i < 8 ? 5.0f : float(i + j * k % 7);
+  writeVolume(g, dir.path("good.vdb"));
+  const std::string vdb = slurp(dir.path("good.vdb"));
+  std::vector<std::string> vdbVariants;
+  for (int i = 0; i < count; ++i) vdbVariants.push_back(mutate(vdb, 0, vdb.size(), rng));
+  const std::vector<MutationRun> vdbRuns = runVariants(count, [&](int i, int) {
+    return dir.file("vdb" + std::to_string(i) + ".vdb", vdbVariants[std::size_t(i)]);
+  });
+  expectOnlyCleanEnds("VDB", vdbRuns);
+
+  // DICOM: the shared 3-slice MR series when present, else a fixture series; one slice mutated,
+  // three variants in four within its header (the pixel data are most of a real file).
+  std::string series = dataDir().empty() ? "" : dataDir() + "/volumes/dicom_mr_3slices";
+  if (series.empty() || !fs::is_directory(series)) {
+    Grid s;
+    s.dims = {16, 12, 3};
+    s.values.assign(s.voxelCount(), 300.0f);
+    series = dir.path("fixture_series");
+    writeDicomSeriesFixture(s, series, 0.0);
+  }
+  std::vector<std::string> names;
+  for (const fs::directory_entry& e : fs::directory_iterator(series)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  ASSERT_GE(names.size(), 2u);
+  for (int slot = 0; slot < 2; ++slot) copyFolder(series, dir.path("dicom" + std::to_string(slot)));
+  std::vector<std::pair<std::string, std::string>> dicomVariants;  // file name, bytes
+  for (int i = 0; i < count; ++i) {
+    const std::string& name = names[std::size_t(i) % names.size()];
+    const std::string bytes = slurp(series + "/" + name);
+    const std::size_t header = std::min(bytes.size(), std::size_t(4096));
+    dicomVariants.emplace_back(name, mutate(bytes, 0, i % 4 == 3 ? bytes.size() : header, rng));
+  }
+  const std::vector<MutationRun> dicomRuns = runVariants(count, [&](int i, int slot) {
+    const std::string folder = dir.path("dicom" + std::to_string(slot));
+    copyFolder(series, folder);  // undoes the slot's previous variant
+    const auto& [name, bytes] = dicomVariants[std::size_t(i)];
+    std::ofstream(folder + "/" + name, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
+    return folder;
+  });
+  expectOnlyCleanEnds("DICOM", dicomRuns);
 }
