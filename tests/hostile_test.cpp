@@ -3,10 +3,12 @@
 // abort), name the file and the reason, and leave no output file and no temporary behind.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -20,6 +22,7 @@
 
 #include "fixtures.h"
 #include "test_support.h"
+#include "volumes/load.h"
 #include "volumes/writers.h"
 
 using namespace isopoint;
@@ -404,7 +407,8 @@ std::vector<MutationRun> runVariants(int count, const std::function<std::string(
 // names the input. Prints how they ended.
 void expectOnlyCleanEnds(const std::string& format, const std::vector<MutationRun>& runs) {
   std::map<std::string, int> ends;
-  double slowest = 0;
+  std::map<std::string, std::string> examples;  // the first message of each kind of refusal
+  double slowest = 0, total = 0;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const TimedRun& r = runs[i].run;
     const std::string what = format + " variant " + std::to_string(i);
@@ -414,35 +418,55 @@ void expectOnlyCleanEnds(const std::string& format, const std::vector<MutationRu
     if (r.code == 1) EXPECT_NE(r.output.find(runs[i].input), std::string::npos) << what << " does not name its input: " << r.output;
     EXPECT_EQ(r.output.find("Sanitizer"), std::string::npos) << what << ": " << r.output;
     slowest = std::max(slowest, r.seconds);
+    total += r.seconds;
     std::string end = r.code == 0 ? "read" : "refused, other reason";
     for (const char* reason : kWorkerReasons)
       if (r.code == 1 && r.output.find(reason) != std::string::npos) {
         end = std::string("refused: ") + reason;
         break;
       }
-    ++ends[end];
+    if (ends[end]++ == 0 && r.code == 1) {  // the message, from its input on (`info` prints the header before it)
+      const std::size_t from = r.output.rfind(runs[i].input);
+      const std::string message = from == std::string::npos ? r.output : r.output.substr(from);
+      examples[end] = message.substr(0, message.find('\n'));
+    }
   }
-  std::cout << "  " << format << ": " << runs.size() << " variants, slowest " << slowest << " s;";
+  std::cout << "  " << format << ": " << runs.size() << " variants in " << total << " s, slowest " << slowest << " s;";
   for (const auto& [end, n] : ends) std::cout << " " << end << " " << n << ";";
   std::cout << "\n";
+  for (const auto& [end, text] : examples) std::cout << "    e.g. " << end << ": " << text.substr(0, 300) << "\n";
 }
 
-// Variants per format: $ISOPOINT_MUTATIONS, else 100.
+// Variants per format for the sweep through the executable: $ISOPOINT_MUTATIONS, else 12 (each
+// run starts isopoint, about a second on the 2-core machines; ISOPOINT_MUTATIONS=100 is a longer
+// sweep). The sweep in this process, through the same worker, takes kInProcessMutations.
 int mutationCount() {
   const char* env = std::getenv("ISOPOINT_MUTATIONS");
-  return env && *env ? std::max(1, std::atoi(env)) : 100;
+  return env && *env ? std::max(1, std::atoi(env)) : 12;
 }
+// (Under AddressSanitizer a fork costs far more, for its shadow memory's page tables: 40 there.)
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kInProcessMutations = 40;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr int kInProcessMutations = 40;
+#else
+constexpr int kInProcessMutations = 120;
+#endif
+#else
+constexpr int kInProcessMutations = 120;
+#endif
 
-}  // namespace
+// What both sweeps mutate: a VDB as `isopoint convert` writes one (a ramp with a constant block,
+// which becomes tiles), and the shared 3-slice MR series when present, else a fixture series.
+struct MutationSources {
+  std::string vdb;                 // the good VDB's bytes
+  std::string series;              // the good series folder
+  std::vector<std::string> names;  // its files, sorted
+};
 
-// Bytes flipped all through a VDB file and through DICOM slices, `isopoint info` on each variant:
-// whatever OpenVDB or GDCM make of them, isopoint ends cleanly (ISOPOINT_MUTATIONS variants of each
-// format, 100 by default; the seed is fixed, so a failure names a variant that fails again).
-TEST(Hostile, MutatedVdbAndDicomFilesEndCleanly) {
-  TempFolder dir("hostile_mutations");
-  std::mt19937 rng(20261215);
-  const int count = mutationCount();
-  // A VDB as `isopoint convert` writes one: a ramp with a constant block (tiles) and a level set.
+MutationSources mutationSources(TempFolder& dir) {
+  MutationSources m;
   Grid g;
   g.dims = {20, 16, 12};
   g.values.resize(g.voxelCount());
@@ -450,42 +474,126 @@ TEST(Hostile, MutatedVdbAndDicomFilesEndCleanly) {
     for (int j = 0; j < 16; ++j)
       for (int i = 0; i < 20; ++i) g.values[g.index(i, j, k)] = k < 8 && j < 8 && i < 8 ? 5.0f : float(i + j * k % 7);
   writeVolume(g, dir.path("good.vdb"));
-  const std::string vdb = slurp(dir.path("good.vdb"));
-  std::vector<std::string> vdbVariants;
-  for (int i = 0; i < count; ++i) vdbVariants.push_back(mutate(vdb, 0, vdb.size(), rng));
-  const std::vector<MutationRun> vdbRuns = runVariants(count, [&](int i, int) {
-    return dir.file("vdb" + std::to_string(i) + ".vdb", vdbVariants[std::size_t(i)]);
-  });
-  expectOnlyCleanEnds("VDB", vdbRuns);
-
-  // DICOM: the shared 3-slice MR series when present, else a fixture series; one slice mutated,
-  // three variants in four within its header (the pixel data are most of a real file).
-  std::string series = dataDir().empty() ? "" : dataDir() + "/volumes/dicom_mr_3slices";
-  if (series.empty() || !fs::is_directory(series)) {
+  m.vdb = slurp(dir.path("good.vdb"));
+  m.series = dataDir().empty() ? "" : dataDir() + "/volumes/dicom_mr_3slices";
+  if (m.series.empty() || !fs::is_directory(m.series)) {
     Grid s;
     s.dims = {16, 12, 3};
     s.values.assign(s.voxelCount(), 300.0f);
-    series = dir.path("fixture_series");
-    writeDicomSeriesFixture(s, series, 0.0);
+    m.series = dir.path("fixture_series");
+    writeDicomSeriesFixture(s, m.series, 0.0);
   }
-  std::vector<std::string> names;
-  for (const fs::directory_entry& e : fs::directory_iterator(series)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  ASSERT_GE(names.size(), 2u);
-  for (int slot = 0; slot < 2; ++slot) copyFolder(series, dir.path("dicom" + std::to_string(slot)));
-  std::vector<std::pair<std::string, std::string>> dicomVariants;  // file name, bytes
+  for (const fs::directory_entry& e : fs::directory_iterator(m.series)) m.names.push_back(e.path().filename().string());
+  std::sort(m.names.begin(), m.names.end());
+  return m;
+}
+
+std::vector<std::string> vdbVariants(const MutationSources& m, int count, std::mt19937& rng) {
+  std::vector<std::string> out;
+  for (int i = 0; i < count; ++i) out.push_back(mutate(m.vdb, 0, m.vdb.size(), rng));
+  return out;
+}
+
+// One slice of the series mutated per variant, three variants in four within its first 4 KiB
+// (the header; the pixel data are most of a real file). Pairs of file name and bytes.
+std::vector<std::pair<std::string, std::string>> dicomVariants(const MutationSources& m, int count, std::mt19937& rng) {
+  std::vector<std::pair<std::string, std::string>> out;
   for (int i = 0; i < count; ++i) {
-    const std::string& name = names[std::size_t(i) % names.size()];
-    const std::string bytes = slurp(series + "/" + name);
+    const std::string& name = m.names[std::size_t(i) % m.names.size()];
+    const std::string bytes = slurp(m.series + "/" + name);
     const std::size_t header = std::min(bytes.size(), std::size_t(4096));
-    dicomVariants.emplace_back(name, mutate(bytes, 0, i % 4 == 3 ? bytes.size() : header, rng));
+    out.emplace_back(name, mutate(bytes, 0, i % 4 == 3 ? bytes.size() : header, rng));
   }
+  return out;
+}
+
+// Writes a DICOM variant into `folder`, a copy of the series with only that slice changed.
+std::string writeDicomVariant(const MutationSources& m, const std::string& folder, const std::pair<std::string, std::string>& v) {
+  copyFolder(m.series, folder);  // undoes the folder's previous variant
+  std::ofstream(folder + "/" + v.first, std::ios::binary | std::ios::trunc).write(v.second.data(), std::streamsize(v.second.size()));
+  return folder;
+}
+
+// Reads `input` in this process as `info` does (loadVolume: the framing check or the folder
+// listing here, OpenVDB or GDCM in the worker), as a TimedRun: exit 0 when a whole grid came
+// back, 1 with the message for a VolumeError, 2 for any other exception.
+TimedRun loadInThisProcess(const std::string& input) {
+  TimedRun r;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    const Grid g = loadVolume(input, LoadOptions{});
+    r.code = g.dims.x >= 1 && g.dims.y >= 1 && g.dims.z >= 1 && g.values.size() == g.voxelCount() ? 0 : 3;
+    if (r.code) r.output = "an incomplete grid came back";
+  } catch (const VolumeError& e) {
+    r.code = 1;
+    r.output = e.what();
+  } catch (const std::exception& e) {
+    r.code = 2;
+    r.output = std::string("not a VolumeError: ") + e.what();
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace
+
+// Bytes flipped all through a VDB file and through DICOM slices, `isopoint info` on each variant:
+// whatever OpenVDB or GDCM make of them, isopoint ends cleanly (ISOPOINT_MUTATIONS variants of each
+// format, 12 by default; the seed is fixed, so a failure names a variant that fails again).
+TEST(Hostile, MutatedVdbAndDicomFilesEndCleanly) {
+  TempFolder dir("hostile_mutations");
+  const MutationSources m = mutationSources(dir);
+  ASSERT_GE(m.names.size(), 2u);
+  std::mt19937 rng(20261215);
+  const int count = mutationCount();
+  const std::vector<std::string> vdb = vdbVariants(m, count, rng);
+  const std::vector<MutationRun> vdbRuns = runVariants(count, [&](int i, int) {
+    return dir.file("vdb" + std::to_string(i) + ".vdb", vdb[std::size_t(i)]);
+  });
+  expectOnlyCleanEnds("VDB", vdbRuns);
+  const auto dicom = dicomVariants(m, count, rng);
   const std::vector<MutationRun> dicomRuns = runVariants(count, [&](int i, int slot) {
-    const std::string folder = dir.path("dicom" + std::to_string(slot));
-    copyFolder(series, folder);  // undoes the slot's previous variant
-    const auto& [name, bytes] = dicomVariants[std::size_t(i)];
-    std::ofstream(folder + "/" + name, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
-    return folder;
+    return writeDicomVariant(m, dir.path("dicom" + std::to_string(slot)), dicom[std::size_t(i)]);
   });
   expectOnlyCleanEnds("DICOM", dicomRuns);
+  for (const std::vector<MutationRun>* runs : {&vdbRuns, &dicomRuns})
+    for (const MutationRun& r : *runs) EXPECT_LT(r.run.peakKiB, 750 * 1024) << r.input << ": " << r.run.output;
+}
+
+// The same mutations, many more of them, read in this process through the same worker (no
+// executable to start per variant: a fork and the read): every variant gives a whole grid or a
+// VolumeError that starts with the input's name, within 30 s, and no worker's peak RSS reaches
+// 750 MiB. A crash in this process's own part of a reader (the VDB framing check, the DICOM
+// folder listing) fails the test by ending it.
+TEST(Hostile, ManyMutatedVdbAndDicomFilesEndCleanlyThroughTheWorker) {
+  TempFolder dir("hostile_mutations_in_process");
+  const MutationSources m = mutationSources(dir);
+  ASSERT_GE(m.names.size(), 2u);
+  std::mt19937 rng(20261216);
+  std::vector<MutationRun> vdbRuns, dicomRuns;
+  for (const std::string& bytes : vdbVariants(m, kInProcessMutations, rng)) {
+    MutationRun r{dir.file("variant.vdb", bytes), {}};
+    r.run = loadInThisProcess(r.input);
+    vdbRuns.push_back(r);
+  }
+  for (const auto& variant : dicomVariants(m, kInProcessMutations, rng)) {
+    MutationRun r{writeDicomVariant(m, dir.path("series"), variant), {}};
+    r.run = loadInThisProcess(r.input);
+    dicomRuns.push_back(r);
+  }
+  for (const auto* runs : {&vdbRuns, &dicomRuns})
+    for (const MutationRun& r : *runs) {
+      EXPECT_LT(r.run.seconds, 30.0) << r.input << ": " << r.run.output;
+      if (r.run.code == 1) EXPECT_EQ(r.run.output.rfind(r.input, 0), 0u) << "the message does not start with the input: " << r.run.output;
+    }
+  expectOnlyCleanEnds("VDB, in this process", vdbRuns);
+  expectOnlyCleanEnds("DICOM, in this process", dicomRuns);
+  rusage workers{};
+  ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &workers), 0);
+  EXPECT_LT(workers.ru_maxrss, 750 * 1024) << "KiB, the peak RSS of the largest worker";
+  // Both outcomes occur: the sweep reaches past the header checks into the libraries.
+  for (const auto* runs : {&vdbRuns, &dicomRuns}) {
+    EXPECT_GT(std::count_if(runs->begin(), runs->end(), [](const MutationRun& r) { return r.run.code == 0; }), 0);
+    EXPECT_GT(std::count_if(runs->begin(), runs->end(), [](const MutationRun& r) { return r.run.code == 1; }), 0);
+  }
 }
