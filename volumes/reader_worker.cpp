@@ -16,6 +16,10 @@
 #include "volumes/load.h"
 #include "volumes/worker_protocol.h"
 
+// The sanitizers' death callback (sanitizer/common_interface_defs.h), declared weak: present only in
+// a sanitizer build, where libFuzzer sets it to write the input it runs as a crash-* file.
+extern "C" void __sanitizer_set_death_callback(void (*callback)()) __attribute__((weak));
+
 namespace isopoint::worker {
 
 namespace {
@@ -144,6 +148,10 @@ void becomeWorker(int& socket, int diagnostics, pid_t parent) {
   sigprocmask(SIG_SETMASK, &none, nullptr);
   const rlimit noCore{0, 0};
   setrlimit(RLIMIT_CORE, &noCore);  // a crash on a corrupt file is expected: no core file
+  // A sanitizer's report in the worker (its allocator giving up under RLIMIT_AS) ends the worker,
+  // and the parent reads that report as the reason: the callback libFuzzer set in the parent
+  // would also write the fuzzer's input as a crash-* file, a finding that is none.
+  if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
   outOfMemorySocket = socket;
   std::set_new_handler(reportOutOfMemory);
 }
