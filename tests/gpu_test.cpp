@@ -1,6 +1,7 @@
 // GL tests: run headless on OSMesa (llvmpipe); the CPU reference is the oracle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -391,3 +392,50 @@ TEST(Shading, CurvatureOfASphereAndADirectionalLightAgreeOnBothBackends) {
   EXPECT_GE(double(close) / double(hits), 0.97);  // silhouette pixels differ where the hits do
   EXPECT_GT(double(moved) / double(hits), 0.5);   // the light and tint changed the picture
 }
+
+// Issue 12: on real volumes the PSS (with its fallback) covers what the ray caster shows. Same
+// iso, camera and size; >= 99.5 % of the ray caster's hit pixels are PSS hit pixels too. The
+// fallback's share of the PSS's hit pixels is printed (README, hard cases).
+class RealDataCoverage : public ::testing::TestWithParam<std::tuple<const char*, double>> {};
+
+TEST_P(RealDataCoverage, PssCoversTheRayCastersPixels) {
+  const auto [file, iso] = GetParam();
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent (set ISOPOINT_DATA)";
+  const std::string path = data + "/volumes/" + file;
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+  const Grid grid = loadVolume(path, LoadOptions{});
+  RenderSettings s = settings(128, "raycast", "gpu");
+  s.countFragments = false;
+  if (iso > 0) s.iso = iso;
+  s.camera.azimuthDeg = 30;
+  s.camera.elevationDeg = 20;
+  const RenderRun raycast = renderGrid(grid, s, &context());
+  s.method = "pss";
+  const RenderRun pss = renderGrid(grid, s, &context());
+  ASSERT_EQ(pss.hits.position.size(), raycast.hits.position.size());
+  std::size_t rayHits = 0, both = 0, pssHits = 0, fallback = 0;
+  for (std::size_t i = 0; i < pss.hits.position.size(); ++i) {
+    const bool r = raycast.hits.position[i].w > 0.5f, p = pss.hits.position[i].w > 0.5f;
+    rayHits += r;
+    both += r && p;
+    pssHits += p;
+    fallback += p && pss.hits.normal[i].w > 0.5f;
+  }
+  std::printf("%s iso %s: ray caster %zu hit pixels, PSS %zu (%zu of them the fallback, %.4f), covering %.4f of the ray caster's\n",
+              file, iso > 0 ? std::to_string(iso).c_str() : "default", rayHits, pssHits, fallback, double(fallback) / std::max<std::size_t>(1, pssHits),
+              double(both) / std::max<std::size_t>(1, rayHits));
+  ASSERT_GT(rayHits, 1000u) << "the camera does not see the surface";
+  EXPECT_EQ(pss.nanPixels, 0u);
+  EXPECT_GE(double(both) / double(rayHits), 0.995);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, RealDataCoverage,
+                         ::testing::Values(std::tuple{"headsq/quarter.nhdr", 500.0}, std::tuple{"headsq/quarter.nhdr", 1150.0},
+                                           std::tuple{"tooth/tooth.nhdr", 0.0}, std::tuple{"engine/engine.nii.gz", 0.0},
+                                           std::tuple{"mri_flair/FLAIR.nrrd", 0.0}),
+                         [](const ::testing::TestParamInfo<std::tuple<const char*, double>>& info) {
+                           std::string name = std::get<0>(info.param);
+                           name = name.substr(0, name.find('/')) + (std::get<1>(info.param) > 0 ? std::to_string(int(std::get<1>(info.param))) : "");
+                           return name;
+                         });

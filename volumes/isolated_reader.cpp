@@ -1,0 +1,370 @@
+// The parent's side of volumes/isolated_reader.h: forks the worker (volumes/reader_worker.h),
+// receives its messages (volumes/worker_protocol.h) under the stall deadline, and turns however
+// the worker ended into a VolumeError.
+#include "volumes/isolated_reader.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "volumes/load.h"
+#include "volumes/reader_worker.h"
+#include "volumes/worker_protocol.h"
+
+namespace isopoint {
+
+namespace {
+
+using worker::Allowance;
+using worker::Frame;
+using worker::kMaxControlMessage;
+using worker::Message;
+
+// How much of the worker's stderr the parent keeps.
+constexpr std::size_t kDiagnosticTail = 8192;
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", s);
+  return buf;
+}
+
+/// A worker process from fork to reaping: sends requests, receives messages under the stall
+/// deadline, and turns however the worker ended into a VolumeError.
+class WorkerProcess {
+ public:
+  WorkerProcess(const std::string& input, const IsolationSettings& settings,
+                const std::function<std::unique_ptr<TrustingReader>()>& makeReader)
+      : input_(input), settings_(settings) {
+    int sv[2], diag[2];
+    // CLOEXEC: a program isopoint starts meanwhile (a popen) must not hold an end either.
+    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+      throw VolumeError(input, std::string("cannot start the reader's worker process (socketpair: ") + std::strerror(errno) + ")");
+    if (pipe2(diag, O_CLOEXEC) != 0) {
+      const int e = errno;
+      close(sv[0]), close(sv[1]);
+      throw VolumeError(input, std::string("cannot start the reader's worker process (pipe: ") + std::strerror(e) + ")");
+    }
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ == 0) {
+      close(sv[0]);
+      close(diag[0]);
+      worker::runReaderWorker(sv[1], diag[1], parent, input, settings, makeReader);
+    }
+    close(sv[1]);
+    close(diag[1]);
+    if (pid_ < 0) {
+      const int e = errno;
+      close(sv[0]), close(diag[0]);
+      throw VolumeError(input, std::string("cannot start the reader's worker process (fork: ") + std::strerror(e) + ")");
+    }
+    socket_ = sv[0];
+    diagnostics_ = diag[0];
+    lastProgress_ = std::chrono::steady_clock::now();
+  }
+  WorkerProcess(const WorkerProcess&) = delete;
+  WorkerProcess& operator=(const WorkerProcess&) = delete;
+  ~WorkerProcess() {
+    closeEnds();
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);  // it may be idle, waiting for a request: done with it either way
+      int status = 0;
+      while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+      }
+    }
+  }
+
+  /// Waits for the end of the header phase.
+  IsolatedHeader header() {
+    const std::string payload = awaitMessage(Message::Header, nullptr, 0);
+    try {
+      return worker::unpackHeader(payload);
+    } catch (const std::exception& e) {
+      malformed(e.what());
+    }
+  }
+
+  /// Asks for native slice k and reads it into out (`count` floats).
+  void readSlice(int k, float* out, std::size_t count) {
+    samplesAsked_ = true;
+    if (!worker::sendAll(socket_, &k, sizeof k)) ended();
+    (void)awaitMessage(Message::Slice, out, count * sizeof(float));
+  }
+
+ private:
+  // Receives messages until one of `wanted` arrives; a Slice's payload goes straight to `out`,
+  // which must hold exactly `bytes` (the parent never holds more than that one slice).
+  std::string awaitMessage(Message wanted, void* out, std::size_t bytes) {
+    for (;;) {
+      Frame f;
+      receive(&f, sizeof f);
+      const Message type = Message(f.type);
+      if (type == Message::Slice) {
+        if (wanted != Message::Slice || f.length != bytes) malformed("a slice of " + std::to_string(f.length) + " bytes");
+        receive(out, bytes);
+        return {};
+      }
+      if (f.length > kMaxControlMessage) malformed("a message of " + std::to_string(f.length) + " bytes");
+      std::string payload(std::size_t(f.length), '\0');
+      receive(payload.data(), payload.size());
+      switch (type) {
+        case Message::Reading:
+        case Message::Limits:
+          try {
+            worker::Unpacker u(payload);
+            if (type == Message::Reading) {
+              current_ = u.str();
+            } else {
+              allowance_ = u.u64();
+              allowanceKind_ = Allowance(std::min<std::uint8_t>(u.u8(), std::uint8_t(Allowance::Budget)));
+              cpuSeconds_ = u.f64();
+            }
+          } catch (const std::exception& e) {
+            malformed(e.what());
+          }
+          break;
+        case Message::Header:
+          if (wanted != Message::Header) malformed("a second header");
+          return payload;
+        case Message::Error:
+          reap(false);
+          throw VolumeError::relayed(payload);
+        case Message::OutOfMemory:
+          reap(false);
+          throw VolumeError(subject(), outOfMemory());
+        default: malformed("message type " + std::to_string(f.type));
+      }
+    }
+  }
+
+  // Reads exactly n bytes of the worker's stream, waiting under the stall deadline.
+  void receive(void* out, std::size_t n) {
+    char* p = static_cast<char*>(out);
+    while (n > 0) {
+      awaitReadable();
+      const ssize_t r = ::read(socket_, p, n);
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) ended();
+      p += r;
+      n -= std::size_t(r);
+      lastProgress_ = std::chrono::steady_clock::now();
+    }
+  }
+
+  // Polls the socket (and drains the worker's stderr meanwhile) until it is readable or at its
+  // end. A worker that sends nothing and uses no CPU time for settings_.stallSeconds is blocked
+  // (a FIFO, a lock a fork copied in its held state, a stuck read): it is killed and reaped.
+  void awaitReadable() {
+    for (;;) {
+      pollfd fds[2] = {{socket_, POLLIN, 0}, {diagnostics_, POLLIN, 0}};
+      const int rc = poll(fds, diagnostics_ >= 0 ? 2 : 1, 250);
+      if (rc < 0 && errno != EINTR) malformed(std::string("poll failed: ") + std::strerror(errno));
+      if (rc > 0 && diagnostics_ >= 0 && fds[1].revents) drainDiagnostics(false);
+      if (rc > 0 && fds[0].revents) return;
+      const std::uint64_t cpu = workerCpuTicks();
+      const auto now = std::chrono::steady_clock::now();
+      if (cpu != lastCpu_) lastCpu_ = cpu, lastProgress_ = now;
+      if (std::chrono::duration<double>(now - lastProgress_).count() >= settings_.stallSeconds) {
+        reap(true);
+        throw VolumeError(subject(), settings_.reader + " made no progress for " + seconds(settings_.stallSeconds) +
+                                         " s (no data, no CPU time) and was stopped; the file is corrupt or is not a regular file");
+      }
+    }
+  }
+
+  std::uint64_t workerCpuTicks() const {
+    std::ifstream in("/proc/" + std::to_string(pid_) + "/stat");
+    std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t close = stat.rfind(')');
+    if (close == std::string::npos) return lastCpu_;
+    std::istringstream fields(stat.substr(close + 1));
+    std::string field;
+    std::uint64_t utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && fields >> field; ++i) {  // fields 14 and 15: utime, stime
+      if (i == 14) utime = std::strtoull(field.c_str(), nullptr, 10);
+      if (i == 15) stime = std::strtoull(field.c_str(), nullptr, 10);
+    }
+    return utime + stime;
+  }
+
+  // Reads what the worker wrote to stderr; `toEnd` after it exited (reads until EOF).
+  void drainDiagnostics(bool toEnd) {
+    char buf[4096];
+    while (diagnostics_ >= 0) {
+      const ssize_t r = ::read(diagnostics_, buf, sizeof buf);
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) {
+        close(diagnostics_);
+        diagnostics_ = -1;
+        return;
+      }
+      diagnostic_.append(buf, std::size_t(r));
+      if (diagnostic_.size() > kDiagnosticTail) diagnostic_.erase(0, diagnostic_.size() - kDiagnosticTail);
+      if (!toEnd) return;
+    }
+  }
+
+  // The worker closed its end: it has ended (or is ending). Reaps it and throws why.
+  [[noreturn]] void ended() {
+    reap(false);
+    throw VolumeError(subject(), endText());
+  }
+
+  [[noreturn]] void malformed(const std::string& what) {
+    reap(true);
+    throw VolumeError(subject(), settings_.reader + " sent a malformed message (" + what + ")");
+  }
+
+  // Waits for the worker's exit (killing it first, or when it lingers after closing its end)
+  // and keeps its status; reads its stderr to the end.
+  void reap(bool killFirst) {
+    closeEnds(false);
+    if (pid_ <= 0) return;
+    if (killFirst) kill(pid_, SIGKILL);
+    for (int waited = 0;; ++waited) {
+      const pid_t r = waitpid(pid_, &status_, killFirst ? 0 : WNOHANG);
+      if (r == pid_) break;
+      if (r < 0 && errno == EINTR) continue;
+      if (r < 0) {  // ECHILD: reaped elsewhere (SIGCHLD ignored); nothing to learn
+        status_ = -1;
+        break;
+      }
+      if (waited == 500) kill(pid_, SIGKILL), killFirst = true;  // 5 s after it closed its socket
+      usleep(10000);
+    }
+    pid_ = -1;
+    drainDiagnostics(true);
+  }
+
+  void closeEnds(bool diagnosticsToo = true) {
+    if (socket_ >= 0) close(socket_);
+    socket_ = -1;
+    if (diagnosticsToo && diagnostics_ >= 0) close(diagnostics_), diagnostics_ = -1;
+  }
+
+  [[nodiscard]] std::string subject() const { return current_.empty() ? input_ : current_; }
+
+  [[nodiscard]] std::string allowanceText() const {
+    switch (allowanceKind_) {
+      case Allowance::Header: return "what reading the header may take";
+      case Allowance::Samples: return "what the header says reading the samples takes";
+      case Allowance::Budget: return "the memory budget, --max-memory";
+    }
+    return "its allowance";
+  }
+
+  [[nodiscard]] std::string outOfMemory() const {
+    return settings_.reader + " needed more than " + formatBytes(double(allowance_)) + " (" + allowanceText() +
+           ") and was stopped; the file is corrupt" + (allowanceKind_ == Allowance::Budget ? " or needs a larger --max-memory" : "");
+  }
+
+  // The last line the worker printed (an assertion's text), as "; it printed: ...". A failed
+  // assert() reads "prog: path/file.cxx:230: signature: Assertion `x' failed.": kept as
+  // "file.cxx:230: Assertion `x' failed.".
+  [[nodiscard]] std::string lastWords() const {
+    std::size_t end = diagnostic_.size();
+    while (end > 0) {
+      const std::size_t start = diagnostic_.rfind('\n', end - 1);
+      const std::size_t from = start == std::string::npos ? 0 : start + 1;
+      std::string line = diagnostic_.substr(from, end - from);
+      while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+      if (!line.empty() && line.rfind("==", 0) != 0) return "; it printed: " + shortAssertion(line).substr(0, 400);
+      if (start == std::string::npos) break;
+      end = start;
+    }
+    return "";
+  }
+
+  static std::string shortAssertion(const std::string& line) {
+    const std::size_t assertion = line.find("Assertion `"), afterProgram = line.find(": ");
+    if (assertion == std::string::npos || afterProgram == std::string::npos || afterProgram > assertion) return line;
+    std::string where = line.substr(afterProgram + 2);
+    where = where.substr(0, where.find(": "));
+    const std::size_t slash = where.rfind('/');
+    return (slash == std::string::npos ? where : where.substr(slash + 1)) + ": " + line.substr(assertion);
+  }
+
+  // A sanitizer's or libFuzzer's allocator ends the process itself when an allocation fails
+  // under RLIMIT_AS (operator new never gets to the new-handler in those builds): its report,
+  // and only that report, is read as the worker running out of its allowance.
+  [[nodiscard]] bool allocatorGaveUp() const {
+    for (const char* s : {"Sanitizer: out of memory", "Sanitizer: requested allocation size", "allocation-size-too-big",
+                          "Sanitizer: allocator is out of memory", "Sanitizer failed to allocate", "libFuzzer: out-of-memory"})
+      if (diagnostic_.find(s) != std::string::npos) return true;
+    return false;
+  }
+
+  [[nodiscard]] std::string endText() const {
+    if (status_ == -1) return settings_.reader + " ended without a result";
+    if (WIFSIGNALED(status_)) {
+      const int sig = WTERMSIG(status_);
+      const char* abbrev = sigabbrev_np(sig);
+      const std::string name = abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
+      if (sig == SIGSEGV || sig == SIGBUS || sig == SIGILL || sig == SIGFPE)
+        return settings_.reader + " crashed on this file (" + name + ", " + strsignal(sig) + lastWords() + "); the file is corrupt";
+      if (sig == SIGABRT) return settings_.reader + " aborted on this file (" + name + lastWords() + "); the file is corrupt";
+      if (sig == SIGXCPU)
+        return settings_.reader + " used more than " + seconds(cpuSeconds_) + " s of CPU time (" +
+               (samplesAsked_ ? "its limit for the samples, from the header's size" : "its limit for the header") +
+               ") and was stopped; the file is corrupt";
+      if (sig == SIGKILL) return settings_.reader + " was killed (SIGKILL; is the system out of memory?)";
+      return settings_.reader + " died on this file (" + name + ", " + strsignal(sig) + lastWords() + ")";
+    }
+    if (allocatorGaveUp()) return outOfMemory();
+    if (WIFEXITED(status_) && WEXITSTATUS(status_) != 0)
+      return settings_.reader + " stopped on this file without a result (exit status " + std::to_string(WEXITSTATUS(status_)) +
+             lastWords() + ")";
+    return settings_.reader + " ended without a result";
+  }
+
+  std::string input_;
+  IsolationSettings settings_;
+  pid_t pid_ = -1;
+  int socket_ = -1, diagnostics_ = -1;
+  int status_ = 0;
+  std::string current_;     // the file the worker said it reads now
+  std::string diagnostic_;  // the tail of its stderr
+  std::uint64_t allowance_ = 0;
+  Allowance allowanceKind_ = Allowance::Header;
+  double cpuSeconds_ = 0;
+  bool samplesAsked_ = false;
+  std::uint64_t lastCpu_ = 0;
+  std::chrono::steady_clock::time_point lastProgress_;
+};
+
+class IsolatedSlices final : public SliceSource {
+ public:
+  IsolatedSlices(std::unique_ptr<WorkerProcess> worker, glm::ivec3 d) : worker_(std::move(worker)) { dims = d; }
+  void read(float* out) override { worker_->readSlice(k_++, out, std::size_t(dims.x) * std::size_t(dims.y)); }
+  void skip() override { ++k_; }  // the worker reads any slice asked for: nothing to pass over
+
+ private:
+  std::unique_ptr<WorkerProcess> worker_;
+  int k_ = 0;
+};
+
+}  // namespace
+
+OpenedVolume openIsolated(const std::string& input, const IsolationSettings& settings,
+                          const std::function<std::unique_ptr<TrustingReader>()>& makeReader) {
+  auto worker = std::make_unique<WorkerProcess>(input, settings, makeReader);
+  IsolatedHeader h = worker->header();
+  OpenedVolume v;
+  v.header = std::move(h.header);
+  v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims);
+  return v;
+}
+
+}  // namespace isopoint
