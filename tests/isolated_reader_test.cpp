@@ -227,6 +227,28 @@ TEST(IsolatedReader, ASpinningWorkerMeetsItsCpuLimit) {
   EXPECT_LT(o.seconds, 10.0);
 }
 
+TEST(IsolatedReader, AWorkerThatComputesAndWaitsByTurnsMeetsItsWallClockDeadline) {
+  // Spinning 10 ms and sleeping 90 ms by turns, it never stalls for a second and uses a tenth of
+  // a CPU: neither the stall timeout (1 s) nor the CPU limit (1 s) ends it within 4 s; the
+  // deadline of three times the CPU allowance plus the stall timeout does, at 4 s.
+  ScriptedReader script;
+  script.onHeader = [](WorkerLink&) {
+    for (;;) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(10);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(90));
+    }
+  };
+  IsolationSettings s = settings();
+  s.headerCpuSeconds = 1;
+  s.stallSeconds = 1;
+  const Outcome o = failureOf(script, s);
+  EXPECT_TRUE(has(o.message, "the scripted reader did not finish within 4 s (wall clock) and was stopped")) << o.message;
+  EXPECT_GE(o.seconds, 3.9);
+  EXPECT_LT(o.seconds, 8.0);
+}
+
 TEST(IsolatedReader, TheWorkerWritesNothingToIsopointsOwnStreams) {
   TempFolder dir("isolated_streams");
   ScriptedReader script;

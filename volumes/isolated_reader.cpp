@@ -72,7 +72,8 @@ class WorkerProcess {
     }
     socket_ = sv[0];
     diagnostics_ = diag[0];
-    lastProgress_ = std::chrono::steady_clock::now();
+    lastProgress_ = phaseStart_ = std::chrono::steady_clock::now();
+    phaseCpuSeconds_ = settings_.headerCpuSeconds;
   }
   WorkerProcess(const WorkerProcess&) = delete;
   WorkerProcess& operator=(const WorkerProcess&) = delete;
@@ -130,6 +131,8 @@ class WorkerProcess {
               allowance_ = u.u64();
               allowanceKind_ = Allowance(std::min<std::uint8_t>(u.u8(), std::uint8_t(Allowance::Budget)));
               cpuSeconds_ = u.f64();
+              phaseCpuSeconds_ = cpuSeconds_;  // a new phase: its own wall-clock deadline
+              phaseStart_ = std::chrono::steady_clock::now();
             }
           } catch (const std::exception& e) {
             malformed(e.what());
@@ -176,6 +179,15 @@ class WorkerProcess {
       const std::uint64_t cpu = workerCpuTicks();
       const auto now = std::chrono::steady_clock::now();
       if (cpu != lastCpu_) lastCpu_ = cpu, lastProgress_ = now;
+      // The wall-clock deadline: a worker that alternates computing with waiting meets neither
+      // the CPU limit nor the stall timeout. A phase may take three times its CPU allowance plus
+      // the stall timeout in all (slack for a worker that shares a loaded machine).
+      const double deadline = 3.0 * phaseCpuSeconds_ + settings_.stallSeconds;
+      if (std::chrono::duration<double>(now - phaseStart_).count() >= deadline) {
+        reap(true);
+        throw VolumeError(subject(), settings_.reader + " did not finish within " + seconds(deadline) +
+                                         " s (wall clock) and was stopped; the file is corrupt or is not a regular file");
+      }
       if (std::chrono::duration<double>(now - lastProgress_).count() >= settings_.stallSeconds) {
         reap(true);
         throw VolumeError(subject(), settings_.reader + " made no progress for " + seconds(settings_.stallSeconds) +
@@ -342,6 +354,8 @@ class WorkerProcess {
   bool samplesAsked_ = false;
   std::uint64_t lastCpu_ = 0;
   std::chrono::steady_clock::time_point lastProgress_;
+  std::chrono::steady_clock::time_point phaseStart_;  ///< when the header, or the samples, phase began
+  double phaseCpuSeconds_ = 0;                       ///< that phase's CPU allowance
 };
 
 class IsolatedSlices final : public SliceSource {
