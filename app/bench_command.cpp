@@ -41,10 +41,12 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     s.pss.window = NeighbourWindow::Box;
   };
   add("pss-box", box);
-  add("pss-paper", [&](RenderSettings& s) {  // paper 001's scheme: box, voxel centres, no band
+  add("pss-paper", [&](RenderSettings& s) {  // paper 001's scheme: box, voxel centres, no band, no fallback
     box(s);
     s.pss.fitPoints = FitPoints::Centres;
     s.pss.band = 0;
+    s.pss.fallback = false;
+    s.pss.lengthUnit = PssParams::LengthUnit::MinSpacing;
   });
   add("raycast", [](RenderSettings& s) { s.method = "raycast"; });
   add("raycast-smooth", [](RenderSettings& s) {
@@ -53,6 +55,8 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   });
   add("mesh", [](RenderSettings& s) { s.method = "mesh"; });
   if (!full) return v;
+  add("pss-projected", [](RenderSettings& s) { s.pss.fitPoints = FitPoints::Projected; });  // the default before issue 12
+  add("pss-no-fallback", [](RenderSettings& s) { s.pss.fallback = false; });
   add("pss-smooth", [](RenderSettings& s) {
     s.autoWindow = false;
     s.pss.window = NeighbourWindow::Smooth;

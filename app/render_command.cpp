@@ -81,7 +81,7 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   run.noiseEstimate = estimateNoise(grid);
   run.pss = s.pss;
   if (s.autoWindow)
-    run.pss.window = run.noiseEstimate >= kBoxWindowNoiseFraction * range ? NeighbourWindow::Box : NeighbourWindow::Smooth;
+    run.pss.window = autoWindowIsBox(run.noiseEstimate / range, grid.spacing) ? NeighbourWindow::Box : NeighbourWindow::Smooth;
   if (s.smooth) grid = binomialSmooth(grid);
   auto out = std::make_unique<PreparedVolume>();
   out->grid = std::move(grid);

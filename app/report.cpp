@@ -44,6 +44,8 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("band", run.pss.band);
   j.value("fit_points", fitPointsName(run.pss.fitPoints));
   j.value("polish", run.pss.polish);
+  j.value("fallback", run.pss.fallback);
+  j.value("length_unit", run.pss.lengthUnit == PssParams::LengthUnit::MaxSpacing ? "max" : run.pss.lengthUnit == PssParams::LengthUnit::MeanSpacing ? "mean" : "min");
   j.value("window", run.pss.window == NeighbourWindow::Smooth ? "smooth" : "box");
   j.value("window_auto", s.autoWindow);
   j.value("noise_estimate", run.noiseEstimate / (run.valueRange.y - run.valueRange.x));

@@ -105,3 +105,15 @@ TEST(NoiseEstimate, RecoversTheAddedDeviationAndIsZeroWhenClean) {
   Grid ramp = test::gridFrom({10, 10, 10}, glm::dvec3(1.0), [](const glm::dvec3& p) { return 3 * p.x + p.z; });
   EXPECT_LT(estimateNoise(ramp), 1e-5);
 }
+
+TEST(NoiseEstimate, TheAutoWindowIsTheBoxOnlyOnNoisyNearlyIsotropicVoxels) {
+  // The estimate on anisotropic voxels still finds the added noise, and the rule takes the box
+  // there only below 2:1 (README, hard cases: at 3:1 and 5:1 the smooth window won under noise).
+  for (const char* spacing : {"sz=1", "sz=1.5", "sz=3"}) {
+    const Grid g = makeSynthetic(std::string("synthetic:sphere,n=48,noise=0.05,sx=1,sy=1,") + spacing);
+    const double noise = estimateNoise(g) / g.nominalRange();
+    EXPECT_NEAR(noise, 0.05, 0.01) << spacing;
+    EXPECT_EQ(autoWindowIsBox(noise, g.spacing), g.spacing.z < 2.0) << spacing;
+  }
+  EXPECT_FALSE(autoWindowIsBox(estimateNoise(makeSynthetic("synthetic:sphere,n=48")), glm::dvec3(1.0)));
+}
