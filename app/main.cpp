@@ -96,7 +96,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--tau", s.pss.tau, "iso threshold |v-f| <= tau range (default 0.35)")->check(CLI::PositiveNumber)->check(kFinite);
   cmd.add_option("--a1", s.pss.a1, "corrector weight a1 in Q = a1 g + (1-a1) g3 (default 0.7)")->check(CLI::Range(0.0, 1.0))->check(kFinite);
   cmd.add_option("--radius", s.pss.radius, "neighbourhood radius in voxels, 1..4 (default 2: 5x5x5)")->check(CLI::Range(1, 4));
-  cmd.add_option("--window", window, "neighbour weights: auto (default: box when the estimated noise >= 3.5% of the range, else smooth) | smooth | box (the paper's)")->check(CLI::IsMember({"auto", "smooth", "box"}));
+  cmd.add_option("--window", window, "neighbour weights: auto (default: box when the estimated noise >= 3.5% of the range on voxels under 2:1 anisotropic, else smooth) | smooth | box (the paper's)")->check(CLI::IsMember({"auto", "smooth", "box"}));
   cmd.add_option("--fit-points", fitPoints,
                  "what fits see of a voxel: crossings (its edges' iso-crossings, the default) | projected | centres (the paper's)")
       ->check(CLI::IsMember({"projected", "centres", "crossings"}));
