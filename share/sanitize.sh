@@ -17,4 +17,4 @@ export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressi
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_reader_test|formats_test|hostile_test|cli_test|points_test|fuzz"
 # The bench test is a throughput run of the code the render tests cover: left to the release run.
-ctest --test-dir build-asan --output-on-failure -L "^($labels)\$" -E '^Cli\.Bench'
+ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E '^Cli\.Bench'
