@@ -34,8 +34,8 @@ enum class FitPoints { Centres, Projected, Crossings };
 /// The --fit-points spelling: "centres", "projected", "crossings".
 const char* fitPointsName(FitPoints f);
 
-/// Parameters of the projection; lengths are in voxels of the smallest spacing, kappa and tau
-/// are fractions of the grid's nominal value range (README "Parameters" gives the defaults).
+/// Parameters of the projection; lengths are in units of the spacing lengthUnit names (the largest
+/// by default), kappa and tau are fractions of the grid's nominal value range (README "Parameters").
 struct PssParams {
   PssMethod method = PssMethod::PredictorCorrector;
   int correctorIterations = 1;   ///< outer corrector passes
