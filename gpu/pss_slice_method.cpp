@@ -53,7 +53,7 @@ PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& oc
     uniforms.emplace_back("uFallbackSlack");
     fallback_ = std::make_unique<Program>(
         std::vector<ShaderStage>{{GL_VERTEX_SHADER, {"fullscreen.vert"}},
-                                 {GL_FRAGMENT_SHADER, {"camera.glsl", "raycast_march.glsl", "fallback.frag"}}},
+                                 {GL_FRAGMENT_SHADER, {"camera.glsl", "volume_texture.glsl", "raycast_march.glsl", "fallback.frag"}}},
         std::vector<std::pair<std::string, std::string>>{}, uniforms);
     setRayMarchUniforms(*fallback_, volume_, grid_, surface_.iso, occupancy, RaycastParams{});
     fallback_->set("uFallbackSlack", float(constants_.fallbackSlack));

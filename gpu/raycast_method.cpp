@@ -11,7 +11,7 @@ RaycastMethod::RaycastMethod(const PssVolume& volume, const BrickOccupancy& occu
     : volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
-                {GL_FRAGMENT_SHADER, {"camera.glsl", "raycast_march.glsl", "raycast.frag"}}},
+                {GL_FRAGMENT_SHADER, {"camera.glsl", "volume_texture.glsl", "raycast_march.glsl", "raycast.frag"}}},
                {}, rayMarchUniformNames()),
       vao_(VertexArray::create()) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the ray caster renders iso-surfaces only");

@@ -334,7 +334,8 @@ TEST(Hostile, SharedFilesThatCrashedTheLibraries) {
       const TimedRun r = runIsopointTimed(args, 60);
       const std::string what = args[0] + " " + name;
       expectCleanRefusal(r, named, reason != reasons.end() ? reason->second : "", what, out, entries);
-      if (reason == reasons.end()) EXPECT_TRUE(namesAReason(r.output)) << what << ": " << r.output;
+      // A file without its own expected reason in the table must still give one of the general ones.
+      EXPECT_TRUE(reason != reasons.end() || namesAReason(r.output)) << what << ": " << r.output;
       std::cout << "  " << what << ": exit " << r.code << " in " << r.seconds << " s, peak RSS " << r.peakKiB / 1024 << " MiB: "
                 << r.output.substr(r.output.rfind(named + ": ")) << std::flush;
       ++tried;
@@ -409,13 +410,15 @@ void expectOnlyCleanEnds(const std::string& format, const std::vector<MutationRu
   std::map<std::string, int> ends;
   std::map<std::string, std::string> examples;  // the first message of each kind of refusal
   double slowest = 0, total = 0;
+  std::size_t refused = 0;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const TimedRun& r = runs[i].run;
     const std::string what = format + " variant " + std::to_string(i);
     EXPECT_FALSE(r.timedOut) << what << ": " << r.output;
     EXPECT_EQ(r.signal, 0) << what << ": " << r.output;
     EXPECT_TRUE(r.code == 0 || r.code == 1) << what << ": exit " << r.code << ": " << r.output;
-    if (r.code == 1) EXPECT_NE(r.output.find(runs[i].input), std::string::npos) << what << " does not name its input: " << r.output;
+    EXPECT_TRUE(r.code != 1 || r.output.find(runs[i].input) != std::string::npos) << what << " does not name its input: " << r.output;
+    refused += r.code == 1;
     EXPECT_EQ(r.output.find("Sanitizer"), std::string::npos) << what << ": " << r.output;
     slowest = std::max(slowest, r.seconds);
     total += r.seconds;
@@ -431,6 +434,9 @@ void expectOnlyCleanEnds(const std::string& format, const std::vector<MutationRu
       examples[end] = message.substr(0, message.find('\n'));
     }
   }
+  // The checks on refusals above are not vacuous: byte flips all through a file break most
+  // variants (measured: 6 of 12 to 114 of 120 refused), so at least a quarter must be.
+  EXPECT_GE(refused * 4, runs.size()) << format << ": too few variants refused for the sweep to test the refusals";
   std::cout << "  " << format << ": " << runs.size() << " variants in " << total << " s, slowest " << slowest << " s;";
   for (const auto& [end, n] : ends) std::cout << " " << end << " " << n << ";";
   std::cout << "\n";
@@ -584,7 +590,7 @@ TEST(Hostile, ManyMutatedVdbAndDicomFilesEndCleanlyThroughTheWorker) {
   for (const auto* runs : {&vdbRuns, &dicomRuns})
     for (const MutationRun& r : *runs) {
       EXPECT_LT(r.run.seconds, 30.0) << r.input << ": " << r.run.output;
-      if (r.run.code == 1) EXPECT_EQ(r.run.output.rfind(r.input, 0), 0u) << "the message does not start with the input: " << r.run.output;
+      EXPECT_TRUE(r.run.code != 1 || r.run.output.rfind(r.input, 0) == 0) << "the message does not start with the input: " << r.run.output;
     }
   expectOnlyCleanEnds("VDB, in this process", vdbRuns);
   expectOnlyCleanEnds("DICOM, in this process", dicomRuns);

@@ -2,16 +2,8 @@
 // skipped, the first crossing refined by bisection, the normal from the interpolated gradient.
 // The GLSL twin of core/raycast.cpp; the ray-cast baseline (raycast.frag) and the PSS's fallback
 // (fallback.frag) share it.
-layout(binding = 0) uniform sampler3D uVolume;     // r: normalised value, gba: encoded gradient
+// The volume texture and its uniforms: volume_texture.glsl.
 layout(binding = 1) uniform usampler3D uBricks;    // 1 where a brick can hold the surface
-uniform ivec3 uDims;
-uniform vec3 uOrigin;
-uniform vec3 uSpacing;
-uniform float uValueMin;
-uniform float uValueScale;
-uniform float uGradScale;
-uniform float uGradBias;
-uniform float uMaxGradient;
 uniform float uIso;
 uniform float uStep;
 uniform int uBisections;

@@ -1,20 +1,10 @@
-// The lattice provider of kernel/pss_lattice.glsl on the GPU: the volume as one RGBA 3D texture
-// (r: normalised value, gba: encoded gradient; gpu/volume_textures.h), decoded to world units.
-// Defines SURFACE_GRADIENT and METHOD_CORRECTOR choose the variant.
-layout(binding = 0) uniform sampler3D uVolume;
-uniform ivec3 uDims;
-uniform vec3 uOrigin;
-uniform vec3 uSpacing;
-uniform float uValueMin;
-uniform float uValueScale;
-uniform float uGradScale;
-uniform float uGradBias;
-uniform float uMaxGradient;
+// The lattice provider of kernel/pss_lattice.glsl on the GPU: the volume texture of
+// volume_texture.glsl, decoded to world units. Defines SURFACE_GRADIENT and METHOD_CORRECTOR
+// choose the variant.
 
 const bool kSurfaceGradient = SURFACE_GRADIENT != 0;
 const bool kMethodCorrector = METHOD_CORRECTOR != 0;
 
-vec4 decodeTexel(vec4 t) { return vec4(uValueMin + uValueScale * t.r, uMaxGradient * (t.gba * uGradScale + uGradBias)); }
 
 vec4 latticeTexel(ivec3 v) { return decodeTexel(texelFetch(uVolume, v, 0)); }
 
