@@ -423,6 +423,7 @@ TEST(PssHardCases, CollinearNeighboursMakeThePolynomialSystemSingular) {
       EXPECT_LT(std::hypot(step.hit.y - 10.0, step.hit.z - 10.0), 0.15) << x << "," << y << ": off the tube";
     }
   std::printf("wire, crossings: %d of 6 rays hit the tube\n", tubeHits);
+  EXPECT_EQ(tubeHits, 6) << "the wire's tube, hit by every ray with the crossings, vanished again";
 }
 
 TEST(PssHardCases, CoplanarNeighboursProjectOntoTheirPlane) {
@@ -469,7 +470,7 @@ TEST(PssHardCases, OneVoxelSheetThinnerThanHIsACleanMissOrItsNearFace) {
       } else if (step.status == PssStatus::Hit) {
         EXPECT_NEAR(step.hit.z, 9.9, 0.05) << "x = " << x;
       } else {
-        EXPECT_TRUE(finite(step.hit)) << "x = " << x;
+        EXPECT_EQ(step.status, PssStatus::GuardRejected) << "x = " << x << ": neither the near face nor the guard's refusal";
       }
     }
   }
