@@ -47,7 +47,9 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     s.pss.band = 0;
     s.pss.fallback = false;
     s.pss.lengthUnit = PssParams::LengthUnit::MinSpacing;
+    s.pss.scheme = PssScheme::Slices;
   });
+  add("pss-slices", [](RenderSettings& s) { s.pss.scheme = PssScheme::Slices; });  // the default before issue 13
   add("raycast", [](RenderSettings& s) { s.method = "raycast"; });
   add("raycast-smooth", [](RenderSettings& s) {
     s.method = "raycast";

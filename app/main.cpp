@@ -58,7 +58,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on";
+std::string lengthUnit = "max", fallback = "on", scheme = "cells";
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
@@ -102,6 +102,10 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::IsMember({"projected", "centres", "crossings"}));
   cmd.add_option("--fallback", fallback, "iso-surfaces: pixels the projection leaves empty, or hits behind the first trilinear crossing, get that crossing: on (default) | off")
       ->check(CLI::IsMember({"on", "off"}));
+  cmd.add_option("--scheme", scheme,
+                 "how pss and predictor find iso-surfaces: cells (default: each crossing cell's fit made once, blended, "
+                 "found from the ray's trilinear crossing) | slices (the paper's view-aligned slice passes)")
+      ->check(CLI::IsMember({"cells", "slices"}));
   cmd.add_flag("--polish", s.pss.polish, "after acceptance, move onto the ray-polynomial hit and fit again (+1 projection per hit)");
   cmd.add_option("--band", s.pss.band, "candidates need |v-f|/|grad f| <= band voxels (default 2; 0: off, as the paper)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
@@ -214,6 +218,7 @@ int main(int argc, char** argv) {
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
     s.method = method;
     s.pss.fallback = fallback == "on";
+    s.pss.scheme = scheme == "slices" ? PssScheme::Slices : PssScheme::Cells;
     s.pss.lengthUnit = lengthUnit == "max"    ? PssParams::LengthUnit::MaxSpacing
                        : lengthUnit == "mean" ? PssParams::LengthUnit::MeanSpacing
                                               : PssParams::LengthUnit::MinSpacing;

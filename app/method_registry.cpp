@@ -4,10 +4,12 @@
 #include <chrono>
 
 #include "app/render_command.h"
+#include "core/cell_fits.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
 #include "gpu/mesh_method.h"
 #include "gpu/point_splat_method.h"
+#include "gpu/pss_cell_method.h"
 #include "gpu/pss_slice_method.h"
 #include "gpu/raycast_method.h"
 #include "volumes/mesh.h"
@@ -19,8 +21,34 @@ namespace {
 std::vector<std::string> pssCounterNames() {
   std::vector<std::string> names;
   for (const auto& [name, value] : ExtractStats{}.named()) names.push_back(name);
+  // The cell scheme's (core/cell_fits.h): crossing cells, those with a fit kept, those whose
+  // projection landed away from the cell; its outcomes and events share the names above.
+  for (const char* n : {"cells", "cell_fits", "cells_away"}) names.emplace_back(n);
   names.push_back("fallback");  // pixels given the trilinear crossing (counted on the image)
+  names.push_back("blended");   // pixels the PSS drew (counted on the image)
   return names;
+}
+
+gpu::Counters cellCounters(const CellFitTable& t) {
+  ExtractStats s;
+  s.outcomes = t.outcomes;
+  s.events = t.events;
+  const auto named = s.named();
+  gpu::Counters out = {{"projections", t.crossingCells}};
+  // The slice scheme's first six counts (generated ... guard_rejected) mean nothing here.
+  out.insert(out.end(), named.begin() + 6, named.end());
+  out.emplace_back("cells", t.crossingCells);
+  out.emplace_back("cell_fits", t.fitted);
+  out.emplace_back("cells_away", t.projectedAway);
+  return out;
+}
+
+// The view-independent fits of the cell scheme, timed as the "build" stage.
+CellFitTable timedCellFits(const PssVolume& volume, const PssParams& params, RenderRun& run) {
+  auto t0 = std::chrono::steady_clock::now();
+  CellFitTable table = buildCellFits(volume, params);
+  run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return table;
 }
 
 gpu::Counters toCounters(const ExtractStats& stats) {
@@ -40,13 +68,27 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
   e.makeGpu = [which](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
     PssParams params = run.pss;
     params.method = which;
-    return std::make_unique<gpu::PssSliceMethod>(p.volume->volume(), *p.volume->occupancy, params, s.precision);
+    const PssVolume volume = p.volume->volume();
+    if (cellSchemeApplies(params, volume)) {
+      CellFitTable table = timedCellFits(volume, params, run);
+      return std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, table, cellCounters(table), s.precision);
+    }
+    return std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
   };
   e.runCpu = [which](const PreparedScene& p, const RenderSettings&, const Camera& camera, RenderRun& run,
                      const ProgressFn& progress) {
     PssParams params = run.pss;
     params.method = which;
     const Grid& grid = p.volume->grid;
+    if (cellSchemeApplies(params, p.volume->volume())) {
+      CellFitTable table = timedCellFits(p.volume->volume(), params, run);
+      CellExtractStats stats;
+      HitImage hits = extractCellsCpu(p.volume->volume(), params, table, camera, *p.volume->occupancy, stats);
+      run.counters = cellCounters(table);
+      run.counted = true;
+      if (progress) progress(1.0);
+      return hits;
+    }
     SlicePlan plan = makeSlicePlan(camera, grid, pssConstants(params, grid).b);
     ExtractStats stats;
     HitImage hits = extractCpu(p.volume->volume(), params, camera, *p.volume->occupancy, plan, stats, progress);

@@ -186,7 +186,8 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
     auto t1 = Clock::now();
     std::unique_ptr<gpu::SceneMethod> method = entry.makeGpu(*prepared, s, run);
     ctx.finish();
-    run.timingsMs["upload"] = msSince(t1) - (run.timingsMs.count("mesh") ? run.timingsMs["mesh"] : 0.0);
+    run.timingsMs["upload"] = msSince(t1) - (run.timingsMs.count("mesh") ? run.timingsMs["mesh"] : 0.0) -
+                              (run.timingsMs.count("build") ? run.timingsMs["build"] : 0.0);
     gpu::Renderer renderer(s.width, s.height);
     renderer.setShading(shadingFor(s, *prepared));
     gpu::FrameResult frame = renderer.render(*method, camera, printer.callback("extract"));
@@ -223,6 +224,12 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
     for (std::size_t i = 0; i < run.hits.normal.size(); ++i)
       fallback += run.hits.position[i].w > 0.5f && run.hits.normal[i].w > 0.5f;
     run.counters.emplace_back("fallback", fallback);
+  }
+  if (std::find(names.begin(), names.end(), "blended") != names.end()) {
+    std::uint64_t blended = 0;
+    for (std::size_t i = 0; i < run.hits.normal.size(); ++i)
+      blended += run.hits.position[i].w > 0.5f && !(run.hits.normal[i].w > 0.5f);
+    run.counters.emplace_back("blended", blended);
   }
   if (prepared->truth) run.error = measureError(run.hits, camera, prepared->truthBox(), prepared->lengthUnit, *prepared->truth);
   return run;

@@ -43,6 +43,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("raycast_step", s.raycastParams.step);
   j.value("band", run.pss.band);
   j.value("fit_points", fitPointsName(run.pss.fitPoints));
+  j.value("scheme", run.pss.scheme == PssScheme::Cells ? "cells" : "slices");
   j.value("polish", run.pss.polish);
   j.value("fallback", run.pss.fallback);
   j.value("length_unit", run.pss.lengthUnit == PssParams::LengthUnit::MaxSpacing ? "max" : run.pss.lengthUnit == PssParams::LengthUnit::MeanSpacing ? "mean" : "min");
@@ -55,7 +56,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
   j.endObject();
   j.beginObject("timings_ms");
-  for (const char* k : {"load", "fields", "mesh", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
+  for (const char* k : {"load", "fields", "mesh", "build", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
     auto it = run.timingsMs.find(k);
     j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
   }

@@ -34,10 +34,15 @@ enum class FitPoints { Centres, Projected, Crossings };
 /// The --fit-points spelling: "centres", "projected", "crossings".
 const char* fitPointsName(FitPoints f);
 
+/// How the frame finds the surface: the paper's view-aligned slice passes, or the cell scheme
+/// (not in the paper, the default on iso-surfaces: core/cell_fits.h).
+enum class PssScheme { Cells, Slices };
+
 /// Parameters of the projection; lengths are in units of the spacing lengthUnit names (the largest
 /// by default), kappa and tau are fractions of the grid's nominal value range (README "Parameters").
 struct PssParams {
   PssMethod method = PssMethod::PredictorCorrector;
+  PssScheme scheme = PssScheme::Cells;
   int correctorIterations = 1;   ///< outer corrector passes
   double h = 1.0;                ///< smoothing length of g3 (voxels); 1.5 wins on thick smooth surfaces only (README)
   double k = 0.75;               ///< slice spacing b = k h

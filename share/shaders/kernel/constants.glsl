@@ -67,3 +67,12 @@ KCONST int EVENT_COUNT = 4;
 KCONST int GATHER_PLANE = 1;    // the weighted plane / covariance fit
 KCONST int GATHER_QUADRIC = 2;  // the height quadric
 KCONST int GATHER_STORE = 4;    // the neighbour arrays (the corrector evaluates eq. 4 many times)
+
+// The cell scheme (not in paper 001; share/shaders/kernel/cell_surface.glsl): the surface drawn is
+// the blend of the PSS fits of the surface-crossing cells, found by Newton along the ray from its
+// first trilinear crossing.
+KCONST int CELL_BRICK = 8;                 // cells per side of a brick of the fit table
+KCONST int CELL_NEWTON_ITERATIONS = 8;     // bound on the Newton steps along one ray
+KCONST real CELL_WEIGHT_FLOOR = 0.05;      // blend weight of the fitted corners below it: no surface here
+KCONST real CELL_MIN_SLOPE = 0.02;         // |<grad F, d>| below this |grad F|: the ray grazes the blend
+KCONST real CELL_TOLERANCE = 1e-4;         // of h: Newton stops when the step is smaller

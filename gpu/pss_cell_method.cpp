@@ -1,0 +1,73 @@
+#include "gpu/pss_cell_method.h"
+
+#include <stdexcept>
+
+#include "gpu/ray_march.h"
+
+namespace isopoint::gpu {
+
+namespace {
+
+std::vector<std::string> uniformNames() {
+  std::vector<std::string> u = rayMarchUniformNames();
+  for (const char* n : {"uCellBricks", "uCellTolerance", "uCellMaxShift", "uFallback"}) u.emplace_back(n);
+  return u;
+}
+
+template <class T>
+void upload(const Buffer& buffer, const std::vector<T>& data) {
+  // An empty table still binds a buffer (its bricks all read -1).
+  static const T none[4] = {};
+  const void* p = data.empty() ? static_cast<const void*>(none) : static_cast<const void*>(data.data());
+  const GLsizeiptr bytes = data.empty() ? GLsizeiptr(sizeof none) : GLsizeiptr(data.size() * sizeof(T));
+  glNamedBufferStorage(buffer.id(), bytes, p, 0);
+}
+
+}  // namespace
+
+PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params,
+                             const CellFitTable& table, Counters counters, TexturePrecision precision)
+    : name_(params.method == PssMethod::Predictor ? "predictor" : "pss"),
+      volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+      bricks_(brickTexture(occupancy)),
+      program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
+                {GL_FRAGMENT_SHADER,
+                 {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
+                  "volume_texture.glsl", "raycast_march.glsl", "cell_fits.glsl", "kernel/cell_surface.glsl", "pss_cells.frag"}}},
+               {}, uniformNames()),
+      vao_(VertexArray::create()),
+      brickBase_(Buffer::create()),
+      slots_(Buffer::create()),
+      fits_(Buffer::create()),
+      counters_(std::move(counters)) {
+  if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the cell scheme draws iso-surfaces only");
+  setRayMarchUniforms(program_, volume_, volume.grid, volume.surface.iso, occupancy, RaycastParams{});
+  const PssConstants c = pssConstants(params, volume.grid);
+  program_.set("uCellBricks", table.bricks);
+  program_.set("uCellTolerance", float(cellTolerance(c)));
+  program_.set("uCellMaxShift", float(cellMaxShift(c)));
+  program_.set("uFallback", params.fallback ? 1 : 0);
+  upload(brickBase_, table.brickBase);
+  upload(slots_, table.slots);
+  upload(fits_, table.fits);
+  checkGlError("PSS cell method set-up");
+}
+
+void PssCellMethod::draw(const FrameTargets&) {
+  program_.validate();
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glBindTextureUnit(0, volume_.texture().id());
+  glBindTextureUnit(1, bricks_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, brickBase_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, slots_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, fits_.id());
+  program_.use();
+  glBindVertexArray(vao_.id());
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  checkGlError("PSS cell pass");
+}
+
+}  // namespace isopoint::gpu

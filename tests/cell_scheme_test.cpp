@@ -1,0 +1,217 @@
+// The cell scheme (core/cell_fits.h): the table holds exactly the crossing cells, the blend of
+// their fits is exact on a plane and continuous across the cells' octants, the drawn surface is
+// nearer the analytic truth than the ray caster's and the slice passes', and the GPU draws what
+// the CPU twin draws.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "app/render_command.h"
+#include "core/cell_fits.h"
+#include "core/raycast.h"
+#include "core/shapes.h"
+#include "test_support.h"
+#include "volumes/load.h"
+
+using namespace isopoint;
+using isopoint::test::VolumeFixture;
+
+namespace {
+
+gpu::Context& context() {
+  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
+  return *ctx;
+}
+
+RenderSettings settings(int size, const std::string& method, const std::string& backend, PssScheme scheme) {
+  RenderSettings s;
+  s.width = s.height = size;
+  s.method = method;
+  s.backend = backend;
+  s.countFragments = true;
+  s.pss.scheme = scheme;
+  return s;
+}
+
+bool crosses(const Grid& g, int x, int y, int z, double iso) {
+  int below = 0;
+  for (int k = 0; k < 8; ++k) below += g.at(x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1)) < iso;
+  return below > 0 && below < 8;
+}
+
+}  // namespace
+
+TEST(CellFits, TableHoldsEveryCrossingCellAndOnlyThoseWithFitsOnTheSphere) {
+  const glm::dvec3 centre(15.5, 15.5, 15.5);
+  const double radius = 9.3;
+  const Sphere sphere(centre, radius, 1.0);
+  VolumeFixture f(test::gridFrom({32, 32, 32}, {1, 1, 1}, [&](const glm::dvec3& p) { return sphere.value(p); }), 0.5);
+  const CellFitTable t = buildCellFits(f.volume(), PssParams{});
+  std::uint64_t crossing = 0, withFit = 0;
+  double worstRadial = 0, worstAngle = 0, sumAngle = 0;
+  for (int z = 0; z < 31; ++z)
+    for (int y = 0; y < 31; ++y)
+      for (int x = 0; x < 31; ++x) {
+        LocalPolynomial p;
+        const bool has = t.fitAt({x, y, z}, p);
+        const bool c = crosses(f.grid, x, y, z, 0.5);
+        crossing += c;
+        EXPECT_TRUE(c || !has) << "a fit in the non-crossing cell " << x << "," << y << "," << z;
+        if (!has) continue;
+        ++withFit;
+        worstRadial = std::max(worstRadial, std::abs(glm::length(p.q - centre) - radius));
+        // n follows the value's gradient: inwards, as the sphere is the bright inside.
+        const double cosine = glm::dot(p.n, glm::normalize(centre - p.q));
+        worstAngle = std::max(worstAngle, std::acos(std::min(1.0, cosine)) * 180 / M_PI);
+        sumAngle += std::acos(std::min(1.0, cosine)) * 180 / M_PI;
+        EXPECT_NEAR(glm::length(p.u), 1.0, 1e-6);
+        EXPECT_NEAR(glm::dot(p.u, p.n), 0.0, 1e-6);
+      }
+  EXPECT_EQ(t.crossingCells, crossing);
+  EXPECT_EQ(t.fitted, withFit);
+  EXPECT_EQ(t.fitted + t.projectedAway + (t.crossingCells - t.outcomes[kernel::STATUS_HIT]), t.crossingCells);
+  EXPECT_GE(double(withFit), 0.999 * double(crossing));  // a clean sphere: every cell's projection holds
+  // The frame origins lie on the sphere and their normals point outwards (along the gradient).
+  EXPECT_LT(worstRadial, 0.02);
+  EXPECT_LT(worstAngle, 3.0);
+  EXPECT_LT(sumAngle / double(withFit), 1.0);  // measured 0.73 on this small (r = 9.3) sphere
+  EXPECT_LT(t.bytes(), 64 * t.fitted + 4 * 512 * (t.brickBase.size() + 1));
+}
+
+TEST(CellSurface, ATiltedPlaneIsDrawnExactlyAndItsNormalIsExact) {
+  const glm::dvec3 n = glm::normalize(glm::dvec3(0.3, -0.5, 0.8));
+  const double offset = 10.2;
+  VolumeFixture f(test::gridFrom({24, 24, 24}, {1, 1, 1}, [&](const glm::dvec3& p) { return glm::dot(n, p) - offset; }), 0.0);
+  const PssParams params;
+  const CellFitTable t = buildCellFits(f.volume(), params);
+  ASSERT_GT(t.fitted, 300u);
+  const PssConstants c = pssConstants(params, f.grid);
+  int hits = 0;
+  for (double a = 6; a < 16; a += 1.37)
+    for (double b = 6; b < 14; b += 1.61) {
+      Ray ray{{a, b, -5.0}, glm::normalize(glm::dvec3(0.1, 0.2, 1.0))};
+      // The exact crossing moved by half a voxel: Newton must find the plane from there.
+      const double tTrue = (offset - glm::dot(n, ray.origin)) / glm::dot(n, ray.dir);
+      glm::dvec3 hit, normal;
+      ASSERT_TRUE(cellRayHit(f.grid, t, c, ray, tTrue + 0.5, hit, normal)) << a << "," << b;
+      ++hits;
+      EXPECT_NEAR(glm::dot(n, hit) - offset, 0.0, 1e-4) << a << "," << b;
+      EXPECT_NEAR(std::abs(glm::dot(normal, n)), 1.0, 1e-6);
+      EXPECT_LT(glm::dot(normal, ray.dir), 0.0);  // facing the ray
+    }
+  EXPECT_GT(hits, 30);
+  // Far from every fit there is no surface to find.
+  glm::dvec3 hit, normal;
+  EXPECT_FALSE(cellRayHit(f.grid, t, c, Ray{{2, 2, -5}, {0, 0, 1}}, 6.0, hit, normal));
+}
+
+TEST(CellSurface, TheBlendIsContinuousAcrossTheCellsOctants) {
+  // A torus: curved in two directions, so neighbouring fits differ. Rays a micrometre either side
+  // of the planes through cell centres (where the eight blended cells change) hit within a
+  // micrometre-scale distance of each other; a jump between fits would show as ~1e-3 voxel.
+  const glm::dvec3 centre(19.5, 19.5, 19.5);
+  const Torus torus(centre, 11.0, 4.0, 1.0);
+  VolumeFixture f(test::gridFrom({40, 40, 40}, {1, 1, 1}, [&](const glm::dvec3& p) { return torus.value(p); }), 0.5);
+  const PssParams params;
+  const CellFitTable t = buildCellFits(f.volume(), params);
+  const PssConstants c = pssConstants(params, f.grid);
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(0.05, 0.1, -1.0));
+  const BrickOccupancy occ(f.grid, f.gradient, f.surface, f.maxGradient);
+  double worstJump = 0;
+  int pairs = 0;
+  for (int cx = 10; cx < 30; ++cx)
+    for (double y = 9.13; y < 30; y += 0.77) {
+      const double x = cx + 0.5;  // a plane of cell centres (index = world here)
+      glm::dvec3 h0, h1, n0, n1;
+      const Ray r0{{x - 1e-6, y, 40.0}, dir}, r1{{x + 1e-6, y, 40.0}, dir};
+      glm::dvec3 seedHit, seedNormal;
+      if (!raycastFirstHit(f.grid, f.gradient, occ, 0.5, RaycastParams{}, r0, seedHit, seedNormal)) continue;
+      const double tSeed = glm::dot(seedHit - r0.origin, dir);
+      if (!cellRayHit(f.grid, t, c, r0, tSeed, h0, n0) || !cellRayHit(f.grid, t, c, r1, tSeed, h1, n1)) continue;
+      ++pairs;
+      worstJump = std::max(worstJump, glm::length(h1 - h0));
+      EXPECT_GT(glm::dot(n0, n1), std::cos(0.01 * M_PI / 180)) << x << "," << y;
+    }
+  EXPECT_GT(pairs, 100);
+  EXPECT_LT(worstJump, 1e-4);
+}
+
+TEST(CellScheme, SphereAndTorusAreNearerTheTruthThanTheRayCasterAndTheSlices) {
+  for (const char* spec : {"synthetic:sphere,n=48,radius=15", "synthetic:torus,n=48,R=13,r=5",
+                           "synthetic:sphere,n=48,radius=9,sx=0.5,sy=0.5,sz=1.5"}) {
+    Grid grid = makeSynthetic(spec);
+    RenderRun cells = renderGrid(grid, settings(128, "pss", "cpu", PssScheme::Cells));
+    RenderRun slices = renderGrid(grid, settings(128, "pss", "cpu", PssScheme::Slices));
+    RenderRun ray = renderGrid(grid, settings(128, "raycast", "cpu", PssScheme::Cells));
+    ASSERT_TRUE(cells.error && slices.error && ray.error) << spec;
+    EXPECT_LT(cells.error->rmsVox, ray.error->rmsVox) << spec;
+    EXPECT_LE(cells.error->rmsVox, slices.error->rmsVox) << spec;
+    // The normals are the fits' (the slice passes' on the same fits; against the ray caster's: README).
+    EXPECT_LE(cells.error->normalMeanDeg, 1.1 * slices.error->normalMeanDeg) << spec;
+    EXPECT_GE(cells.error->coverage, ray.error->coverage - 1e-3) << spec;
+    EXPECT_EQ(cells.nanPixels, 0u);
+    // The PSS draws nearly all of it; the trilinear fallback takes silhouette pixels, a larger
+    // share of a 128^2 image than of the README's 256^2.
+    EXPECT_LE(double(cells.counter("fallback")), 0.02 * double(cells.hitPixels)) << spec;
+    EXPECT_EQ(cells.counter("fallback") + cells.counter("blended"), cells.hitPixels);
+  }
+}
+
+TEST(CellScheme, GpuDrawsWhatTheCpuDraws) {
+  for (const char* spec : {"synthetic:sphere,n=40", "synthetic:torus,n=40,R=12,r=5,noise=0.05"}) {
+    Grid grid = makeSynthetic(spec);
+    for (const char* m : {"predictor", "pss"}) {
+      RenderRun g = renderGrid(grid, settings(80, m, "gpu", PssScheme::Cells), &context());
+      RenderRun c = renderGrid(grid, settings(80, m, "cpu", PssScheme::Cells));
+      int differ = 0, both = 0, flagDiffers = 0, apart = 0;
+      double worstPos = 0, worstAngle = 0;
+      for (int y = 0; y < g.hits.height; ++y)
+        for (int x = 0; x < g.hits.width; ++x) {
+          if (g.hits.hit(x, y) != c.hits.hit(x, y)) {
+            ++differ;
+            continue;
+          }
+          if (!g.hits.hit(x, y)) continue;
+          ++both;
+          const std::size_t i = std::size_t(y) * g.hits.width + x;
+          if ((g.hits.normal[i].w > 0.5f) != (c.hits.normal[i].w > 0.5f)) {
+            ++flagDiffers;
+            continue;
+          }
+          const double distance = glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(c.hits.position[i]));
+          const double cosine = glm::dot(glm::vec3(g.hits.normal[i]), glm::vec3(c.hits.normal[i]));
+          const double angle = std::acos(std::min(cosine, 1.0)) * 180 / M_PI;
+          // Under noise a seed that float moves across a noise crossing starts Newton in
+          // another basin: counted, and bounded below.
+          if (distance > 2e-3 || angle > 0.05) {
+            ++apart;
+            continue;
+          }
+          worstPos = std::max(worstPos, distance);
+          worstAngle = std::max(worstAngle, angle);
+        }
+      // Stated tolerance: float against double may flip a silhouette pixel or a fallback decision;
+      // elsewhere the same fits (computed once in double) are blended, so hits agree to float
+      // rounding of the march's seed and of the fits' storage.
+      EXPECT_GT(both, 1000) << spec << " " << m;
+      EXPECT_LE(differ, both / 200) << spec << " " << m;
+      EXPECT_LE(flagDiffers, both / 200) << spec << " " << m;
+      EXPECT_LE(apart, both / 200) << spec << " " << m;
+      EXPECT_LT(worstPos, 2e-3) << spec << " " << m;
+      EXPECT_LT(worstAngle, 0.05) << spec << " " << m;
+      EXPECT_EQ(g.counter("cells"), c.counter("cells"));
+      EXPECT_EQ(g.counter("cell_fits"), c.counter("cell_fits"));
+      EXPECT_EQ(g.nanPixels, 0u);
+    }
+  }
+}
+
+TEST(CellScheme, GradientSurfacesKeepTheSlicePasses) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=32");
+  RenderSettings s = settings(48, "pss", "cpu", PssScheme::Cells);
+  s.gradientThreshold = 0.5;
+  RenderRun run = renderGrid(grid, s);
+  EXPECT_GT(run.counter("generated"), 0u);  // slice fragments: the slice passes ran
+  EXPECT_EQ(run.counter("cells"), 0u);
+  EXPECT_GT(run.hitPixels, 200u);
+}
