@@ -48,6 +48,7 @@ CellFitTable timedCellFits(const PssVolume& volume, const PssParams& params, Ren
   auto t0 = std::chrono::steady_clock::now();
   CellFitTable table = buildCellFits(volume, params);
   run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  run.cellFitBytes = table.bytes();
   return table;
 }
 

@@ -91,6 +91,7 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   out->occupancy = std::make_unique<BrickOccupancy>(out->grid, out->gradient, run.surface, out->maxGradient);
   run.timingsMs["fields"] = msSince(t0);
   run.bricks = out->occupancy->brickCount();
+  run.voxels = out->grid.voxelCount();
   run.occupiedBricks = out->occupancy->occupiedCount();
   return out;
 }
@@ -241,11 +242,16 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* context) 
 
 double renderBytesPerVoxel(const RenderSettings& s) {
   const double texture = s.precision == gpu::TexturePrecision::F32 ? 16 : s.precision == gpu::TexturePrecision::F16 ? 8 : 4;
-  double bytes = 4 /* grid */ + 12 /* gradient */ + 16 /* staging texels */ + texture;
+  // The texels are encoded and uploaded a slab of slices at a time (no staging copy of the volume).
+  double bytes = 4 /* grid */ + 12 /* gradient */ + texture;
+  // The cell scheme's fits: 48 bytes per crossing cell and 4 per cell of a brick holding one (the
+  // demo: 4.6 % of the cells cross, 3.2 bytes a voxel in all).
+  const bool cells = (s.method.empty() || s.method == "pss" || s.method == "predictor") && s.pss.scheme == PssScheme::Cells &&
+                     !s.gradientThreshold;
   if (s.smooth) bytes += 4;
   if (s.method == "mesh") bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
   if (s.backend == "cpu") bytes = 4 + 12 + (s.smooth ? 4 : 0);
-  return bytes;
+  return bytes + (cells ? 4 : 0);
 }
 
 double renderBytesPerPoint(const RenderSettings& s) {

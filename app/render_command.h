@@ -75,6 +75,8 @@ struct RenderRun {
   std::optional<ImageError> error;          ///< for inputs with analytic truth
   std::size_t nanPixels = 0, hitPixels = 0, nonFiniteVoxels = 0;
   std::size_t bricks = 0, occupiedBricks = 0;
+  std::size_t voxels = 0;        ///< of the volume rendered (0 for other scenes)
+  std::size_t cellFitBytes = 0;  ///< the cell scheme's table (core/cell_fits.h), 0 without one
   int slices = 0;
   std::size_t meshTriangles = 0;
   glm::ivec3 dims{0};                       ///< volumes

@@ -1,6 +1,9 @@
 #include "app/json.h"
-#include "gpu/program.h"
+
+#include <sys/resource.h>
+
 #include "app/render_command.h"
+#include "gpu/program.h"
 
 namespace isopoint {
 
@@ -74,6 +77,17 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.beginObject("bricks");
   j.value("total", std::uint64_t(run.bricks)).value("occupied", std::uint64_t(run.occupiedBricks));
   j.endObject();
+  {
+    // Peak resident memory of the process so far: the whole render, temporaries included.
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const double peak = double(usage.ru_maxrss) * 1024.0;
+    j.beginObject("memory");
+    j.value("peak_rss_bytes", std::uint64_t(peak));
+    j.value("bytes_per_voxel", run.voxels ? peak / double(run.voxels) : 0.0);
+    j.value("cell_fits_bytes", std::uint64_t(run.cellFitBytes));
+    j.endObject();
+  }
   j.value("hit_pixels", std::uint64_t(run.hitPixels));
   j.value("nan_pixels", std::uint64_t(run.nanPixels));
   j.value("non_finite_voxels", std::uint64_t(run.nonFiniteVoxels));

@@ -1,5 +1,7 @@
 #include "app/view_command.h"
 
+#include "core/cell_fits.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -141,7 +143,11 @@ class Viewer final : private ScriptTarget {
       const MethodEntry& entry = resolveMethod(current_.method, prepared->kind);
       auto refined = entry.makeGpu(*prepared, current_, info);
       std::unique_ptr<gpu::SceneMethod> interactive;
-      if (!entry.interactive.empty() && entry.interactive != entry.name) {
+      // The cell scheme draws a frame at about the ray caster's cost: it is its own interactive
+      // method (a second table for the predictor would double the build).
+      const bool cellScheme = entry.pssParameters && info.pss.scheme == PssScheme::Cells &&
+                              prepared->volume && cellSchemeApplies(info.pss, prepared->volume->volume());
+      if (!entry.interactive.empty() && entry.interactive != entry.name && !cellScheme) {
         RenderSettings fast = current_;
         fast.method = entry.interactive;
         RenderRun fastInfo = info;

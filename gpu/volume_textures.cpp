@@ -1,6 +1,13 @@
 #include "gpu/volume_textures.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
+
+#include <glm/gtc/packing.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace isopoint::gpu {
 
@@ -30,19 +37,40 @@ VolumeTexture::VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gra
   encoding_.gradBias = unorm ? -1.0f : 0.0f;
   const float invValue = 1.0f / encoding_.valueScale;
   const float invGrad = maxGradient > 0 ? float(1.0 / maxGradient) : 0.0f;
-  std::vector<glm::vec4> texels(grid.voxelCount());
-  for (std::size_t i = 0; i < texels.size(); ++i) {
-    glm::vec3 g = gradient[i] * invGrad;
-    if (unorm) g = g * 0.5f + 0.5f;
-    texels[i] = glm::vec4((grid.values[i] - encoding_.valueMin) * invValue, g);
-  }
   GLenum internal = precision == TexturePrecision::U8 ? GL_RGBA8 : precision == TexturePrecision::F16 ? GL_RGBA16F : GL_RGBA32F;
-  bytes_ = texels.size() * (precision == TexturePrecision::U8 ? 4 : precision == TexturePrecision::F16 ? 8 : 16);
+  const std::size_t texelBytes = precision == TexturePrecision::U8 ? 4 : precision == TexturePrecision::F16 ? 8 : 16;
+  bytes_ = grid.voxelCount() * texelBytes;
   texture_ = Texture::create(GL_TEXTURE_3D);
   GLuint t = texture_.id();
   glTextureStorage3D(t, 1, internal, grid.dims.x, grid.dims.y, grid.dims.z);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTextureSubImage3D(t, 0, 0, 0, 0, grid.dims.x, grid.dims.y, grid.dims.z, GL_RGBA, GL_FLOAT, texels.data());
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  // Encoded in parallel, in the texture's own format (no conversion inside the driver), one slab
+  // of z-slices at a time: the staging memory is a slab (~16 MB), not a copy of the volume.
+  const std::size_t sliceVoxels = std::size_t(grid.dims.x) * grid.dims.y;
+  const int slabSlices = std::max(1, int((std::size_t(16) << 20) / std::max<std::size_t>(1, sliceVoxels * texelBytes)));
+  std::vector<unsigned char> slab(std::size_t(std::min(slabSlices, grid.dims.z)) * sliceVoxels * texelBytes);
+  for (int z0 = 0; z0 < grid.dims.z; z0 += slabSlices) {
+    const int slices = std::min(slabSlices, grid.dims.z - z0);
+    const std::size_t first = std::size_t(z0) * sliceVoxels, count = std::size_t(slices) * sliceVoxels;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        glm::vec3 g = gradient[first + i] * invGrad;
+        if (unorm) g = g * 0.5f + 0.5f;
+        const glm::vec4 texel((grid.values[first + i] - encoding_.valueMin) * invValue, g);
+        if (precision == TexturePrecision::F32) {
+          std::memcpy(&slab[i * 16], &texel, 16);
+        } else if (precision == TexturePrecision::F16) {
+          const std::uint32_t halves[2] = {glm::packHalf2x16(glm::vec2(texel.x, texel.y)), glm::packHalf2x16(glm::vec2(texel.z, texel.w))};
+          std::memcpy(&slab[i * 8], halves, 8);
+        } else {
+          const std::uint32_t bytes = glm::packUnorm4x8(texel);
+          std::memcpy(&slab[i * 4], &bytes, 4);
+        }
+      }
+    });
+    const GLenum type = precision == TexturePrecision::F32 ? GL_FLOAT : precision == TexturePrecision::F16 ? GL_HALF_FLOAT : GL_UNSIGNED_BYTE;
+    glTextureSubImage3D(t, 0, 0, 0, z0, grid.dims.x, grid.dims.y, slices, GL_RGBA, type, slab.data());
+  }
   glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTextureParameteri(t, wrap, GL_CLAMP_TO_EDGE);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Produces the README's hard-case table (issue 12): the PSS's defaults, its fit-point variants and
-# the paper's scheme against the ray caster (plain and --smooth) on anisotropic spheres and tori
+# Produces the README's hard-case table (issues 12, 13): the PSS's defaults (the cell scheme), the
+# same fits drawn by the slice passes, its fit-point variants and the paper's scheme against the ray caster (plain and --smooth) on anisotropic spheres and tori
 # (1:1, 3:1, 5:1 at noise 0, 0.05, 0.10), Marschner-Lobb (41^3, 64^3) and sharp profiles
 # (blur 0.1, 0.3), all against analytic truth at 256^2.
 # Usage: share/measure_hard.sh [build/isopoint] [out/hard] [jobs]
@@ -22,8 +22,8 @@ done
 inputs+=("ml_41|synthetic:ml,n=41" "ml_64|synthetic:ml,n=64")
 inputs+=("blur_0.1|synthetic:sphere,n=64,radius=20,blur=0.1" "blur_0.3|synthetic:sphere,n=64,radius=20,blur=0.3")
 
-variants=("pss|--method pss" "projected|--method pss --fit-points projected"
-  "paper|--method pss --fit-points centres --window box --band 0 --fallback off --length-unit min"
+variants=("pss|--method pss" "slices|--method pss --scheme slices" "projected|--method pss --fit-points projected"
+  "paper|--method pss --scheme slices --fit-points centres --window box --band 0 --fallback off --length-unit min"
   "raycast|--method raycast" "raycast_smooth|--method raycast --smooth")
 
 commands=()
@@ -44,7 +44,7 @@ for f in sorted(glob.glob(os.path.join(out, "*.json"))):
 print("| input | variant | rms (vox) | normal (deg) | coverage | fallback share | extract (ms) |")
 print("|---|---|--:|--:|--:|--:|--:|")
 for name, vs in rows.items():
-    for v in ("pss", "projected", "paper", "raycast", "raycast_smooth"):
+    for v in ("pss", "slices", "projected", "paper", "raycast", "raycast_smooth"):
         if v not in vs: continue
         r = vs[v]; e = r["error"]
         fr = r.get("fragments", {})
