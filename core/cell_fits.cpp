@@ -177,6 +177,7 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
   img.normal.assign(img.position.size(), glm::vec4(0.0f));
   stats = CellExtractStats{};
   const PssConstants c = pssConstants(params, vol.grid);
+  const double step = RaycastParams{}.step * vol.grid.minSpacing();  // the march's (the GPU's uStep)
   std::atomic<std::uint64_t> seeded{0}, blended{0}, fallback{0};
   tbb::parallel_for(0, img.height, [&](int y) {
     std::uint64_t rowSeeded = 0, rowBlended = 0, rowFallback = 0;
@@ -186,8 +187,15 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
       if (!raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{}, ray, p, n)) continue;
       ++rowSeeded;
       const std::size_t id = std::size_t(y) * img.width + x;
-      glm::dvec3 hit, normal;
-      if (cellRayHit(vol.grid, table, c, ray, glm::dot(p - ray.origin, ray.dir), hit, normal)) {
+      glm::dvec3 hit, normal, seed = p, ignored;
+      bool found = false;
+      for (int attempt = 0; attempt < kernel::CELL_SEED_ATTEMPTS && !found; ++attempt) {
+        if (attempt > 0 && !raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{},
+                                            Ray{seed + step * ray.dir, ray.dir}, seed, ignored))
+          break;
+        found = cellRayHit(vol.grid, table, c, ray, glm::dot(seed - ray.origin, ray.dir), hit, normal);
+      }
+      if (found) {
         ++rowBlended;
         img.position[id] = glm::vec4(glm::vec3(hit), 1.0f);
         img.normal[id] = glm::vec4(glm::vec3(normal), 0.0f);

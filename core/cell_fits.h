@@ -66,8 +66,8 @@ struct CellExtractStats {
 };
 
 /// Every pixel: the first trilinear crossing (core/raycast.h raycastFirstHit), then the zero of
-/// the fits' blend along the ray near it; where that fails and params.fallback, the crossing
-/// itself with its normal's w set to 1.
+/// the fits' blend along the ray near it, else near each of the next kernel::CELL_SEED_ATTEMPTS - 1
+/// crossings; where none holds and params.fallback, the first crossing with its normal's w set to 1.
 [[nodiscard]] HitImage extractCellsCpu(const PssVolume& volume, const PssParams& params, const CellFitTable& table,
                                        const Camera& camera, const BrickOccupancy& occupancy, CellExtractStats& stats);
 

@@ -447,6 +447,9 @@ TEST_P(RenderTwins, GpuMatchesCpuOnEveryCombination) {
           s.pss.fitPoints = fit;
           s.pss.polish = polish;
           s.pss.radius = radius;
+          // The slice passes run the whole ray step per fragment on each backend; the cell
+          // scheme's twins (one table of fits, built in double) are cell_scheme_test's.
+          s.pss.scheme = PssScheme::Slices;
           s.countFragments = false;
           if (gradient) s.gradientThreshold = 0.5;
           const std::string what = std::string(spec) + " radius " + std::to_string(radius) + (gradient ? " gradient" : " iso") +

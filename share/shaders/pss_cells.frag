@@ -1,7 +1,8 @@
 // The PSS by the cell scheme (core/cell_fits.h): one full-screen pass. The ray's first trilinear
 // crossing (raycast_march.glsl) seeds Newton on the blend of the cells' PSS fits
-// (kernel/cell_surface.glsl); where the fits do not hold the crossing itself is drawn, flagged in
-// the normal's w (the fallback, counted and tinted like the slice scheme's).
+// (kernel/cell_surface.glsl), then the next crossings while the fits hold no surface near them;
+// where none does the first crossing itself is drawn, flagged in the normal's w (the fallback,
+// counted and tinted like the slice scheme's).
 uniform int uFallback;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
@@ -12,17 +13,26 @@ void main() {
   vec3 boxMax = uOrigin + vec3(uDims - 1) * uSpacing;
   float t0, t1;
   if (!rayBox(o, d, uOrigin, boxMax, t0, t1)) discard;
-  vec3 seed, seedNormal;
-  if (!marchFirstCrossing(o, d, t0, t1, seed, seedNormal)) discard;
-  vec3 hit, n;
-  if (cellSurfaceHit(o, d, dot(seed - o, d), hit, n)) {
-    outPosition = vec4(hit, 1.0);
-    outNormal = vec4(n, 0.0);
-  } else {
-    if (uFallback == 0) discard;
-    hit = seed;
-    outPosition = vec4(seed, 1.0);
-    outNormal = vec4(seedNormal, 1.0);
+  vec3 first, firstNormal;
+  if (!marchFirstCrossing(o, d, t0, t1, first, firstNormal)) discard;
+  // A crossing where the fits hold no surface (a noise blob the PSS smooths away) hands over to
+  // the next one along the ray, as the slice passes move on to the next slice.
+  vec3 seed = first, hit, n;
+  for (int attempt = 0; attempt < CELL_SEED_ATTEMPTS; ++attempt) {
+    if (attempt > 0) {
+      vec3 from = seed + uStep * d, ignored;
+      float a0, a1;
+      if (!rayBox(from, d, uOrigin, boxMax, a0, a1) || !marchFirstCrossing(from, d, a0, a1, seed, ignored)) break;
+    }
+    if (cellSurfaceHit(o, d, dot(seed - o, d), hit, n)) {
+      outPosition = vec4(hit, 1.0);
+      outNormal = vec4(n, 0.0);
+      gl_FragDepth = depthOf(hit);
+      return;
+    }
   }
-  gl_FragDepth = depthOf(hit);
+  if (uFallback == 0) discard;
+  outPosition = vec4(first, 1.0);
+  outNormal = vec4(firstNormal, 1.0);
+  gl_FragDepth = depthOf(first);
 }
