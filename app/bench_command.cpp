@@ -68,7 +68,7 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   add("pss-2it", [](RenderSettings& s) { s.pss.correctorIterations = 2; });
   add("pss-3it", [](RenderSettings& s) { s.pss.correctorIterations = 3; });
   add("pss-u8", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::U8; });
-  add("pss-f16", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::F16; });
+  add("pss-f32", [](RenderSettings& s) { s.precision = gpu::TexturePrecision::F32; });
   add("pss-k0.5", [](RenderSettings& s) { s.pss.k = 0.5; });
   add("pss-k1.0", [](RenderSettings& s) { s.pss.k = 1.0; });
   add("pss-box-r3", [&](RenderSettings& s) {

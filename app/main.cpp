@@ -112,7 +112,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--length-unit", lengthUnit, "what the voxel lengths are on anisotropic grids: max (default) | mean | min spacing")
       ->check(CLI::IsMember({"min", "mean", "max"}));
   cmd.add_option("--guard", s.pss.guard, "hit consistency |f-v|/|grad f| <= guard voxels (default 0.5)")->check(CLI::PositiveNumber)->check(kFinite);
-  cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f32)")->check(CLI::IsMember({"u8", "f16", "f32"}));
+  cmd.add_option("--precision", precision, "volume texture: u8 | f16 | f32 (default f16)")->check(CLI::IsMember({"u8", "f16", "f32"}));
   if (!viewer) cmd.add_option("--frames", s.frames, "GPU frames: one warm-up, then medians of the rest (default 1)")->check(CLI::Range(1, 100));
   if (!viewer) cmd.add_flag("!--no-count", s.countFragments, "skip the counting pass (fragment counts read 0)");
 }
@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   RenderSettings s;
   LoadText load;
-  std::string size, camera, method, precision = "f32", gl = "osmesa", window = "auto", fitPoints = "crossings", range, light, colour = "none";
+  std::string size, camera, method, precision = "f16", gl = "osmesa", window = "auto", fitPoints = "crossings", range, light, colour = "none";
   CLI::App* render = app.add_subcommand("render", "render a volume to an image (and a report)");
   addRenderOptions(*render, s, load, size, camera, method, precision, gl, window, fitPoints, range, light, colour);
   ViewSettings view;

@@ -49,7 +49,7 @@ struct RenderSettings {
   std::optional<glm::dvec2> valueRange;
   std::string backend = "gpu";  ///< gpu | cpu
   gpu::ContextKind gl = gpu::ContextKind::OSMesa;
-  gpu::TexturePrecision precision = gpu::TexturePrecision::F32;
+  gpu::TexturePrecision precision = gpu::TexturePrecision::F16;  // errors as f32 to 4 digits (README)
   int width = 512, height = 512;
   CameraSpec camera;
   std::string output;        ///< .png or .exr; empty: no image

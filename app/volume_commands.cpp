@@ -116,7 +116,7 @@ int runInfo(const InfoSettings& s, std::ostream& out) {
   const double keptVoxels = double(kept.x) * kept.y * kept.z;
   const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
   if (s.load.sampling.crop || s.load.sampling.downsample > 1) out << "kept         " << dimsText(kept) << " (after --crop / --downsample)\n";
-  out << "memory       grid " << formatBytes(keptVoxels * 4) << "; render (pss, f32 texture) "
+  out << "memory       grid " << formatBytes(keptVoxels * 4) << "; render (pss, " << gpu::precisionName(defaults.precision) << " texture) "
       << formatBytes(keptVoxels * renderPerVoxel + double(readingBytes(h.dims, s.load.sampling)) + double(h.readerBytes))
       << "; budget " << formatBytes(double(budget)) << "\n";
   LoadOptions load = s.load;

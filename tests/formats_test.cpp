@@ -326,7 +326,7 @@ TEST(Formats, InfoAndConvertFromTheCommandLine) {
   ASSERT_EQ(r.code, 0) << r.output;
   r = runIsopoint("info " + out);
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* want : {"NIfTI-1 (gzip)", "16 x 16 x 16", "0.5 x 1 x 1 mm", "histogram", "render (pss, f32 texture)", "RAS"})
+  for (const char* want : {"NIfTI-1 (gzip)", "16 x 16 x 16", "0.5 x 1 x 1 mm", "histogram", "render (pss, f16 texture)", "RAS"})
     EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;
   // 16 histogram rows whose counts add up to the voxels
   std::istringstream lines(r.output.substr(r.output.find("histogram")));
