@@ -62,7 +62,7 @@ set(ISOPOINT_WARNINGS -Wall -Wextra)
 # --- core: math and algorithms, no GL, no files ----------------------------------------------
 add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
-  core/noise.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
+  core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
   core/point_cloud.cpp core/solvers.cpp core/scene.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)

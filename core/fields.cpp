@@ -2,41 +2,170 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
+#include <tbb/blocked_range.h>
+#include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include "core/huge_pages.h"
 
 namespace isopoint {
 
-std::vector<glm::vec3> sobelGradient(const Grid& grid) {
-  std::vector<glm::vec3> out(grid.voxelCount());
+namespace {
+
+int below(int i) { return i > 0 ? i - 1 : 0; }
+int above(int i, int n) { return i + 1 < n ? i + 1 : n - 1; }
+
+// The per-voxel formula divides its Sobel sum by span * spacing; the sums here carry integer
+// weights [1 2 1] x [1 2 1], 16 times that sum, and one multiply replaces the division. The span
+// of 1e300 on an axis of length 1 keeps the formula's exact zero (and its inf / 1e300 = inf).
+double axisScale(int i, int n, double spacing) {
+  const double span = n == 1 ? 1e300 : (i == 0 || i == n - 1 ? 1.0 : 2.0);
+  return 1.0 / (16.0 * span * spacing);
+}
+
+// Every difference is taken in float, as the per-voxel formula takes it (atClamped - atClamped),
+// and only the smoothing runs in double: the double sums of float differences are then exact for
+// all but extreme dynamic ranges, so the result matches the formula to the last float bit.
+
+// out = Dx(a) + 2 Dx(b) + Dx(c): the x difference of three rows, smoothed across them.
+void xDiffAcross(const float* a, const float* b, const float* c, int nx, double* out) {
+  auto at = [&](const float* r, int i) { return double(float(r[above(i, nx)] - r[below(i)])); };
+  out[0] = at(a, 0) + 2.0 * at(b, 0) + at(c, 0);
+  for (int i = 1; i < nx - 1; ++i) {
+    const float da = a[i + 1] - a[i - 1], db = b[i + 1] - b[i - 1], dc = c[i + 1] - c[i - 1];
+    out[i] = double(da) + 2.0 * double(db) + double(dc);
+  }
+  if (nx > 1) out[nx - 1] = at(a, nx - 1) + 2.0 * at(b, nx - 1) + at(c, nx - 1);
+}
+
+// out = hi - lo, per element, in float.
+void rowDiff(const float* hi, const float* lo, int nx, double* out) {
+  for (int i = 0; i < nx; ++i) out[i] = double(float(hi[i] - lo[i]));
+}
+
+// out = (aHi - aLo) + 2 (bHi - bLo) + (cHi - cLo): a difference across rows, smoothed across slices.
+void diffAcross(const float* aHi, const float* aLo, const float* bHi, const float* bLo, const float* cHi,
+                const float* cLo, int nx, double* out) {
+  for (int i = 0; i < nx; ++i) {
+    const float da = aHi[i] - aLo[i], db = bHi[i] - bLo[i], dc = cHi[i] - cLo[i];
+    out[i] = double(da) + 2.0 * double(db) + double(dc);
+  }
+}
+
+void smoothAcross(const double* a, const double* b, const double* c, int nx, double* out) {
+  for (int i = 0; i < nx; ++i) out[i] = a[i] + 2.0 * b[i] + c[i];
+}
+
+// One output row: tx is already smoothed across y and z, ry and rz still need [1 2 1] along x.
+// The components go to float rows first, where the loop vectorises, and are interleaved after.
+void writeRow(const double* tx, const double* ry, const double* rz, int nx, double sxBorder, double sxInner,
+              double sy, double sz, float* rows, glm::vec3* out) {
+  float* gx = rows;
+  float* gy = rows + nx;
+  float* gz = gy + nx;
+  auto border = [&](int i) {
+    gx[i] = float(tx[i] * sxBorder);
+    gy[i] = float((ry[below(i)] + 2.0 * ry[i] + ry[above(i, nx)]) * sy);
+    gz[i] = float((rz[below(i)] + 2.0 * rz[i] + rz[above(i, nx)]) * sz);
+  };
+  border(0);
+  for (int i = 1; i < nx - 1; ++i) {
+    gx[i] = float(tx[i] * sxInner);
+    gy[i] = float((ry[i - 1] + 2.0 * ry[i] + ry[i + 1]) * sy);
+    gz[i] = float((rz[i - 1] + 2.0 * rz[i] + rz[i + 1]) * sz);
+  }
+  if (nx > 1) border(nx - 1);
+  for (int i = 0; i < nx; ++i) out[i] = glm::vec3(gx[i], gy[i], gz[i]);
+}
+
+struct RowScratch {
+  std::vector<double> sums;
+  std::vector<float> components;
+};
+
+// Rows [j0, j1) of slice k. Along y the chunk keeps a window of three rows of partial sums
+// (x differences smoothed across z, z differences), so each is made once per row, not three times.
+void sobelRows(const Grid& grid, int k, int j0, int j1, RowScratch& scratch, glm::vec3* out) {
   const glm::ivec3 n = grid.dims;
-  const double smooth[3] = {0.25, 0.5, 0.25};
-  tbb::parallel_for(0, n.z, [&](int k) {
-    for (int j = 0; j < n.y; ++j)
-      for (int i = 0; i < n.x; ++i) {
-        glm::dvec3 g(0.0);
-        for (int b = -1; b <= 1; ++b)
-          for (int a = -1; a <= 1; ++a) {
-            double w = smooth[a + 1] * smooth[b + 1];
-            g.x += w * (grid.atClamped(i + 1, j + a, k + b) - grid.atClamped(i - 1, j + a, k + b));
-            g.y += w * (grid.atClamped(i + a, j + 1, k + b) - grid.atClamped(i + a, j - 1, k + b));
-            g.z += w * (grid.atClamped(i + a, j + b, k + 1) - grid.atClamped(i + a, j + b, k - 1));
-          }
-        // A one-sided border difference spans one voxel, not two.
-        glm::dvec3 span(i == 0 || i == n.x - 1 ? 1 : 2, j == 0 || j == n.y - 1 ? 1 : 2, k == 0 || k == n.z - 1 ? 1 : 2);
-        if (n.x == 1) span.x = 1e300;
-        if (n.y == 1) span.y = 1e300;
-        if (n.z == 1) span.z = 1e300;
-        out[grid.index(i, j, k)] = glm::vec3(g / (span * grid.spacing));
-      }
+  const int nx = n.x;
+  const std::size_t sliceSize = std::size_t(n.x) * std::size_t(n.y);
+  const float* sm = grid.values.data() + std::size_t(below(k)) * sliceSize;
+  const float* s0 = grid.values.data() + std::size_t(k) * sliceSize;
+  const float* sp = grid.values.data() + std::size_t(above(k, n.z)) * sliceSize;
+  auto row = [&](const float* slice, int j) { return slice + std::size_t(j) * std::size_t(nx); };
+
+  scratch.sums.resize(std::size_t(nx) * 9);
+  scratch.components.resize(std::size_t(nx) * 3);
+  double* tz[3];
+  double* dz[3];
+  for (int r = 0; r < 3; ++r) {
+    tz[r] = scratch.sums.data() + std::size_t(nx) * r;
+    dz[r] = scratch.sums.data() + std::size_t(nx) * (3 + r);
+  }
+  double* tx = scratch.sums.data() + std::size_t(nx) * 6;
+  double* ry = tx + nx;
+  double* rz = ry + nx;
+  float* rows = scratch.components.data();
+  auto fill = [&](int slot, int j) {
+    xDiffAcross(row(sm, j), row(s0, j), row(sp, j), nx, tz[slot]);
+    rowDiff(row(sp, j), row(sm, j), nx, dz[slot]);
+  };
+  fill(0, below(j0));
+  fill(1, j0);
+  fill(2, above(j0, n.y));
+
+  const double sxInner = axisScale(nx > 2 ? 1 : 0, nx, grid.spacing.x);
+  const double sxBorder = axisScale(0, nx, grid.spacing.x);
+  const double sz = axisScale(k, n.z, grid.spacing.z);
+  for (int j = j0; j < j1; ++j) {
+    if (j > j0) {
+      std::swap(tz[0], tz[1]), std::swap(tz[1], tz[2]);
+      std::swap(dz[0], dz[1]), std::swap(dz[1], dz[2]);
+      fill(2, above(j, n.y));
+    }
+    const int jm = below(j), jp = above(j, n.y);
+    smoothAcross(tz[0], tz[1], tz[2], nx, tx);
+    diffAcross(row(sm, jp), row(sm, jm), row(s0, jp), row(s0, jm), row(sp, jp), row(sp, jm), nx, ry);
+    smoothAcross(dz[0], dz[1], dz[2], nx, rz);
+    writeRow(tx, ry, rz, nx, sxBorder, sxInner, axisScale(j, n.y, grid.spacing.y), sz, rows, out + grid.index(0, j, k));
+  }
+}
+
+}  // namespace
+
+std::vector<glm::vec3> sobelGradient(const Grid& grid) {
+  std::vector<glm::vec3> out;
+  reserveHugePages(out, grid.voxelCount());
+  out.resize(grid.voxelCount());
+  const glm::ivec3 n = grid.dims;
+  if (out.empty()) return out;
+  // Slabs of whole slices when there are enough of them; the row grain keeps thin volumes split
+  // across both cores while bounding the window's two warm-up rows per chunk.
+  tbb::parallel_for(tbb::blocked_range2d<int>(0, n.z, 1, 0, n.y, 32), [&](const tbb::blocked_range2d<int>& r) {
+    RowScratch scratch;
+    for (int k = r.rows().begin(); k < r.rows().end(); ++k)
+      sobelRows(grid, k, r.cols().begin(), r.cols().end(), scratch, out.data());
   });
   return out;
 }
 
 double maxGradientNorm(const std::vector<glm::vec3>& gradient) {
-  double m = 0.0;
-  for (const glm::vec3& g : gradient) m = std::max(m, double(glm::length(g)));
-  return m;
+  // sqrt is monotonic, so the largest length is the root of the largest squared length; the
+  // comparison skips NaN as std::max(m, NaN) does in a serial scan.
+  const float best = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, gradient.size(), 1 << 16), 0.0f,
+      [&](const tbb::blocked_range<std::size_t>& r, float m) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) {
+          const float d = glm::dot(gradient[i], gradient[i]);
+          m = d > m ? d : m;
+        }
+        return m;
+      },
+      [](float a, float b) { return std::max(a, b); });
+  return double(std::sqrt(best));
 }
 
 Grid binomialSmooth(const Grid& grid) {

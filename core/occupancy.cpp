@@ -3,7 +3,44 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace isopoint {
+
+namespace {
+
+// The per-voxel quantity a brick's flag depends on, folded over a brick: the value range for an
+// iso-surface, the largest squared gradient for a gradient surface. Folds keep std::min /
+// std::max's treatment of NaN (never chosen) so the flags match a serial scan.
+struct ColumnFold {
+  bool gradient;
+  std::vector<float> lo, hi;  // value min and max, or (hi only) the squared gradient's max
+
+  void reset(int nx) {
+    lo.assign(std::size_t(nx), INFINITY);
+    hi.assign(std::size_t(nx), gradient ? 0.0f : -INFINITY);
+  }
+  void add(const Grid& grid, const std::vector<glm::vec3>& gradientField, int j, int k) {
+    const std::size_t base = grid.index(0, j, k);
+    const int nx = int(lo.size());
+    if (gradient) {
+      const glm::vec3* g = gradientField.data() + base;
+      for (int i = 0; i < nx; ++i) {
+        const float d = glm::dot(g[i], g[i]);
+        hi[i] = d > hi[i] ? d : hi[i];
+      }
+      return;
+    }
+    const float* v = grid.values.data() + base;
+    for (int i = 0; i < nx; ++i) {
+      lo[i] = v[i] < lo[i] ? v[i] : lo[i];
+      hi[i] = v[i] > hi[i] ? v[i] : hi[i];
+    }
+  }
+};
+
+}  // namespace
 
 BrickOccupancy::BrickOccupancy(const Grid& grid, const std::vector<glm::vec3>& gradient, const SurfaceSpec& surface,
                                double maxGradient, int brickSize)
@@ -11,26 +48,34 @@ BrickOccupancy::BrickOccupancy(const Grid& grid, const std::vector<glm::vec3>& g
   glm::ivec3 cells = glm::max(dims_ - 1, glm::ivec3(1));
   bricks_ = (cells + size_ - 1) / size_;
   flags_.assign(std::size_t(bricks_.x) * bricks_.y * bricks_.z, 0);
-  double inv = maxGradient > 0 ? 1.0 / (maxGradient * maxGradient) : 0.0;
-  for (int bz = 0; bz < bricks_.z; ++bz)
-    for (int by = 0; by < bricks_.y; ++by)
+  const double inv = maxGradient > 0 ? 1.0 / (maxGradient * maxGradient) : 0.0;
+  const bool byGradient = surface.kind == SurfaceKind::Gradient;
+  // A brick covers voxels lo..hi inclusive, so neighbours share a face of voxels. One row of
+  // bricks (fixed by, bz) folds its voxel rows column-wise first, over the whole x extent at once,
+  // then each brick folds its few columns.
+  tbb::parallel_for(tbb::blocked_range<int>(0, bricks_.y * bricks_.z), [&](const tbb::blocked_range<int>& r) {
+    ColumnFold fold{byGradient, {}, {}};
+    for (int row = r.begin(); row < r.end(); ++row) {
+      const int by = row % bricks_.y, bz = row / bricks_.y;
+      const glm::ivec3 lo = glm::ivec3(0, by, bz) * size_;
+      const glm::ivec3 hi = glm::min(lo + size_, dims_ - 1);
+      fold.reset(dims_.x);
+      for (int k = lo.z; k <= hi.z; ++k)
+        for (int j = lo.y; j <= hi.y; ++j) fold.add(grid, gradient, j, k);
       for (int bx = 0; bx < bricks_.x; ++bx) {
-        glm::ivec3 lo = glm::ivec3(bx, by, bz) * size_;
-        glm::ivec3 hi = glm::min(lo + size_, dims_ - 1);
-        double vmin = INFINITY, vmax = -INFINITY, fmax = 0.0;
-        for (int k = lo.z; k <= hi.z; ++k)
-          for (int j = lo.y; j <= hi.y; ++j)
-            for (int i = lo.x; i <= hi.x; ++i) {
-              std::size_t id = grid.index(i, j, k);
-              vmin = std::min(vmin, double(grid.values[id]));
-              vmax = std::max(vmax, double(grid.values[id]));
-              if (surface.kind == SurfaceKind::Gradient) fmax = std::max(fmax, double(glm::dot(gradient[id], gradient[id])) * inv);
-            }
-        bool on = surface.kind == SurfaceKind::Iso
-                      ? (vmin <= surface.iso + surface.threshold && vmax >= surface.iso - surface.threshold)
-                      : fmax >= surface.threshold;
+        const int i0 = bx * size_, i1 = std::min(i0 + size_, dims_.x - 1);
+        float vmin = INFINITY, vmax = byGradient ? 0.0f : -INFINITY;
+        for (int i = i0; i <= i1; ++i) {
+          vmin = fold.lo[i] < vmin ? fold.lo[i] : vmin;
+          vmax = fold.hi[i] > vmax ? fold.hi[i] : vmax;
+        }
+        // inv * max(d) = max(inv * d) for inv >= 0; inv = 0 gives the scan's 0 even when d is inf.
+        const bool on = byGradient ? (inv > 0 ? double(vmax) * inv : 0.0) >= surface.threshold
+                                   : (vmin <= surface.iso + surface.threshold && vmax >= surface.iso - surface.threshold);
         flags_[(std::size_t(bz) * bricks_.y + by) * bricks_.x + bx] = on;
       }
+    }
+  });
 }
 
 bool BrickOccupancy::occupied(int bx, int by, int bz) const {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "core/fields.h"
 #include "core/noise.h"
@@ -42,6 +44,117 @@ TEST(SobelGradient, SphereGradientPointsInwardsAlongTheRadius) {
     worst = std::max(worst, 1.0 - glm::dot(-d, radial));
   }
   EXPECT_LT(worst, 1e-3);  // values fall outwards: the gradient points to the centre
+}
+
+namespace {
+
+// The per-voxel 3x3x3 clamped Sobel formula sobelGradient computed before it became separable,
+// kept verbatim (serial) as the reference the fast code must reproduce.
+std::vector<glm::vec3> referenceSobel(const Grid& grid) {
+  std::vector<glm::vec3> out(grid.voxelCount());
+  const glm::ivec3 n = grid.dims;
+  const double smooth[3] = {0.25, 0.5, 0.25};
+  for (int k = 0; k < n.z; ++k)
+    for (int j = 0; j < n.y; ++j)
+      for (int i = 0; i < n.x; ++i) {
+        glm::dvec3 g(0.0);
+        for (int b = -1; b <= 1; ++b)
+          for (int a = -1; a <= 1; ++a) {
+            double w = smooth[a + 1] * smooth[b + 1];
+            g.x += w * (grid.atClamped(i + 1, j + a, k + b) - grid.atClamped(i - 1, j + a, k + b));
+            g.y += w * (grid.atClamped(i + a, j + 1, k + b) - grid.atClamped(i + a, j - 1, k + b));
+            g.z += w * (grid.atClamped(i + a, j + b, k + 1) - grid.atClamped(i + a, j + b, k - 1));
+          }
+        glm::dvec3 span(i == 0 || i == n.x - 1 ? 1 : 2, j == 0 || j == n.y - 1 ? 1 : 2, k == 0 || k == n.z - 1 ? 1 : 2);
+        if (n.x == 1) span.x = 1e300;
+        if (n.y == 1) span.y = 1e300;
+        if (n.z == 1) span.z = 1e300;
+        out[grid.index(i, j, k)] = glm::vec3(g / (span * grid.spacing));
+      }
+  return out;
+}
+
+Grid randomGrid(glm::ivec3 dims, glm::dvec3 spacing, unsigned seed, float scale = 1.0f, float offset = 0.0f) {
+  Grid g;
+  g.dims = dims;
+  g.spacing = spacing;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  g.values.resize(g.voxelCount());
+  for (float& v : g.values) v = offset + scale * u(rng);
+  return g;
+}
+
+// Largest per-component deviation of the gradient from the reference, relative to the
+// component's magnitude (an exact zero in the reference must stay exactly zero).
+double worstRelativeError(const Grid& grid) {
+  const std::vector<glm::vec3> got = sobelGradient(grid), want = referenceSobel(grid);
+  EXPECT_EQ(got.size(), want.size());
+  double worst = 0;
+  for (std::size_t v = 0; v < want.size(); ++v)
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::abs(double(got[v][a]) - double(want[v][a]));
+      if (d == 0) continue;
+      worst = std::max(worst, want[v][a] == 0 ? INFINITY : d / std::abs(double(want[v][a])));
+    }
+  return worst;
+}
+
+}  // namespace
+
+// Tolerance: 1e-6 relative per component. Measured: the same float bits on unit spacing, one
+// float ulp (< 1e-7 relative) on spacings like 0.7 mm, where a reciprocal replaces the division.
+TEST(SobelGradient, MatchesThePerVoxelReferenceOnOddGrids) {
+  const struct {
+    glm::ivec3 dims;
+    glm::dvec3 spacing;
+  } cases[] = {{{1, 7, 5}, {1, 1, 1}},       {{2, 2, 2}, {1, 1, 1}},         {{17, 9, 33}, {1, 1, 1}},
+               {{37, 41, 23}, {0.7, 1.3, 2.9}}, {{1, 1, 1}, {1, 1, 1}},     {{3, 1, 4}, {0.5, 2, 1}},
+               {{5, 6, 1}, {1, 1, 0.3}},     {{67, 203, 3}, {1.1, 0.9, 1}}, {{2, 130, 2}, {1, 1, 1}}};
+  unsigned seed = 1;
+  for (const auto& c : cases) {
+    const Grid g = randomGrid(c.dims, c.spacing, seed++);
+    EXPECT_LE(worstRelativeError(g), 1e-6) << c.dims.x << "x" << c.dims.y << "x" << c.dims.z;
+  }
+  // CT-like values: large offsets make the float differences round, and the fast code must round
+  // them where the formula does.
+  EXPECT_LE(worstRelativeError(randomGrid({19, 21, 17}, {0.8, 0.8, 2.5}, 99, 300.0f, 1000.0f)), 1e-6);
+  Grid smooth = test::gridFrom({17, 9, 33}, glm::dvec3(1.0, 0.5, 1.5), [](const glm::dvec3& p) {
+    return std::sin(0.3 * p.x) * std::cos(0.2 * p.y) + 0.01 * p.z * p.z;
+  });
+  EXPECT_LE(worstRelativeError(smooth), 1e-6);
+}
+
+TEST(SobelGradient, AxesOfLengthOneHaveNoDerivativeAndBordersAreOneSided) {
+  const Grid g = randomGrid({1, 7, 5}, glm::dvec3(1.0), 7);
+  for (const glm::vec3& d : sobelGradient(g)) EXPECT_EQ(d.x, 0.0f);
+  // On a ramp along x the border voxels see the slope through a one-voxel difference.
+  const Grid ramp = test::gridFrom({4, 3, 2}, glm::dvec3(2.0), [](const glm::dvec3& p) { return p.x * p.x; });
+  const auto grad = sobelGradient(ramp);
+  EXPECT_FLOAT_EQ(grad[ramp.index(0, 1, 1)].x, (4.0f - 0.0f) / 2.0f);
+  EXPECT_FLOAT_EQ(grad[ramp.index(1, 1, 1)].x, (16.0f - 0.0f) / 4.0f);
+  EXPECT_FLOAT_EQ(grad[ramp.index(3, 0, 0)].x, (36.0f - 16.0f) / 2.0f);
+  EXPECT_EQ(grad[ramp.index(2, 2, 1)].y, 0.0f);
+}
+
+TEST(MaxGradientNorm, EqualsTheSerialScanAndSkipsNaN) {
+  auto reference = [](const std::vector<glm::vec3>& gradient) {
+    double m = 0.0;
+    for (const glm::vec3& g : gradient) m = std::max(m, double(glm::length(g)));
+    return m;
+  };
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+  std::vector<glm::vec3> many(1'000'003);
+  for (glm::vec3& g : many) g = glm::vec3(u(rng), u(rng), u(rng));
+  EXPECT_EQ(maxGradientNorm(many), reference(many));
+  many[777'777] = glm::vec3(std::numeric_limits<float>::quiet_NaN(), 9.0f, 9.0f);
+  many[12] = glm::vec3(4.0f, -4.0f, 4.5f);
+  EXPECT_EQ(maxGradientNorm(many), reference(many));
+  EXPECT_EQ(maxGradientNorm(sobelGradient(randomGrid({37, 41, 23}, {0.7, 1.3, 2.9}, 3))),
+            reference(referenceSobel(randomGrid({37, 41, 23}, {0.7, 1.3, 2.9}, 3))));
+  EXPECT_EQ(maxGradientNorm({}), 0.0);
+  EXPECT_EQ(maxGradientNorm(std::vector<glm::vec3>(10, glm::vec3(0.0f))), 0.0);
 }
 
 TEST(FeatureMeasure, IsoAndGradientThresholds) {
@@ -104,6 +217,46 @@ TEST(NoiseEstimate, RecoversTheAddedDeviationAndIsZeroWhenClean) {
   // A linear ramp has no residual against its neighbours' mean; a constant has none either.
   Grid ramp = test::gridFrom({10, 10, 10}, glm::dvec3(1.0), [](const glm::dvec3& p) { return 3 * p.x + p.z; });
   EXPECT_LT(estimateNoise(ramp), 1e-5);
+}
+
+TEST(NoiseEstimate, EqualsTheSerialStridedScan) {
+  // The estimate as a serial scan with a per-voxel stride test computed it: the parallel gather
+  // must pick the same voxels and drop the same non-finite residuals.
+  auto reference = [](const Grid& grid, std::size_t maxSamples) {
+    const glm::ivec3 d = grid.dims;
+    if (d.x < 3 || d.y < 3 || d.z < 3) return 0.0;
+    const std::size_t interior = std::size_t(d.x - 2) * std::size_t(d.y - 2) * std::size_t(d.z - 2);
+    const std::size_t stride = std::max<std::size_t>(1, interior / std::max<std::size_t>(maxSamples, 1));
+    std::vector<double> residual;
+    std::size_t n = 0;
+    for (int k = 1; k < d.z - 1; ++k)
+      for (int j = 1; j < d.y - 1; ++j)
+        for (int i = 1; i < d.x - 1; ++i, ++n) {
+          if (n % stride) continue;
+          double mean6 = (double(grid.at(i - 1, j, k)) + grid.at(i + 1, j, k) + grid.at(i, j - 1, k) +
+                          grid.at(i, j + 1, k) + grid.at(i, j, k - 1) + grid.at(i, j, k + 1)) / 6.0;
+          double r = grid.at(i, j, k) - mean6;
+          if (std::isfinite(r)) residual.push_back(r);
+        }
+    if (residual.empty()) return 0.0;
+    auto median = [](std::vector<double>& v) {
+      auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+      std::nth_element(v.begin(), mid, v.end());
+      return *mid;
+    };
+    double centre = median(residual);
+    for (double& r : residual) r = std::abs(r - centre);
+    return 1.4826 * median(residual) / std::sqrt(7.0 / 6.0);
+  };
+  Grid g = randomGrid({37, 41, 23}, {0.7, 1.3, 2.9}, 21);
+  for (std::size_t maxSamples : {std::size_t(1) << 20, std::size_t(4000), std::size_t(777), std::size_t(1)})
+    EXPECT_EQ(estimateNoise(g, maxSamples), reference(g, maxSamples)) << maxSamples;
+  g.values[g.index(5, 5, 5)] = INFINITY;  // its residual and its six neighbours' are dropped
+  EXPECT_EQ(estimateNoise(g), reference(g, std::size_t(1) << 20));
+  for (glm::ivec3 dims : {glm::ivec3(3, 3, 3), glm::ivec3(2, 9, 9), glm::ivec3(130, 4, 3)}) {
+    const Grid small = randomGrid(dims, glm::dvec3(1.0), 4);
+    EXPECT_EQ(estimateNoise(small, 50), reference(small, 50)) << dims.x << "x" << dims.y << "x" << dims.z;
+  }
 }
 
 TEST(NoiseEstimate, TheAutoWindowIsTheBoxOnlyOnNoisyNearlyIsotropicVoxels) {

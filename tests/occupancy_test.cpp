@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "core/occupancy.h"
 #include "core/ray_extract.h"
@@ -21,6 +22,70 @@ TEST(BrickOccupancy, SphereOccupiesOnlyBricksNearItsSurface) {
   EXPECT_FALSE(occ.occupiedAt(glm::dvec3(1.0)));              // corner: value 0
   EXPECT_TRUE(occ.occupiedAt(glm::dvec3(31.5 + 21.0, 31.5, 31.5)));  // on the surface (R = 21.3)
   EXPECT_FALSE(occ.occupiedAt(glm::dvec3(-1.0, 5, 5)));       // outside the box
+}
+
+namespace {
+
+// Brute force over every brick's voxels, as the constructor scanned them before it ran in parallel.
+std::vector<std::uint8_t> referenceFlags(const Grid& grid, const std::vector<glm::vec3>& gradient,
+                                         const SurfaceSpec& surface, double maxGradient, int size) {
+  const glm::ivec3 dims = grid.dims;
+  const glm::ivec3 bricks = (glm::max(dims - 1, glm::ivec3(1)) + size - 1) / size;
+  std::vector<std::uint8_t> flags;
+  const double inv = maxGradient > 0 ? 1.0 / (maxGradient * maxGradient) : 0.0;
+  for (int bz = 0; bz < bricks.z; ++bz)
+    for (int by = 0; by < bricks.y; ++by)
+      for (int bx = 0; bx < bricks.x; ++bx) {
+        const glm::ivec3 lo = glm::ivec3(bx, by, bz) * size;
+        const glm::ivec3 hi = glm::min(lo + size, dims - 1);
+        double vmin = INFINITY, vmax = -INFINITY, fmax = 0.0;
+        for (int k = lo.z; k <= hi.z; ++k)
+          for (int j = lo.y; j <= hi.y; ++j)
+            for (int i = lo.x; i <= hi.x; ++i) {
+              const std::size_t id = grid.index(i, j, k);
+              vmin = std::min(vmin, double(grid.values[id]));
+              vmax = std::max(vmax, double(grid.values[id]));
+              fmax = std::max(fmax, double(glm::dot(gradient[id], gradient[id])) * inv);
+            }
+        flags.push_back(surface.kind == SurfaceKind::Iso
+                            ? (vmin <= surface.iso + surface.threshold && vmax >= surface.iso - surface.threshold)
+                            : fmax >= surface.threshold);
+      }
+  return flags;
+}
+
+}  // namespace
+
+TEST(BrickOccupancy, FlagsEqualABruteForcePerBrickReference) {
+  std::size_t mixed = 0;
+  const glm::ivec3 sizes[] = {{37, 41, 23}, {17, 9, 33}, {1, 7, 5}, {2, 2, 2}, {1, 1, 1}, {70, 3, 40}};
+  unsigned seed = 11;
+  for (const glm::ivec3& dims : sizes) {
+    // Smooth values with a little noise, so bricks far from the iso are empty and others are not.
+    std::mt19937 rng(seed++);
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    Grid g = test::gridFrom(dims, glm::dvec3(0.7, 1.3, 2.9), [&](const glm::dvec3& p) {
+      return 0.5 + 0.4 * std::sin(0.25 * p.x + 0.1 * p.y) * std::cos(0.15 * p.z) + u(rng);
+    });
+    const std::vector<glm::vec3> gradient = sobelGradient(g);
+    const double maxGradient = maxGradientNorm(gradient);
+    for (int brick : {8, 4, 3, 1})
+      for (const SurfaceSpec& s : {SurfaceSpec{SurfaceKind::Iso, 0.5, 0.02}, SurfaceSpec{SurfaceKind::Iso, 0.8, 0.05},
+                                   SurfaceSpec{SurfaceKind::Gradient, 0, 0.3}, SurfaceSpec{SurfaceKind::Gradient, 0, 0.8}}) {
+        const BrickOccupancy occ(g, gradient, s, maxGradient, brick);
+        const std::vector<std::uint8_t> want = referenceFlags(g, gradient, s, maxGradient, brick);
+        ASSERT_EQ(occ.flags(), want) << dims.x << "x" << dims.y << "x" << dims.z << " brick " << brick;
+        if (occ.occupiedCount() > 0 && occ.occupiedCount() < occ.brickCount()) ++mixed;
+      }
+  }
+  EXPECT_GT(mixed, 40u);  // the comparison is not between all-empty or all-full grids
+  // A flat grid has no gradient: the gradient surface is empty unless the threshold is 0.
+  Grid flat = test::gridFrom({9, 9, 9}, glm::dvec3(1.0), [](const glm::dvec3&) { return 0.25; });
+  const std::vector<glm::vec3> zero = sobelGradient(flat);
+  for (double t : {0.0, 0.5}) {
+    const SurfaceSpec s{SurfaceKind::Gradient, 0, t};
+    EXPECT_EQ(BrickOccupancy(flat, zero, s, 0.0, 4).flags(), referenceFlags(flat, zero, s, 0.0, 4)) << t;
+  }
 }
 
 TEST(BrickOccupancy, EveryCandidatePointLiesInAnOccupiedBrick) {
