@@ -158,6 +158,11 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
 
 bool cellRayHit(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray, double tSeed,
                 glm::dvec3& hit, glm::dvec3& normal) {
+  return cellRayOutcome(grid, table, c, ray, tSeed, hit, normal) == kernel::CELL_HIT;
+}
+
+int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray, double tSeed,
+                   glm::dvec3& hit, glm::dvec3& normal) {
   kernel::CellSurface k;
   k.uOrigin = grid.origin;
   k.uSpacing = grid.spacing;
@@ -189,11 +194,13 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
       const std::size_t id = std::size_t(y) * img.width + x;
       glm::dvec3 hit, normal, seed = p, ignored;
       bool found = false;
-      for (int attempt = 0; attempt < kernel::CELL_SEED_ATTEMPTS && !found; ++attempt) {
+      for (int attempt = 0; attempt < kernel::CELL_SEED_ATTEMPTS; ++attempt) {
         if (attempt > 0 && !raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{},
                                             Ray{seed + step * ray.dir, ray.dir}, seed, ignored))
           break;
-        found = cellRayHit(vol.grid, table, c, ray, glm::dot(seed - ray.origin, ray.dir), hit, normal);
+        const int outcome = cellRayOutcome(vol.grid, table, c, ray, glm::dot(seed - ray.origin, ray.dir), hit, normal);
+        found = outcome == kernel::CELL_HIT;
+        if (outcome != kernel::CELL_NO_FITS) break;
       }
       if (found) {
         ++rowBlended;

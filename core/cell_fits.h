@@ -57,6 +57,9 @@ inline constexpr double kMaxCellProjection = 1.5;
 /// with the blended unit normal facing the ray (kernel/cell_surface.glsl cellSurfaceHit in double).
 [[nodiscard]] bool cellRayHit(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray, double tSeed,
                               glm::dvec3& hit, glm::dvec3& normal);
+/// The same, with its outcome: kernel::CELL_HIT, CELL_NO_FITS (no fit covers the crossing) or CELL_FAILED.
+[[nodiscard]] int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray,
+                                 double tSeed, glm::dvec3& hit, glm::dvec3& normal);
 
 /// Pixel counts of one cell-scheme extraction.
 struct CellExtractStats {
@@ -66,8 +69,9 @@ struct CellExtractStats {
 };
 
 /// Every pixel: the first trilinear crossing (core/raycast.h raycastFirstHit), then the zero of
-/// the fits' blend along the ray near it, else near each of the next kernel::CELL_SEED_ATTEMPTS - 1
-/// crossings; where none holds and params.fallback, the first crossing with its normal's w set to 1.
+/// the fits' blend along the ray near it, or, while no fit covers a crossing, near the next one (up
+/// to kernel::CELL_SEED_ATTEMPTS); where none holds and params.fallback, the first crossing with its
+/// normal's w set to 1.
 [[nodiscard]] HitImage extractCellsCpu(const PssVolume& volume, const PssParams& params, const CellFitTable& table,
                                        const Camera& camera, const BrickOccupancy& occupancy, CellExtractStats& stats);
 

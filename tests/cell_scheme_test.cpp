@@ -30,6 +30,9 @@ RenderSettings settings(int size, const std::string& method, const std::string& 
   s.backend = backend;
   s.countFragments = true;
   s.pss.scheme = scheme;
+  // The twins are compared at f32: the CPU reads the grid itself, and an f16 texture moves the
+  // march's seed by its own rounding (a noise crossing then seeds another basin).
+  s.precision = gpu::TexturePrecision::F32;
   return s;
 }
 

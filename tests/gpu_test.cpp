@@ -30,6 +30,8 @@ RenderSettings settings(int size, const std::string& method, const std::string& 
   s.method = method;
   s.backend = backend;
   s.countFragments = true;
+  // GPU against CPU at f32 (the CPU reads the grid itself); the other precisions: EveryTexturePrecisionRenders.
+  s.precision = gpu::TexturePrecision::F32;
   return s;
 }
 

@@ -450,6 +450,7 @@ TEST_P(RenderTwins, GpuMatchesCpuOnEveryCombination) {
           // The slice passes run the whole ray step per fragment on each backend; the cell
           // scheme's twins (one table of fits, built in double) are cell_scheme_test's.
           s.pss.scheme = PssScheme::Slices;
+          s.precision = gpu::TexturePrecision::F32;  // the CPU twin reads the grid itself
           s.countFragments = false;
           if (gradient) s.gradientThreshold = 0.5;
           const std::string what = std::string(spec) + " radius " + std::to_string(radius) + (gradient ? " gradient" : " iso") +

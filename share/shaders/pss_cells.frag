@@ -1,6 +1,6 @@
 // The PSS by the cell scheme (core/cell_fits.h): one full-screen pass. The ray's first trilinear
 // crossing (raycast_march.glsl) seeds Newton on the blend of the cells' PSS fits
-// (kernel/cell_surface.glsl), then the next crossings while the fits hold no surface near them;
+// (kernel/cell_surface.glsl), then the next crossings while no fit covers them;
 // where none does the first crossing itself is drawn, flagged in the normal's w (the fallback,
 // counted and tinted like the slice scheme's).
 uniform int uFallback;
@@ -15,8 +15,10 @@ void main() {
   if (!rayBox(o, d, uOrigin, boxMax, t0, t1)) discard;
   vec3 first, firstNormal;
   if (!marchFirstCrossing(o, d, t0, t1, first, firstNormal)) discard;
-  // A crossing where the fits hold no surface (a noise blob the PSS smooths away) hands over to
-  // the next one along the ray, as the slice passes move on to the next slice.
+  // A crossing that no fit covers (a noise blob the PSS smooths away) hands over to the next one
+  // along the ray, as the slice passes move on to the next slice; one the fits cover but Newton
+  // cannot settle on keeps the fallback at the first crossing (a thin wall seen edge-on must not
+  // give way to the wall behind it).
   vec3 seed = first, hit, n;
   for (int attempt = 0; attempt < CELL_SEED_ATTEMPTS; ++attempt) {
     if (attempt > 0) {
@@ -24,12 +26,14 @@ void main() {
       float a0, a1;
       if (!rayBox(from, d, uOrigin, boxMax, a0, a1) || !marchFirstCrossing(from, d, a0, a1, seed, ignored)) break;
     }
-    if (cellSurfaceHit(o, d, dot(seed - o, d), hit, n)) {
+    int outcome = cellSurfaceHit(o, d, dot(seed - o, d), hit, n);
+    if (outcome == CELL_HIT) {
       outPosition = vec4(hit, 1.0);
       outNormal = vec4(n, 0.0);
       gl_FragDepth = depthOf(hit);
       return;
     }
+    if (outcome != CELL_NO_FITS) break;
   }
   if (uFallback == 0) discard;
   outPosition = vec4(first, 1.0);

@@ -51,28 +51,30 @@ CellBlend cellBlendAt(vec3 x) {
 }
 
 // The zero of F on the ray o + t d (d unit) nearest its trilinear crossing at tSeed, by Newton:
-// true with the hit and the unit normal facing the ray, false where the fits do not cover the
-// ray, it grazes them, or the zero lies further than uCellMaxShift from the crossing.
-bool cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) {
+// CELL_HIT with the hit and the unit normal facing the ray; CELL_NO_FITS where no fit covers the
+// crossing itself (the fits hold no surface there: a noise blob the PSS smooths away); CELL_FAILED
+// where the ray grazes the blend, leaves the fits, or its zero lies further than uCellMaxShift from
+// the crossing.
+int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) {
   hit = o + tSeed * d;
   normal = vec3(0.0);
   real t = tSeed;
   for (int it = 0; it < CELL_NEWTON_ITERATIONS; ++it) {
     CellBlend b = cellBlendAt(o + t * d);
-    if (!(b.W >= CELL_WEIGHT_FLOOR)) return false;
+    if (!(b.W >= CELL_WEIGHT_FLOOR)) return it == 0 ? CELL_NO_FITS : CELL_FAILED;
     real slope = dot(b.G, d);
-    if (!(abs(slope) > CELL_MIN_SLOPE * length(b.G))) return false;
+    if (!(abs(slope) > CELL_MIN_SLOPE * length(b.G))) return CELL_FAILED;
     real dt = -b.F / slope;
     t += dt;
-    if (!(abs(t - tSeed) <= uCellMaxShift)) return false;
+    if (!(abs(t - tSeed) <= uCellMaxShift)) return CELL_FAILED;
     if (abs(dt) <= uCellTolerance) {
       CellBlend at = cellBlendAt(o + t * d);
-      if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) return false;
+      if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) return CELL_FAILED;
       hit = o + t * d;
       normal = normalize(at.G);
       if (dot(normal, d) > 0.0) normal = -normal;
-      return true;
+      return CELL_HIT;
     }
   }
-  return false;
+  return CELL_FAILED;
 }

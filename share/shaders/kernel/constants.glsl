@@ -77,3 +77,6 @@ KCONST real CELL_WEIGHT_FLOOR = 0.05;      // blend weight of the fitted corners
 KCONST real CELL_MIN_SLOPE = 0.02;         // |<grad F, d>| below this |grad F|: the ray grazes the blend
 KCONST real CELL_TOLERANCE = 1e-4;         // of h: Newton stops when the step is smaller
 KCONST int CELL_SEED_ATTEMPTS = 4;         // trilinear crossings along one ray that may seed Newton
+KCONST int CELL_HIT = 0;                   // outcomes of cellSurfaceHit
+KCONST int CELL_NO_FITS = 1;
+KCONST int CELL_FAILED = 2;
