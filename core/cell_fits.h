@@ -75,8 +75,8 @@ struct CellExtractStats {
 [[nodiscard]] HitImage extractCellsCpu(const PssVolume& volume, const PssParams& params, const CellFitTable& table,
                                        const Camera& camera, const BrickOccupancy& occupancy, CellExtractStats& stats);
 
-/// Newton's stopping step and the largest shift from the trilinear crossing (mm; the kernel's
-/// uCellTolerance and uCellMaxShift).
+/// Newton's stopping step and the largest shift across the surface from the trilinear crossing
+/// (mm; the kernel's uCellTolerance and uCellMaxShift).
 [[nodiscard]] double cellTolerance(const PssConstants& c);
 [[nodiscard]] double cellMaxShift(const PssConstants& c);
 

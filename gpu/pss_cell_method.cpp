@@ -55,12 +55,7 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
 
 void PssCellMethod::draw(const FrameTargets&) {
   program_.validate();
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
-  glBindTextureUnit(0, volume_.texture().id());
-  glBindTextureUnit(1, bricks_.id());
+  bindMarchPass(volume_, bricks_);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, brickBase_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, slots_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, fits_.id());

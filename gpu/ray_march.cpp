@@ -14,6 +14,15 @@ Texture brickTexture(const BrickOccupancy& occupancy) {
   return t;
 }
 
+void bindMarchPass(const VolumeTexture& texture, const Texture& bricks) {
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glBindTextureUnit(0, texture.texture().id());
+  glBindTextureUnit(1, bricks.id());
+}
+
 std::vector<std::string> rayMarchUniformNames() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
   for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims"}) u.emplace_back(n);

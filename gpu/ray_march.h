@@ -19,6 +19,10 @@ namespace isopoint::gpu {
 /// The uniforms raycast_march.glsl declares.
 [[nodiscard]] std::vector<std::string> rayMarchUniformNames();
 
+/// The state of a full-screen pass that marches rays and writes its hits' depth: depth test
+/// GL_LESS with writes, no blending, the volume on unit 0 and the brick flags on unit 1.
+void bindMarchPass(const VolumeTexture& texture, const Texture& bricks);
+
 /// Sets them for an iso-surface of the grid.
 void setRayMarchUniforms(Program& program, const VolumeTexture& texture, const Grid& grid, double iso,
                          const BrickOccupancy& occupancy, const RaycastParams& params);

@@ -21,12 +21,7 @@ RaycastMethod::RaycastMethod(const PssVolume& volume, const BrickOccupancy& occu
 
 void RaycastMethod::draw(const FrameTargets&) {
   program_.validate();
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
-  glBindTextureUnit(0, volume_.texture().id());
-  glBindTextureUnit(1, bricks_.id());
+  bindMarchPass(volume_, bricks_);
   program_.use();
   glBindVertexArray(vao_.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);

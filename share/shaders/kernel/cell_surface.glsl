@@ -13,8 +13,8 @@
 //   vec3 uOrigin, uSpacing; ivec3 uDims;                 the grid (world mm)
 //   bool cellFitAt(ivec3 cell, OUT(LocalPolynomial) p)   the fit of a cell, false when it has none
 
-UNIFORM real uCellTolerance;  // mm: Newton's stopping step
-UNIFORM real uCellMaxShift;   // mm: how far along the ray from its trilinear crossing the hit may lie
+UNIFORM real uCellTolerance;  // mm: Newton stops when a step moves the point less across the surface
+UNIFORM real uCellMaxShift;   // mm: how far across the surface from its trilinear crossing the hit may lie
 
 struct CellBlend {
   real F;      // the blended field at x (mm)
@@ -22,27 +22,37 @@ struct CellBlend {
   real W;      // the weight of the corners that hold a fit
 };
 
+// One of the eight cell centres around x, with trilinear weight w, into the blend.
+void blendCorner(vec3 x, ivec3 cell, real w, INOUT(CellBlend) b) {
+  LocalPolynomial p;
+  if (!cellFitAt(cell, p) || !(w > 0.0)) return;
+  vec3 o = x - p.q;
+  real u = dot(o, p.u), v = dot(o, p.w), z = dot(o, p.n);
+  real A = p.coeff.x, B = p.coeff.y, C = p.coeff.z, D = p.coeff.w;
+  b.F += w * (z - (A * u * u + B * v * v + C * u * v + D));
+  b.G += w * (p.n - (2.0 * A * u + C * v) * p.u - (2.0 * B * v + C * u) * p.w);
+  b.W += w;
+}
+
+// The eight corners written out, not looped: every loop iteration counts against llvmpipe's cap of
+// 65535 per fragment group (README, GL facts), and Newton evaluates the blend up to nine times.
 CellBlend cellBlendAt(vec3 x) {
   CellBlend b;
   b.F = 0.0;
   b.G = vec3(0.0);
   b.W = 0.0;
   vec3 idx = (x - uOrigin) / uSpacing - 0.5;  // cell c's centre is at index c + 1/2
-  ivec3 base = ivec3(floor(idx));
-  vec3 f = idx - vec3(base);
-  for (int k = 0; k < 8; ++k) {
-    ivec3 corner = ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-    LocalPolynomial p;
-    if (!cellFitAt(base + corner, p)) continue;
-    real w = (corner.x != 0 ? f.x : 1.0 - f.x) * (corner.y != 0 ? f.y : 1.0 - f.y) * (corner.z != 0 ? f.z : 1.0 - f.z);
-    if (!(w > 0.0)) continue;
-    vec3 o = x - p.q;
-    real u = dot(o, p.u), v = dot(o, p.w), z = dot(o, p.n);
-    real A = p.coeff.x, B = p.coeff.y, C = p.coeff.z, D = p.coeff.w;
-    b.F += w * (z - (A * u * u + B * v * v + C * u * v + D));
-    b.G += w * (p.n - (2.0 * A * u + C * v) * p.u - (2.0 * B * v + C * u) * p.w);
-    b.W += w;
-  }
+  ivec3 c = ivec3(floor(idx));
+  vec3 f = idx - vec3(c);
+  vec3 g = vec3(1.0) - f;
+  blendCorner(x, c, g.x * g.y * g.z, b);
+  blendCorner(x, c + ivec3(1, 0, 0), f.x * g.y * g.z, b);
+  blendCorner(x, c + ivec3(0, 1, 0), g.x * f.y * g.z, b);
+  blendCorner(x, c + ivec3(1, 1, 0), f.x * f.y * g.z, b);
+  blendCorner(x, c + ivec3(0, 0, 1), g.x * g.y * f.z, b);
+  blendCorner(x, c + ivec3(1, 0, 1), f.x * g.y * f.z, b);
+  blendCorner(x, c + ivec3(0, 1, 1), g.x * f.y * f.z, b);
+  blendCorner(x, c + ivec3(1, 1, 1), f.x * f.y * f.z, b);
   if (b.W > 0.0) {
     b.F /= b.W;
     b.G /= b.W;
@@ -54,23 +64,32 @@ CellBlend cellBlendAt(vec3 x) {
 // CELL_HIT with the hit and the unit normal facing the ray; CELL_NO_FITS where no fit covers the
 // crossing itself (the fits hold no surface there: a noise blob the PSS smooths away); CELL_FAILED
 // where the ray grazes the blend, leaves the fits, or its zero lies further than uCellMaxShift from
-// the crossing.
+// the crossing across the surface (or CELL_MAX_ALONG times that along the ray).
 int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) {
-  hit = o + tSeed * d;
+  // Newton runs on the offset s from the crossing, not on t: t is the distance from the eye, and
+  // in float at a metre from it a step of 1e-4 mm is below its resolution (the iteration then never
+  // meets the tolerance on large volumes).
+  vec3 seed = o + tSeed * d;
+  hit = seed;
   normal = vec3(0.0);
-  real t = tSeed;
+  real s = 0.0;
   for (int it = 0; it < CELL_NEWTON_ITERATIONS; ++it) {
-    CellBlend b = cellBlendAt(o + t * d);
+    CellBlend b = cellBlendAt(seed + s * d);
     if (!(b.W >= CELL_WEIGHT_FLOOR)) return it == 0 ? CELL_NO_FITS : CELL_FAILED;
     real slope = dot(b.G, d);
     if (!(abs(slope) > CELL_MIN_SLOPE * length(b.G))) return CELL_FAILED;
-    real dt = -b.F / slope;
-    t += dt;
-    if (!(abs(t - tSeed) <= uCellMaxShift)) return CELL_FAILED;
-    if (abs(dt) <= uCellTolerance) {
-      CellBlend at = cellBlendAt(o + t * d);
+    real ds = -b.F / slope;
+    s += ds;
+    // The shift is bounded across the surface, not along the ray: a ray that meets the surface at
+    // a grazing angle runs far along it for a small offset between the two surfaces.
+    real across = abs(s) * abs(slope) / length(b.G);
+    if (!(across <= uCellMaxShift) || !(abs(s) <= CELL_MAX_ALONG * uCellMaxShift)) return CELL_FAILED;
+    // Converged when the step moves the point less than the tolerance across the surface (at a
+    // grazing angle float resolves the step along the ray no better than its noise / cos).
+    if (abs(ds) * abs(slope) / length(b.G) <= uCellTolerance) {
+      CellBlend at = cellBlendAt(seed + s * d);
       if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) return CELL_FAILED;
-      hit = o + t * d;
+      hit = seed + s * d;
       normal = normalize(at.G);
       if (dot(normal, d) > 0.0) normal = -normal;
       return CELL_HIT;

@@ -76,6 +76,7 @@ KCONST int CELL_NEWTON_ITERATIONS = 8;     // bound on the Newton steps along on
 KCONST real CELL_WEIGHT_FLOOR = 0.05;      // blend weight of the fitted corners below it: no surface here
 KCONST real CELL_MIN_SLOPE = 0.02;         // |<grad F, d>| below this |grad F|: the ray grazes the blend
 KCONST real CELL_TOLERANCE = 1e-4;         // of h: Newton stops when the step is smaller
+KCONST real CELL_MAX_ALONG = 8.0;          // of the largest shift across the surface: the largest along the ray
 KCONST int CELL_SEED_ATTEMPTS = 4;         // trilinear crossings along one ray that may seed Newton
 KCONST int CELL_HIT = 0;                   // outcomes of cellSurfaceHit
 KCONST int CELL_NO_FITS = 1;
