@@ -26,7 +26,7 @@ for shape in ("sphere", "torus"):
             continue
         p, rc, rs = v["pss"], v["raycast"], v["raycast-smooth"]
         print(f"| {shape} | {noise} | {num(p, 'rms_vox') / num(rc, 'rms_vox'):.2f} | {num(p, 'rms_vox') / num(rs, 'rms_vox'):.2f} | "
-              f"{num(p, 'extract_ms') / num(rc, 'extract_ms'):.0f}× | {num(p, 'extract_ms') / num(rs, 'extract_ms'):.0f}× |")
+              f"{num(p, 'extract_ms') / num(rc, 'extract_ms'):.2f}× | {num(p, 'extract_ms') / num(rs, 'extract_ms'):.2f}× |")
 print()
 print("| input | most accurate | rms (vox) | extract (ms) | default pss rms | default pss extract (ms) |")
 print("|---|---|--:|--:|--:|--:|")
