@@ -36,4 +36,6 @@ for inp, v in by.items():
         continue
     rms, name, r = min(scored, key=lambda t: t[0])
     p = v.get("pss")
+    if p is None:  # point clouds: no PSS record to compare with
+        continue
     print(f"| {inp} | {name} | {rms:.4f} | {num(r, 'extract_ms'):.0f} | {num(p, 'rms_vox'):.4f} | {num(p, 'extract_ms'):.0f} |")
