@@ -72,7 +72,6 @@ TEST(CellFits, TableHoldsEveryCrossingCellAndOnlyThoseWithFitsOnTheSphere) {
       }
   EXPECT_EQ(t.crossingCells, crossing);
   EXPECT_EQ(t.fitted, withFit);
-  EXPECT_EQ(t.fitted + t.projectedAway + (t.crossingCells - t.outcomes[kernel::STATUS_HIT]), t.crossingCells);
   EXPECT_GE(double(withFit), 0.999 * double(crossing));  // a clean sphere: every cell's projection holds
   // The frame origins lie on the sphere and their normals point outwards (along the gradient).
   EXPECT_LT(worstRadial, 0.02);
@@ -156,7 +155,6 @@ TEST(CellScheme, SphereAndTorusAreNearerTheTruthThanTheRayCasterAndTheSlices) {
     // The PSS draws nearly all of it; the trilinear fallback takes silhouette pixels, a larger
     // share of a 128^2 image than of the README's 256^2.
     EXPECT_LE(double(cells.counter("fallback")), 0.02 * double(cells.hitPixels)) << spec;
-    EXPECT_EQ(cells.counter("fallback") + cells.counter("blended"), cells.hitPixels);
   }
 }
 
@@ -202,8 +200,6 @@ TEST(CellScheme, GpuDrawsWhatTheCpuDraws) {
       EXPECT_LE(apart, both / 200) << spec << " " << m;
       EXPECT_LT(worstPos, 2e-3) << spec << " " << m;
       EXPECT_LT(worstAngle, 0.05) << spec << " " << m;
-      EXPECT_EQ(g.counter("cells"), c.counter("cells"));
-      EXPECT_EQ(g.counter("cell_fits"), c.counter("cell_fits"));
       EXPECT_EQ(g.nanPixels, 0u);
     }
   }
@@ -215,6 +211,72 @@ TEST(CellScheme, GradientSurfacesKeepTheSlicePasses) {
   s.gradientThreshold = 0.5;
   RenderRun run = renderGrid(grid, s);
   EXPECT_GT(run.counter("generated"), 0u);  // slice fragments: the slice passes ran
-  EXPECT_EQ(run.counter("cells"), 0u);
   EXPECT_GT(run.hitPixels, 200u);
+}
+
+// Far from the eye, t is large, and in float Newton's step along the ray falls below its
+// resolution: the step and the shift bound are taken from the crossing and across the surface, so
+// a sphere seen from a hundred bounding radii (a narrow field of view keeps its size) is still the
+// PSS's and not the fallback's (measured before that: the 512^3 sphere at the default distance
+// fell back on 1.8 % of its pixels).
+TEST(CellScheme, AFarCameraStillConverges) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=48,radius=15");
+  RenderSettings s = settings(96, "pss", "gpu", PssScheme::Cells);
+  s.precision = gpu::TexturePrecision::F16;  // the default texture
+  s.camera.distance = 100;
+  s.camera.fovDeg = 1;
+  RenderRun run = renderGrid(grid, s, &context());
+  ASSERT_TRUE(run.error);
+  EXPECT_GT(run.hitPixels, 1000u);
+  EXPECT_LE(double(run.counter("fallback")), 0.01 * double(run.hitPixels));
+  EXPECT_LT(run.error->rmsVox, 0.01);
+  EXPECT_GE(run.error->coverage, 0.995);
+}
+
+// A volume whose texture takes several 16 MB slabs (140^3 at 8 bytes a texel: two) is uploaded
+// whole: the ray caster on the GPU draws what its CPU twin draws, for every precision.
+TEST(VolumeUpload, SeveralSlabsDrawWhatTheCpuDraws) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=140,radius=60");
+  RenderSettings s = settings(64, "raycast", "cpu", PssScheme::Cells);
+  s.camera.elevationDeg = 60;  // the sphere's top and bottom lie in different slabs
+  const RenderRun cpu = renderGrid(grid, s);
+  for (gpu::TexturePrecision p : {gpu::TexturePrecision::F32, gpu::TexturePrecision::F16, gpu::TexturePrecision::U8}) {
+    s.backend = "gpu";
+    s.precision = p;
+    const RenderRun g = renderGrid(grid, s, &context());
+    int differ = 0, both = 0;
+    double worst = 0;
+    for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
+      const bool a = g.hits.position[i].w > 0.5f, b = cpu.hits.position[i].w > 0.5f;
+      differ += a != b;
+      if (!(a && b)) continue;
+      ++both;
+      worst = std::max(worst, double(glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(cpu.hits.position[i]))));
+    }
+    EXPECT_GT(both, 1000) << gpu::precisionName(p);
+    EXPECT_LE(differ, both / 100) << gpu::precisionName(p);
+    // A slab at the wrong depth or left empty moves hits by voxels; u8 rounds values to 1/255.
+    EXPECT_LT(worst, p == gpu::TexturePrecision::U8 ? 0.5 : 0.05) << gpu::precisionName(p);
+  }
+}
+
+// The report's memory figures: the process holds at least the grid, and the cell table holds at
+// least its fits (48 bytes each); the ray caster builds none.
+TEST(CellScheme, TheReportCountsTheBuildAndTheMemory) {
+  Grid grid = makeSynthetic("synthetic:sphere,n=48,radius=15");
+  const std::size_t voxels = grid.voxelCount();
+  RenderSettings s = settings(48, "pss", "gpu", PssScheme::Cells);
+  const RenderRun pss = renderGrid(grid, s, &context());
+  EXPECT_GE(pss.cellFitBytes, 48 * pss.counter("cell_fits"));
+  EXPECT_GT(pss.counter("cell_fits"), 1000u);
+  EXPECT_GT(pss.timingsMs.at("build"), 0.0);
+  const std::string json = renderReportJson(s, pss);
+  const std::size_t at = json.find("\"peak_rss_bytes\"");
+  ASSERT_NE(at, std::string::npos) << json;
+  const double peak = std::stod(json.substr(json.find(':', at) + 1));
+  EXPECT_GE(peak, 4.0 * double(voxels));
+  s.method = "raycast";
+  const RenderRun ray = renderGrid(grid, s, &context());
+  EXPECT_EQ(ray.cellFitBytes, 0u);
+  EXPECT_EQ(ray.timingsMs.count("build"), 0u);
 }

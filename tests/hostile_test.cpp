@@ -210,13 +210,20 @@ TEST(Hostile, VdbFilesThatAreBroken) {
   expectRefusals(dir, cases);
 }
 
-TEST(Hostile, DicomFoldersThatAreNotASeries) {
-  TempFolder dir("hostile_dicom");
+namespace {
+// A valid 8 x 6 x 4 series (0.5 x 0.5 x 2 mm) for the tests to break.
+void writeSmallDicomSeries(const std::string& folder) {
   Grid g;
   g.dims = {8, 6, 4};
   g.spacing = {0.5, 0.5, 2.0};
   g.values.assign(g.voxelCount(), 100.0f);
-  writeDicomSeriesFixture(g, dir.path("series"), 0.0);
+  writeDicomSeriesFixture(g, folder, 0.0);
+}
+}  // namespace
+
+TEST(Hostile, DicomFoldersThatAreNotASeries) {
+  TempFolder dir("hostile_dicom");
+  writeSmallDicomSeries(dir.path("series"));
   std::filesystem::create_directories(dir.path("junk"));
   dir.file("junk/a", "");
   dir.file("junk/b", randomBytes(2000, 9));
@@ -347,11 +354,7 @@ TEST(Hostile, SharedFilesThatCrashedTheLibraries) {
 // A FIFO named like a slice (or like a .vdb) is refused by name, before anything opens it.
 TEST(Hostile, AFifoInPlaceOfAFileIsRefusedAtOnce) {
   TempFolder dir("hostile_fifo");
-  Grid g;
-  g.dims = {8, 6, 4};
-  g.spacing = {0.5, 0.5, 2.0};
-  g.values.assign(g.voxelCount(), 100.0f);
-  writeDicomSeriesFixture(g, dir.path("series"), 0.0);
+  writeSmallDicomSeries(dir.path("series"));
   const std::string fifo = dir.path("series/IM0002.dcm");
   fs::remove(fifo);
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
