@@ -85,11 +85,28 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   if (s.smooth) grid = binomialSmooth(grid);
   auto out = std::make_unique<PreparedVolume>();
   out->grid = std::move(grid);
-  out->gradient = sobelGradient(out->grid);
-  out->maxGradient = maxGradientNorm(out->gradient);
   out->surface = run.surface;
-  out->occupancy = std::make_unique<BrickOccupancy>(out->grid, out->gradient, run.surface, out->maxGradient);
+  if (run.surface.kind == SurfaceKind::Iso) {
+    // An iso-surface's occupancy needs only the values; the gradient is then kept near it.
+    out->occupancy = std::make_unique<BrickOccupancy>(out->grid, std::vector<glm::vec3>{}, run.surface, 0.0);
+    out->gradient = GradientField::nearSurface(out->grid, *out->occupancy);
+    out->maxGradient = out->gradient.maxNorm();
+  } else {
+    out->gradient = GradientField::dense(out->grid);
+    out->maxGradient = out->gradient.maxNorm();
+    out->occupancy = std::make_unique<BrickOccupancy>(out->grid, out->gradient.denseValues(), run.surface, out->maxGradient);
+  }
   run.timingsMs["fields"] = msSince(t0);
+  run.gradientBytes = out->gradient.bytes();
+  run.gradientStored = out->gradient.storedFraction();
+  // The load's budget check counted the grid and what is built per voxel; the gradient's share is
+  // known only now (README "Memory").
+  const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
+  const double need = double(out->grid.voxelCount()) * renderBytesPerVoxel(s) + double(run.gradientBytes);
+  if (need > double(budget))
+    throw VolumeError(s.input, "rendering needs " + formatBytes(need) + " (" + formatBytes(double(run.gradientBytes)) +
+                                   " of them the gradient near the surface), more than the memory budget of " +
+                                   formatBytes(double(budget)) + " (--max-memory)");
   run.bricks = out->occupancy->brickCount();
   run.voxels = out->grid.voxelCount();
   run.occupiedBricks = out->occupancy->occupiedCount();
@@ -243,14 +260,17 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* context) 
 double renderBytesPerVoxel(const RenderSettings& s) {
   const double texture = s.precision == gpu::TexturePrecision::F32 ? 16 : s.precision == gpu::TexturePrecision::F16 ? 8 : 4;
   // The texels are encoded and uploaded a slab of slices at a time (no staging copy of the volume).
-  double bytes = 4 /* grid */ + 12 /* gradient */ + texture;
+  // An iso-surface keeps its gradient near the surface only, checked once the occupancy is known
+  // (prepareVolume); a gradient surface holds it for every voxel.
+  const double gradient = s.gradientThreshold ? 12 : 0;
+  double bytes = 4 /* grid */ + gradient + texture;
   // The cell scheme's fits: 48 bytes per crossing cell and 4 per cell of a brick holding one (the
   // demo: 4.6 % of the cells cross, 3.2 bytes a voxel in all).
   const bool cells = (s.method.empty() || s.method == "pss" || s.method == "predictor") && s.pss.scheme == PssScheme::Cells &&
                      !s.gradientThreshold;
   if (s.smooth) bytes += 4;
   if (s.method == "mesh") bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
-  if (s.backend == "cpu") bytes = 4 + 12 + (s.smooth ? 4 : 0);
+  if (s.backend == "cpu") bytes = 4 + gradient + (s.smooth ? 4 : 0);
   return bytes + (cells ? 4 : 0);
 }
 

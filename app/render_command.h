@@ -77,6 +77,8 @@ struct RenderRun {
   std::size_t bricks = 0, occupiedBricks = 0;
   std::size_t voxels = 0;        ///< of the volume rendered (0 for other scenes)
   std::size_t cellFitBytes = 0;  ///< the cell scheme's table (core/cell_fits.h), 0 without one
+  std::size_t gradientBytes = 0; ///< the CPU gradient field held
+  double gradientStored = 0;     ///< fraction of the voxels whose gradient is held (1: dense)
   int slices = 0;
   std::size_t meshTriangles = 0;
   glm::ivec3 dims{0};                       ///< volumes
@@ -95,11 +97,12 @@ struct RenderRun {
 [[nodiscard]] double defaultIso(const Grid& grid);
 
 /// A grid made ready for extraction exactly as `render` does it: NaN/Inf replaced, the value range
-/// and surface chosen, the window resolved from the noise, the optional smoothing, the Sobel
-/// gradient and the brick occupancy.
+/// and surface chosen, the window resolved from the noise, the optional smoothing, the brick
+/// occupancy and the Sobel gradient (near the surface for an iso-surface, dense for a gradient
+/// surface: core/fields.h).
 struct PreparedVolume {
   Grid grid;
-  std::vector<glm::vec3> gradient;
+  GradientField gradient;
   double maxGradient = 0;
   std::unique_ptr<BrickOccupancy> occupancy;
   SurfaceSpec surface;

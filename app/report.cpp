@@ -86,6 +86,8 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("peak_rss_bytes", std::uint64_t(peak));
     j.value("bytes_per_voxel", run.voxels ? peak / double(run.voxels) : 0.0);
     j.value("cell_fits_bytes", std::uint64_t(run.cellFitBytes));
+    j.value("gradient_bytes", std::uint64_t(run.gradientBytes));
+    j.value("gradient_stored_fraction", run.gradientStored);
     j.endObject();
   }
   j.value("hit_pixels", std::uint64_t(run.hitPixels));

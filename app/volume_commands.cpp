@@ -118,7 +118,7 @@ int runInfo(const InfoSettings& s, std::ostream& out) {
   if (s.load.sampling.crop || s.load.sampling.downsample > 1) out << "kept         " << dimsText(kept) << " (after --crop / --downsample)\n";
   out << "memory       grid " << formatBytes(keptVoxels * 4) << "; render (pss, " << gpu::precisionName(defaults.precision) << " texture) "
       << formatBytes(keptVoxels * renderPerVoxel + double(readingBytes(h.dims, s.load.sampling)) + double(h.readerBytes))
-      << "; budget " << formatBytes(double(budget)) << "\n";
+      << " + 12 B a voxel near the surface (gradient); budget " << formatBytes(double(budget)) << "\n";
   LoadOptions load = s.load;
   load.bytesPerVoxel = 4.0;
   Grid g = loadVolume(s.input, load);  // a failure goes to stderr with exit 1, after the header above

@@ -10,6 +10,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include "core/huge_pages.h"
+#include "core/occupancy.h"
 
 namespace isopoint {
 
@@ -86,9 +87,11 @@ struct RowScratch {
   std::vector<float> components;
 };
 
-// Rows [j0, j1) of slice k. Along y the chunk keeps a window of three rows of partial sums
-// (x differences smoothed across z, z differences), so each is made once per row, not three times.
-void sobelRows(const Grid& grid, int k, int j0, int j1, RowScratch& scratch, glm::vec3* out) {
+// Rows [j0, j1) of slice k, row j written to rowOut(j) (nx voxels). Along y the chunk keeps a
+// window of three rows of partial sums (x differences smoothed across z, z differences), so each
+// is made once per row, not three times.
+template <class RowOut>
+void sobelRows(const Grid& grid, int k, int j0, int j1, RowScratch& scratch, RowOut rowOut) {
   const glm::ivec3 n = grid.dims;
   const int nx = n.x;
   const std::size_t sliceSize = std::size_t(n.x) * std::size_t(n.y);
@@ -130,7 +133,7 @@ void sobelRows(const Grid& grid, int k, int j0, int j1, RowScratch& scratch, glm
     smoothAcross(tz[0], tz[1], tz[2], nx, tx);
     diffAcross(row(sm, jp), row(sm, jm), row(s0, jp), row(s0, jm), row(sp, jp), row(sp, jm), nx, ry);
     smoothAcross(dz[0], dz[1], dz[2], nx, rz);
-    writeRow(tx, ry, rz, nx, sxBorder, sxInner, axisScale(j, n.y, grid.spacing.y), sz, rows, out + grid.index(0, j, k));
+    writeRow(tx, ry, rz, nx, sxBorder, sxInner, axisScale(j, n.y, grid.spacing.y), sz, rows, rowOut(j));
   }
 }
 
@@ -147,9 +150,84 @@ std::vector<glm::vec3> sobelGradient(const Grid& grid) {
   tbb::parallel_for(tbb::blocked_range2d<int>(0, n.z, 1, 0, n.y, 32), [&](const tbb::blocked_range2d<int>& r) {
     RowScratch scratch;
     for (int k = r.rows().begin(); k < r.rows().end(); ++k)
-      sobelRows(grid, k, r.cols().begin(), r.cols().end(), scratch, out.data());
+      sobelRows(grid, k, r.cols().begin(), r.cols().end(), scratch,
+                [&](int j) { return out.data() + grid.index(0, j, k); });
   });
   return out;
+}
+
+GradientField GradientField::dense(const Grid& grid) {
+  GradientField f;
+  f.dims_ = grid.dims;
+  f.values_ = sobelGradient(grid);
+  return f;
+}
+
+GradientField GradientField::nearSurface(const Grid& grid, const BrickOccupancy& occupancy) {
+  GradientField f;
+  f.dims_ = grid.dims;
+  f.bricks_ = (grid.dims + kMask) >> kShift;
+  f.slots_.assign(std::size_t(f.bricks_.x) * f.bricks_.y * f.bricks_.z, -1);
+  if (f.slots_.empty()) return f;
+  // An occupied cell brick b spans voxels [s b, s (b + 1)]; with its neighbours, [s (b - 1), s (b + 2)].
+  const glm::ivec3 cellBricks = occupancy.brickDims();
+  const int s = occupancy.brickSize();
+  std::vector<std::uint8_t> keep(f.slots_.size(), 0);
+  for (int bz = 0; bz < cellBricks.z; ++bz)
+    for (int by = 0; by < cellBricks.y; ++by)
+      for (int bx = 0; bx < cellBricks.x; ++bx) {
+        if (!occupancy.occupied(bx, by, bz)) continue;
+        const glm::ivec3 b(bx, by, bz);
+        const glm::ivec3 lo = glm::max((b - 1) * s, glm::ivec3(0)) >> kShift;
+        const glm::ivec3 hi = glm::min((b + 2) * s, grid.dims - 1) >> kShift;
+        for (int z = lo.z; z <= hi.z; ++z)
+          for (int y = lo.y; y <= hi.y; ++y)
+            for (int x = lo.x; x <= hi.x; ++x) keep[(std::size_t(z) * f.bricks_.y + y) * f.bricks_.x + x] = 1;
+      }
+  std::int32_t kept = 0;
+  for (std::size_t b = 0; b < keep.size(); ++b)
+    if (keep[b]) f.slots_[b] = kept++;
+  reserveHugePages(f.values_, std::size_t(kept) * kBrickVoxels);
+  f.values_.resize(std::size_t(kept) * kBrickVoxels);
+  // Whole rows by the dense field's own code (so the kept values are its bits), only for the rows
+  // of brick rows that keep a brick; each row's kept bricks are copied into their blocks.
+  const int nx = grid.dims.x;
+  tbb::parallel_for(tbb::blocked_range2d<int>(0, f.bricks_.z, 1, 0, f.bricks_.y, 1), [&](const tbb::blocked_range2d<int>& r) {
+    RowScratch scratch;
+    std::vector<glm::vec3> rows(std::size_t(nx) << kShift);
+    for (int bz = r.rows().begin(); bz < r.rows().end(); ++bz)
+      for (int by = r.cols().begin(); by < r.cols().end(); ++by) {
+        const std::int32_t* rowSlots = f.slots_.data() + (std::size_t(bz) * f.bricks_.y + by) * f.bricks_.x;
+        if (std::all_of(rowSlots, rowSlots + f.bricks_.x, [](std::int32_t v) { return v < 0; })) continue;
+        const int j0 = by << kShift, j1 = std::min(j0 + 8, grid.dims.y);
+        for (int k = bz << kShift; k < std::min((bz + 1) << kShift, grid.dims.z); ++k) {
+          sobelRows(grid, k, j0, j1, scratch, [&](int j) { return rows.data() + std::size_t(j - j0) * nx; });
+          for (int bx = 0; bx < f.bricks_.x; ++bx) {
+            if (rowSlots[bx] < 0) continue;
+            glm::vec3* block = f.values_.data() + std::size_t(rowSlots[bx]) * kBrickVoxels + (std::size_t(k & kMask) << (2 * kShift));
+            const int i0 = bx << kShift, i1 = std::min(i0 + 8, nx);
+            for (int j = j0; j < j1; ++j)
+              std::copy(rows.data() + std::size_t(j - j0) * nx + i0, rows.data() + std::size_t(j - j0) * nx + i1,
+                        block + (std::size_t(j - j0) << kShift));
+          }
+        }
+      }
+  });
+  return f;
+}
+
+double GradientField::maxNorm() const { return maxGradientNorm(values_); }
+
+double GradientField::storedFraction() const {
+  const double voxels = double(dims_.x) * dims_.y * dims_.z;
+  if (slots_.empty() || voxels == 0) return 1.0;
+  double stored = 0;
+  for (int bz = 0; bz < bricks_.z; ++bz)
+    for (int by = 0; by < bricks_.y; ++by)
+      for (int bx = 0; bx < bricks_.x; ++bx)
+        if (slots_[(std::size_t(bz) * bricks_.y + by) * bricks_.x + bx] >= 0)
+          stored += double(std::min(8, dims_.x - 8 * bx)) * std::min(8, dims_.y - 8 * by) * std::min(8, dims_.z - 8 * bz);
+  return stored / voxels;
 }
 
 double maxGradientNorm(const std::vector<glm::vec3>& gradient) {

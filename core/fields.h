@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -24,6 +25,64 @@ struct SurfaceSpec {
 /// Gradient by central differences filtered with a Sobel kernel ([-1,0,1]/(2 s) along the axis,
 /// [1,2,1]/4 across it), in value units per mm; borders clamp.
 [[nodiscard]] std::vector<glm::vec3> sobelGradient(const Grid& grid);
+
+class BrickOccupancy;
+
+/// The Sobel gradient of a grid, held for every voxel or only near the surface. An iso-surface's
+/// projections, crossings and normals read the gradient within a few voxels of the cells whose
+/// values meet the feature band (the occupied bricks), so the near-surface field keeps those
+/// bricks and their neighbours and is zero elsewhere: at 512^3 it saves most of the 12 bytes a
+/// voxel the dense field costs (issue 13's memory goal). Gradient surfaces need the dense field.
+class GradientField {
+ public:
+  GradientField() = default;
+  /// Every voxel: sobelGradient(grid).
+  [[nodiscard]] static GradientField dense(const Grid& grid);
+  /// The voxel bricks (8^3) that overlap an occupied cell brick of `occupancy` or one of its 26
+  /// neighbours, bit-identical to sobelGradient there; zero elsewhere.
+  [[nodiscard]] static GradientField nearSurface(const Grid& grid, const BrickOccupancy& occupancy);
+  /// The stored gradient at a voxel (zero outside the kept bricks of a near-surface field).
+  [[nodiscard]] glm::vec3 at(int i, int j, int k) const {
+    if (slots_.empty()) return values_[(std::size_t(k) * dims_.y + j) * dims_.x + i];
+    const std::int32_t slot = slots_[(std::size_t(k >> kShift) * bricks_.y + (j >> kShift)) * bricks_.x + (i >> kShift)];
+    if (slot < 0) return glm::vec3(0.0f);
+    return values_[std::size_t(slot) * kBrickVoxels + (((((k & kMask) << kShift) + (j & kMask)) << kShift) + (i & kMask))];
+  }
+  [[nodiscard]] bool isDense() const { return slots_.empty(); }
+  /// The per-voxel array of a dense field (x fastest); empty for a near-surface one.
+  [[nodiscard]] const std::vector<glm::vec3>& denseValues() const {
+    static const std::vector<glm::vec3> none;
+    return slots_.empty() ? values_ : none;
+  }
+  /// Largest gradient magnitude over the stored voxels (0 for a constant grid).
+  [[nodiscard]] double maxNorm() const;
+  /// Bytes held (values and the brick table).
+  [[nodiscard]] std::size_t bytes() const { return values_.size() * sizeof(glm::vec3) + slots_.size() * sizeof(std::int32_t); }
+  /// Fraction of the voxels whose gradient is stored (1 for a dense field).
+  [[nodiscard]] double storedFraction() const;
+
+ private:
+  static constexpr int kShift = 3, kMask = 7, kBrickVoxels = 512;
+  glm::ivec3 dims_{0}, bricks_{0};
+  std::vector<glm::vec3> values_;   // dense: x fastest; near-surface: one 8^3 block per kept brick
+  std::vector<std::int32_t> slots_; // near-surface: block of each voxel brick, -1 when not kept
+};
+
+/// What the projection and the ray casts read the gradient through: a GradientField, or a plain
+/// per-voxel array (x fastest) such as sobelGradient's.
+class GradientView {
+ public:
+  GradientView() = default;  ///< empty: reads nothing until assigned
+  GradientView(const std::vector<glm::vec3>& dense) : dense_(dense.data()) {}  // NOLINT: implicit by design
+  GradientView(const GradientField& field) : field_(&field) {}               // NOLINT: implicit by design
+  [[nodiscard]] glm::vec3 at(const Grid& grid, int i, int j, int k) const {
+    return field_ ? field_->at(i, j, k) : dense_[grid.index(i, j, k)];
+  }
+
+ private:
+  const glm::vec3* dense_ = nullptr;
+  const GradientField* field_ = nullptr;
+};
 
 /// The volume smoothed by the 3x3x3 binomial filter ([1 2 1]/4 per axis, borders clamp): the fair
 /// ray-cast competitor on noisy data (`--smooth`, any method).

@@ -16,11 +16,11 @@ struct LatticePss {
   real uMaxGradient;
   bool kSurfaceGradient, kMethodCorrector;
   const Grid* grid;
-  const std::vector<glm::vec3>* gradient;
+  GradientView gradient;
 
   vec4 latticeTexel(ivec3 v) const {
     std::size_t id = grid->index(v.x, v.y, v.z);
-    return vec4(double(grid->values[id]), glm::dvec3((*gradient)[id]));
+    return vec4(double(grid->values[id]), glm::dvec3(gradient.at(*grid, v.x, v.y, v.z)));
   }
 
   // Trilinear value and gradient, clamped at the border (as the GPU's CLAMP_TO_EDGE texture).
@@ -49,7 +49,7 @@ using RayStepResult = LatticePss::RayStepResult;
 LatticePss makeKernel(const PssVolume& vol, const PssParams& p, const PssConstants& c) {
   LatticePss k;
   k.grid = &vol.grid;
-  k.gradient = &vol.gradient;
+  k.gradient = vol.gradient;
   k.uDims = vol.grid.dims;
   k.uOrigin = vol.grid.origin;
   k.uSpacing = vol.grid.spacing;

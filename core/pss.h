@@ -71,7 +71,7 @@ struct PssParams {
 /// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.
 struct PssVolume {
   const Grid& grid;
-  const std::vector<glm::vec3>& gradient;
+  GradientView gradient;
   double maxGradient;
   SurfaceSpec surface;
 };

@@ -10,16 +10,16 @@ namespace isopoint {
 
 namespace {
 
-glm::dvec3 trilinearGradientAt(const Grid& grid, const std::vector<glm::vec3>& gradient, const glm::dvec3& p) {
+glm::dvec3 trilinearGradientAt(const Grid& grid, GradientView gradient, const glm::dvec3& p) {
   glm::dvec3 idx = grid.toIndex(p), g;
   for (int a = 0; a < 3; ++a)
-    g[a] = trilinearAt(grid.dims, idx, [&](int i, int j, int k) { return double(gradient[grid.index(i, j, k)][a]); });
+    g[a] = trilinearAt(grid.dims, idx, [&](int i, int j, int k) { return double(gradient.at(grid, i, j, k)[a]); });
   return g;
 }
 
 }  // namespace
 
-bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy, double iso,
+bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy, double iso,
                      const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal, double tMax) {
   double t0, t1;
   if (!rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1)) return false;
@@ -69,7 +69,7 @@ bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, c
   return false;
 }
 
-HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy, double iso,
+HitImage raycastCpu(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy, double iso,
                     const RaycastParams& params, const Camera& camera) {
   HitImage img;
   img.width = camera.width();

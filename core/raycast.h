@@ -23,12 +23,12 @@ struct RaycastParams {
 
 /// First crossing of the iso-value along a ray inside the box and before the ray parameter
 /// `tMax`, or false.
-[[nodiscard]] bool raycastFirstHit(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy,
+[[nodiscard]] bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy,
                                    double iso, const RaycastParams& params, const Ray& ray, glm::dvec3& hit,
                                    glm::dvec3& normal, double tMax = 1e300);
 
 /// Every pixel of the camera, in parallel.
-[[nodiscard]] HitImage raycastCpu(const Grid& grid, const std::vector<glm::vec3>& gradient, const BrickOccupancy& occupancy,
+[[nodiscard]] HitImage raycastCpu(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy,
                                   double iso, const RaycastParams& params, const Camera& camera);
 
 }  // namespace isopoint

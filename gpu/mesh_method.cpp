@@ -15,7 +15,7 @@ MeshMethod::MeshMethod(const PssVolume& volume, const TriangleMesh& mesh)
     glm::dvec3 idx = g.toIndex(glm::dvec3(p));
     glm::dvec3 n;
     for (int a = 0; a < 3; ++a)
-      n[a] = trilinearAt(g.dims, idx, [&](int i, int j, int k) { return double(volume.gradient[g.index(i, j, k)][a]); });
+      n[a] = trilinearAt(g.dims, idx, [&](int i, int j, int k) { return double(volume.gradient.at(g, i, j, k)[a]); });
     interleaved.push_back(p);
     interleaved.emplace_back(n);
   }

@@ -22,7 +22,7 @@ const char* precisionName(TexturePrecision p) {
   return p == TexturePrecision::U8 ? "u8" : p == TexturePrecision::F16 ? "f16" : "f32";
 }
 
-VolumeTexture::VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gradient, double maxGradient,
+VolumeTexture::VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient,
                              TexturePrecision precision) {
   GLint maxSize = 0;
   glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &maxSize);
@@ -51,20 +51,27 @@ VolumeTexture::VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gra
   std::vector<unsigned char> slab(std::size_t(std::min(slabSlices, grid.dims.z)) * sliceVoxels * texelBytes);
   for (int z0 = 0; z0 < grid.dims.z; z0 += slabSlices) {
     const int slices = std::min(slabSlices, grid.dims.z - z0);
-    const std::size_t first = std::size_t(z0) * sliceVoxels, count = std::size_t(slices) * sliceVoxels;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        glm::vec3 g = gradient[first + i] * invGrad;
-        if (unorm) g = g * 0.5f + 0.5f;
-        const glm::vec4 texel((grid.values[first + i] - encoding_.valueMin) * invValue, g);
-        if (precision == TexturePrecision::F32) {
-          std::memcpy(&slab[i * 16], &texel, 16);
-        } else if (precision == TexturePrecision::F16) {
-          const std::uint32_t halves[2] = {glm::packHalf2x16(glm::vec2(texel.x, texel.y)), glm::packHalf2x16(glm::vec2(texel.z, texel.w))};
-          std::memcpy(&slab[i * 8], halves, 8);
-        } else {
-          const std::uint32_t bytes = glm::packUnorm4x8(texel);
-          std::memcpy(&slab[i * 4], &bytes, 4);
+    const std::size_t first = std::size_t(z0) * sliceVoxels;
+    const int nx = grid.dims.x;
+    // Row by row, so a near-surface gradient is read by voxel index without a division per texel.
+    tbb::parallel_for(tbb::blocked_range<int>(0, slices * grid.dims.y, std::max(1, (1 << 14) / std::max(1, nx))),
+                      [&](const tbb::blocked_range<int>& rows) {
+      for (int row = rows.begin(); row != rows.end(); ++row) {
+        const int y = row % grid.dims.y, z = z0 + row / grid.dims.y;
+        for (int x = 0; x < nx; ++x) {
+          const std::size_t i = std::size_t(row) * nx + x;
+          glm::vec3 g = gradient.at(grid, x, y, z) * invGrad;
+          if (unorm) g = g * 0.5f + 0.5f;
+          const glm::vec4 texel((grid.values[first + i] - encoding_.valueMin) * invValue, g);
+          if (precision == TexturePrecision::F32) {
+            std::memcpy(&slab[i * 16], &texel, 16);
+          } else if (precision == TexturePrecision::F16) {
+            const std::uint32_t halves[2] = {glm::packHalf2x16(glm::vec2(texel.x, texel.y)), glm::packHalf2x16(glm::vec2(texel.z, texel.w))};
+            std::memcpy(&slab[i * 8], halves, 8);
+          } else {
+            const std::uint32_t bytes = glm::packUnorm4x8(texel);
+            std::memcpy(&slab[i * 4], &bytes, 4);
+          }
         }
       }
     });

@@ -7,6 +7,7 @@
 
 #include <glm/glm.hpp>
 
+#include "core/fields.h"
 #include "core/grid.h"
 #include "gpu/objects.h"
 #include "gpu/program.h"
@@ -26,7 +27,7 @@ struct VolumeEncoding {
 /// A grid and its gradient uploaded as one 3D texture with linear filtering and edge clamping.
 class VolumeTexture {
  public:
-  VolumeTexture(const Grid& grid, const std::vector<glm::vec3>& gradient, double maxGradient, TexturePrecision precision);
+  VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient, TexturePrecision precision);
   [[nodiscard]] const Texture& texture() const { return texture_; }
   [[nodiscard]] const VolumeEncoding& encoding() const { return encoding_; }
   [[nodiscard]] std::size_t bytes() const { return bytes_; }

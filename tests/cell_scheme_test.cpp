@@ -280,3 +280,34 @@ TEST(CellScheme, TheReportCountsTheBuildAndTheMemory) {
   EXPECT_EQ(ray.cellFitBytes, 0u);
   EXPECT_EQ(ray.timingsMs.count("build"), 0u);
 }
+
+TEST(CellFits, TheNearSurfaceGradientDrawsWhatTheDenseOneDraws) {
+  // Every read of the projection, the march and the normals lies near the occupied bricks, so a
+  // gradient kept only there gives the same images, bit for bit, as the dense field (the cell
+  // scheme, the slice passes and the ray caster on the CPU, on a noisy anisotropic sphere).
+  VolumeFixture dense(makeSynthetic("synthetic:sphere,n=64,radius=17,noise=0.04,sz=1.3"), 0.5);
+  const BrickOccupancy occupancy(dense.grid, {}, dense.surface, 0.0);
+  const GradientField nearField = GradientField::nearSurface(dense.grid, occupancy);
+  ASSERT_LT(nearField.storedFraction(), 1.0);
+  ASSERT_EQ(nearField.maxNorm(), dense.maxGradient);
+  const PssVolume nearVolume{dense.grid, nearField, dense.maxGradient, dense.surface};
+  const Camera camera(CameraSpec{}, dense.grid.boxMin(), dense.grid.boxMax(), 64, 64);
+  auto same = [](const HitImage& a, const HitImage& b) {
+    ASSERT_EQ(a.position.size(), b.position.size());
+    for (std::size_t i = 0; i < a.position.size(); ++i) {
+      ASSERT_EQ(a.position[i], b.position[i]) << i;
+      ASSERT_EQ(a.normal[i], b.normal[i]) << i;
+    }
+  };
+  const PssParams params;
+  const CellFitTable withDense = buildCellFits(dense.volume(), params), withNear = buildCellFits(nearVolume, params);
+  CellExtractStats s1, s2;
+  const HitImage cellsDense = extractCellsCpu(dense.volume(), params, withDense, camera, occupancy, s1);
+  EXPECT_GT(cellsDense.hitCount(), 300u);
+  same(cellsDense, extractCellsCpu(nearVolume, params, withNear, camera, occupancy, s2));
+  const SlicePlan plan = makeSlicePlan(camera, dense.grid, pssConstants(params, dense.grid).b);
+  ExtractStats e1, e2;
+  same(extractCpu(dense.volume(), params, camera, occupancy, plan, e1), extractCpu(nearVolume, params, camera, occupancy, plan, e2));
+  same(raycastCpu(dense.grid, dense.gradient, occupancy, 0.5, RaycastParams{}, camera),
+       raycastCpu(dense.grid, nearField, occupancy, 0.5, RaycastParams{}, camera));
+}

@@ -6,6 +6,7 @@
 
 #include "core/fields.h"
 #include "core/noise.h"
+#include "core/occupancy.h"
 #include "core/phantom.h"
 #include "core/shapes.h"
 #include "volumes/load.h"
@@ -269,4 +270,54 @@ TEST(NoiseEstimate, TheAutoWindowIsTheBoxOnlyOnNoisyNearlyIsotropicVoxels) {
     EXPECT_EQ(autoWindowIsBox(noise, g.spacing), g.spacing.z < 2.0) << spacing;
   }
   EXPECT_FALSE(autoWindowIsBox(estimateNoise(makeSynthetic("synthetic:sphere,n=48")), glm::dvec3(1.0)));
+}
+
+TEST(GradientField, NearSurfaceHoldsTheDenseBitsAroundEveryOccupiedBrickAndZeroElsewhere) {
+  // Odd sizes and anisotropic spacing, so partial bricks and every border case are met.
+  Grid g = makeSynthetic("synthetic:sphere,n=53,radius=11,noise=0.02,sx=0.7,sy=1,sz=1.9");
+  const SurfaceSpec surface{SurfaceKind::Iso, 0.5, 0.1};
+  const BrickOccupancy occupancy(g, {}, surface, 0.0);
+  const std::vector<glm::vec3> dense = sobelGradient(g);
+  const GradientField near = GradientField::nearSurface(g, occupancy);
+  ASSERT_FALSE(near.isDense());
+  // Where reads can happen: voxels within one cell brick of an occupied one (computed here from
+  // the occupancy flags, independently of the field's voxel bricks).
+  const int s = occupancy.brickSize();
+  auto required = [&](int i, int j, int k) {
+    const glm::ivec3 v(i, j, k), b = glm::ivec3(v) / s;
+    for (int dz = -2; dz <= 1; ++dz)
+      for (int dy = -2; dy <= 1; ++dy)
+        for (int dx = -2; dx <= 1; ++dx) {
+          const glm::ivec3 o = b + glm::ivec3(dx, dy, dz);
+          if (glm::any(glm::lessThan(o, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(o, occupancy.brickDims()))) continue;
+          if (!occupancy.occupied(o.x, o.y, o.z)) continue;
+          if (glm::all(glm::greaterThanEqual(v, (o - 1) * s)) && glm::all(glm::lessThanEqual(v, (o + 2) * s))) return true;
+        }
+    return false;
+  };
+  std::size_t needed = 0, zero = 0;
+  for (int k = 0; k < g.dims.z; ++k)
+    for (int j = 0; j < g.dims.y; ++j)
+      for (int i = 0; i < g.dims.x; ++i) {
+        const glm::vec3 want = dense[g.index(i, j, k)], got = near.at(i, j, k);
+        const bool same = got == want, isZero = got == glm::vec3(0.0f);
+        if (required(i, j, k)) {
+          ++needed;
+          ASSERT_TRUE(same) << i << "," << j << "," << k;
+        } else {
+          ASSERT_TRUE(same || isZero) << i << "," << j << "," << k;
+          zero += isZero && !same;
+        }
+      }
+  EXPECT_GT(needed, 0u);
+  EXPECT_GT(zero, 0u);  // the corners of the box lie far from the sphere
+  EXPECT_LT(near.bytes(), dense.size() * sizeof(glm::vec3));
+  EXPECT_GT(near.storedFraction(), double(needed) / double(g.voxelCount()) - 1e-12);
+  EXPECT_LT(near.storedFraction(), 1.0);
+  // The sphere's steepest voxels lie at its surface, so the kept field has the dense maximum.
+  EXPECT_EQ(near.maxNorm(), maxGradientNorm(dense));
+  const GradientField all = GradientField::dense(g);
+  EXPECT_TRUE(all.isDense());
+  EXPECT_EQ(all.at(7, 3, 11), dense[g.index(7, 3, 11)]);
+  EXPECT_EQ(all.storedFraction(), 1.0);
 }
