@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "app/render_command.h"
 #include "core/cell_fits.h"
@@ -310,4 +311,31 @@ TEST(CellFits, TheNearSurfaceGradientDrawsWhatTheDenseOneDraws) {
   same(extractCpu(dense.volume(), params, camera, occupancy, plan, e1), extractCpu(nearVolume, params, camera, occupancy, plan, e2));
   same(raycastCpu(dense.grid, dense.gradient, occupancy, 0.5, RaycastParams{}, camera),
        raycastCpu(dense.grid, nearField, occupancy, 0.5, RaycastParams{}, camera));
+}
+
+TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {
+  // Heavy noise puts every brick near the surface: the load's check (grid, texture, table) passes
+  // a 45 MiB budget, the kept gradient (12 B for each of the 128^3 voxels, 24 MiB) does not, and
+  // the refusal names the input and the reason before any image is written.
+  const std::string out = (std::filesystem::temp_directory_path() / "isopoint_budget_gradient.png").string();
+  std::filesystem::remove(out);
+  RenderSettings s;
+  s.input = "synthetic:sphere,n=128,noise=0.2";
+  s.width = s.height = 32;
+  s.output = out;
+  s.load.maxMemory = std::uint64_t(45) << 20;
+  try {
+    (void)runRender(s);
+    FAIL() << "a render over the budget ran";
+  } catch (const VolumeError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(s.input), std::string::npos) << msg;
+    EXPECT_NE(msg.find("of them the gradient near the surface"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("memory budget of 45.0 MiB"), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+  s.load.maxMemory = std::uint64_t(64) << 20;  // and with room for it the same render runs
+  EXPECT_GT(runRender(s).hitPixels, 0u);
+  EXPECT_TRUE(std::filesystem::exists(out));
+  std::filesystem::remove(out);
 }
