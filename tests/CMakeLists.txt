@@ -74,6 +74,7 @@ if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
                      -print_final_stats=1 ${work} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target})
     set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 300)
   endforeach()
+  target_link_libraries(fuzz_slim PRIVATE ZLIB::ZLIB)  # it reseals mutated files with zlib's CRC-32
 elseif(ISOPOINT_SANITIZE)
   message(STATUS "isopoint: fuzz targets need clang (CXX=clang++); this sanitizer build has none")
 endif()
