@@ -12,7 +12,9 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <new>
 #include <stdexcept>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "volumes/input_file.h"
@@ -316,7 +318,11 @@ SlimModel parseSlim(const std::uint8_t* data, std::size_t size, const std::strin
   m.tErr = h.tErr;
   m.alpha = h.alpha;
   m.root = h.root;
-  m.surfels.reserve(std::size_t(h.count));
+  try {
+    m.surfels.reserve(std::size_t(h.count));
+  } catch (const std::bad_alloc&) {  // within the budget, but the system has less
+    throw VolumeError(name, "not enough memory for " + std::to_string(h.count) + " surfels");
+  }
   const std::size_t record = slimRecordBytes(h.degree);
   for (std::uint64_t i = 0; i < h.count; ++i)
     m.surfels.push_back(decodeSurfel(data + kSlimHeaderBytes + std::size_t(i) * record, h.degree, i, name));
