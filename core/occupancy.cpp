@@ -76,6 +76,7 @@ BrickOccupancy::BrickOccupancy(const Grid& grid, const std::vector<glm::vec3>& g
       }
     }
   });
+  buildPyramid();
 }
 
 bool BrickOccupancy::occupied(int bx, int by, int bz) const {
@@ -90,11 +91,46 @@ bool BrickOccupancy::occupiedAt(const glm::dvec3& p) const {
   return occupied(b.x, b.y, b.z);
 }
 
-double BrickOccupancy::exitDistance(const glm::dvec3& p, const glm::dvec3& dir) const {
+void BrickOccupancy::buildPyramid() {
+  padded_ = glm::ivec3(1);
+  for (int a = 0; a < 3; ++a)
+    while (padded_[a] < bricks_[a]) padded_[a] *= 2;
+  std::vector<std::uint8_t> base(std::size_t(padded_.x) * padded_.y * padded_.z, 0);
+  for (int z = 0; z < bricks_.z; ++z)
+    for (int y = 0; y < bricks_.y; ++y)
+      for (int x = 0; x < bricks_.x; ++x)
+        base[(std::size_t(z) * padded_.y + y) * padded_.x + x] = flags_[(std::size_t(z) * bricks_.y + y) * bricks_.x + x];
+  pyramid_.clear();
+  pyramid_.push_back(std::move(base));
+  for (int L = 1; glm::any(glm::greaterThan(levelDims(L - 1), glm::ivec3(1))); ++L) {
+    const glm::ivec3 below = levelDims(L - 1), here = levelDims(L);
+    const std::vector<std::uint8_t>& fine = pyramid_.back();
+    std::vector<std::uint8_t> coarse(std::size_t(here.x) * here.y * here.z, 0);
+    for (int z = 0; z < below.z; ++z)
+      for (int y = 0; y < below.y; ++y)
+        for (int x = 0; x < below.x; ++x) {
+          const glm::ivec3 c = glm::min(glm::ivec3(x, y, z) >> 1, here - 1);
+          coarse[(std::size_t(c.z) * here.y + c.y) * here.x + c.x] |= fine[(std::size_t(z) * below.y + y) * below.x + x];
+        }
+    pyramid_.push_back(std::move(coarse));
+  }
+}
+
+double BrickOccupancy::emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* levelOut) const {
   glm::dvec3 idx = (p - origin_) / spacing_;
-  glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
-  glm::dvec3 lo, hi;
-  brickBox(b.x, b.y, b.z, lo, hi);
+  const glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
+  // Up the pyramid while the parent cell is empty too.
+  int L = 0;
+  while (L + 1 < levelCount()) {
+    const glm::ivec3 c = glm::min(b >> (L + 1), levelDims(L + 1) - 1), d = levelDims(L + 1);
+    if (pyramid_[std::size_t(L + 1)][(std::size_t(c.z) * d.y + c.y) * d.x + c.x]) break;
+    ++L;
+  }
+  if (levelOut) *levelOut = L;
+  // The cell's bricks [c0, c1) cover voxels c0 s .. min(c1 s, dims - 1), as brickBox does for one.
+  const glm::ivec3 c0 = (b >> L) << L, c1 = glm::min(c0 + (1 << L), bricks_);
+  const glm::ivec3 l = c0 * size_, h = glm::max(glm::min(c1 * size_, dims_ - 1), l);
+  const glm::dvec3 lo = origin_ + glm::dvec3(l) * spacing_, hi = origin_ + glm::dvec3(h) * spacing_;
   double t = INFINITY;
   for (int a = 0; a < 3; ++a) {
     if (dir[a] > 1e-12) t = std::min(t, (hi[a] - p[a]) / dir[a]);

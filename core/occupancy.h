@@ -29,8 +29,16 @@ class BrickOccupancy {
   [[nodiscard]] bool occupiedAt(const glm::dvec3& p) const;
   [[nodiscard]] std::size_t occupiedCount() const;
   [[nodiscard]] std::size_t brickCount() const { return flags_.size(); }
-  /// Distance along the unit direction from p (inside the volume box) to where it leaves p's brick.
-  [[nodiscard]] double exitDistance(const glm::dvec3& p, const glm::dvec3& dir) const;
+  /// The largest empty cell of the pyramid that holds p's brick (p inside the volume box, its
+  /// brick empty): its level (0: the brick alone) and the distance along the unit direction from
+  /// p to where the ray leaves it. The march skips that far at once.
+  [[nodiscard]] double emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* level = nullptr) const;
+  /// Levels of the skip pyramid: level 0 is the bricks padded to a power of two per axis (the
+  /// padding empty), level L + 1 ORs 2 x 2 x 2 cells of level L, the last is one cell.
+  [[nodiscard]] int levelCount() const { return int(pyramid_.size()); }
+  [[nodiscard]] glm::ivec3 levelDims(int level) const { return glm::max(padded_ >> level, glm::ivec3(1)); }
+  /// The flags of one level, x fastest (for upload as a mip level).
+  [[nodiscard]] const std::vector<std::uint8_t>& level(int level) const { return pyramid_[std::size_t(level)]; }
   /// The flags, x fastest (for upload as a texture).
   [[nodiscard]] const std::vector<std::uint8_t>& flags() const { return flags_; }
   /// World-space box of a brick's cells.
@@ -41,6 +49,9 @@ class BrickOccupancy {
   int size_;
   glm::dvec3 origin_, spacing_;
   std::vector<std::uint8_t> flags_;
+  glm::ivec3 padded_{1};
+  std::vector<std::vector<std::uint8_t>> pyramid_;
+  void buildPyramid();
 };
 
 /// View-aligned planes d_k = first + k spacing (eye-space depth along the view direction), front

@@ -30,13 +30,16 @@ bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupan
   double t = t0;
   for (int guard = 0; guard < 1 << 20; ++guard) {
     glm::dvec3 here = ray.origin + t * ray.dir;
-    // An empty brick holds no crossing (its values lie on one side of the iso): one sample in it
-    // brackets any crossing at its far border, then the march jumps past it on the step grid.
+    // An empty brick holds no crossing (its values lie on one side of the iso, and empty bricks
+    // that touch share that side through their common voxels): the march jumps past the largest
+    // empty cell of the pyramid around it onto the step grid, and the last grid point before the
+    // exit, still in the empty cell, brackets any crossing just beyond it within one step.
     if (t < t1 && !occupancy.occupiedAt(here)) {
-      tPrev = t;
-      sPrev = grid.trilinear(here) - iso;
-      double exit = t + occupancy.exitDistance(here, ray.dir);
-      t = t0 + (std::floor((exit - t0) / dt) + 1.0) * dt;
+      const double exit = t + occupancy.emptyExitDistance(here, ray.dir);
+      const double next = t0 + (std::floor((exit - t0) / dt) + 1.0) * dt;
+      tPrev = std::max(t, next - dt);
+      sPrev = grid.trilinear(ray.origin + tPrev * ray.dir) - iso;
+      t = next;
       if (t > t1 && tPrev < t1) t = t1;
       else if (t > t1) return false;
       continue;

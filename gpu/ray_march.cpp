@@ -4,11 +4,16 @@ namespace isopoint::gpu {
 
 Texture brickTexture(const BrickOccupancy& occupancy) {
   Texture t = Texture::create(GL_TEXTURE_3D);
-  const glm::ivec3 bd = occupancy.brickDims();
-  glTextureStorage3D(t.id(), 1, GL_R8UI, bd.x, bd.y, bd.z);
+  // The skip pyramid as mip levels (power-of-two sizes, so GL's level sizes are its own).
+  const glm::ivec3 base = occupancy.levelDims(0);
+  glTextureStorage3D(t.id(), occupancy.levelCount(), GL_R8UI, base.x, base.y, base.z);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTextureSubImage3D(t.id(), 0, 0, 0, 0, bd.x, bd.y, bd.z, GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupancy.flags().data());
-  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  for (int L = 0; L < occupancy.levelCount(); ++L) {
+    const glm::ivec3 d = occupancy.levelDims(L);
+    glTextureSubImage3D(t.id(), L, 0, 0, 0, d.x, d.y, d.z, GL_RED_INTEGER, GL_UNSIGNED_BYTE, occupancy.level(L).data());
+  }
+  glTextureParameteri(t.id(), GL_TEXTURE_MAX_LEVEL, occupancy.levelCount() - 1);
+  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST_MIPMAP_NEAREST);
   glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   checkGlError("brick texture");
   return t;
@@ -25,7 +30,7 @@ void bindMarchPass(const VolumeTexture& texture, const Texture& bricks) {
 
 std::vector<std::string> rayMarchUniformNames() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
-  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims"}) u.emplace_back(n);
+  for (const char* n : {"uIso", "uStep", "uBisections", "uBrickSize", "uBrickDims", "uBrickLevels"}) u.emplace_back(n);
   return u;
 }
 
@@ -37,6 +42,7 @@ void setRayMarchUniforms(Program& program, const VolumeTexture& texture, const G
   program.set("uBisections", params.bisections);
   program.set("uBrickSize", occupancy.brickSize());
   program.set("uBrickDims", occupancy.brickDims());
+  program.set("uBrickLevels", occupancy.levelCount());
 }
 
 }  // namespace isopoint::gpu

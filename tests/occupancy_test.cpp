@@ -156,8 +156,54 @@ TEST(Raycast, BinomialSmoothKeepsConstantsAndSoftensSteps) {
   EXPECT_FLOAT_EQ(s.at(5, 0, 5), 1.0f);
 }
 
+TEST(BrickOccupancy, ThePyramidCellIsEmptyExactlyWhenAllItsBricksAreAndTheSkipStaysInIt) {
+  // Odd brick counts (9 x 5 x 13 bricks, padded to 16 x 8 x 16), so padding and the one-cell top
+  // level are met.
+  const Sphere ball(glm::dvec3(30, 18, 50), 12.0, 1.0);
+  test::VolumeFixture fx(test::gridFrom({70, 38, 100}, {1, 1, 1}, [&](const glm::dvec3& p) { return ball.value(p); }), 0.5);
+  const BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
+  const glm::ivec3 bricks = occ.brickDims();
+  ASSERT_EQ(bricks, glm::ivec3(9, 5, 13));
+  ASSERT_EQ(occ.levelDims(0), glm::ivec3(16, 8, 16));
+  ASSERT_EQ(occ.levelDims(occ.levelCount() - 1), glm::ivec3(1));
+  for (int L = 0; L < occ.levelCount(); ++L) {
+    const glm::ivec3 d = occ.levelDims(L);
+    for (int z = 0; z < d.z; ++z)
+      for (int y = 0; y < d.y; ++y)
+        for (int x = 0; x < d.x; ++x) {
+          bool any = false;
+          for (int bz = z << L; bz < std::min((z + 1) << L, bricks.z); ++bz)
+            for (int by = y << L; by < std::min((y + 1) << L, bricks.y); ++by)
+              for (int bx = x << L; bx < std::min((x + 1) << L, bricks.x); ++bx) any = any || occ.occupied(bx, by, bz);
+          ASSERT_EQ(occ.level(L)[(std::size_t(z) * d.y + y) * d.x + x] != 0, any) << "level " << L << " cell " << x << "," << y << "," << z;
+        }
+  }
+  // From points in empty bricks, along random directions: everything short of the skip is empty,
+  // and the skip reaches past the point's own brick whenever a coarser cell is empty.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int coarse = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const glm::dvec3 p = fx.grid.boxMin() + glm::dvec3(u(rng), u(rng), u(rng)) * (fx.grid.boxMax() - fx.grid.boxMin());
+    if (occ.occupiedAt(p)) continue;
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+    int level = -1;
+    const double d = occ.emptyExitDistance(p, dir, &level);
+    ASSERT_GE(d, 0.0);
+    coarse += level > 0;
+    for (double s = 0; s < d - 1e-9; s += 0.25) {
+      const glm::dvec3 q = p + s * dir;
+      if (glm::any(glm::lessThan(q, fx.grid.boxMin())) || glm::any(glm::greaterThan(q, fx.grid.boxMax()))) break;
+      ASSERT_FALSE(occ.occupiedAt(q)) << "trial " << trial << " level " << level << " at " << s << " of " << d;
+    }
+  }
+  EXPECT_GT(coarse, 100);
+}
+
 TEST(Raycast, EmptyBrickSkippingFindsTheSameHitAsMarchingEverywhere) {
-  test::VolumeFixture fx(makeSynthetic("synthetic:torus,n=48"), 0.5);
+  for (const char* spec : {"synthetic:torus,n=48", "synthetic:sphere,n=128,radius=36"}) {
+  SCOPED_TRACE(spec);
+  test::VolumeFixture fx(makeSynthetic(spec), 0.5);
   BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
   SurfaceSpec all = fx.surface;
   all.threshold = 10.0;  // every brick occupied: no skipping
@@ -177,6 +223,7 @@ TEST(Raycast, EmptyBrickSkippingFindsTheSameHitAsMarchingEverywhere) {
       EXPECT_LT(glm::length(h1 - h2), 1e-6);
     }
   EXPECT_GT(hits, 150);
+  }
 }
 
 TEST(CandidateTest, DistanceBandSkipsFlatRegionsWithinTauOfTheIso) {

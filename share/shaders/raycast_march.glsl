@@ -3,7 +3,8 @@
 // The GLSL twin of core/raycast.cpp; the ray-cast baseline (raycast.frag) and the PSS's fallback
 // (fallback.frag) share it.
 // The volume texture and its uniforms: volume_texture.glsl.
-layout(binding = 1) uniform usampler3D uBricks;    // 1 where a brick can hold the surface
+layout(binding = 1) uniform usampler3D uBricks;    // 1 where a brick can hold the surface; mip L ORs 2^L bricks a side
+uniform int uBrickLevels;
 uniform float uIso;
 uniform float uStep;
 uniform int uBisections;
@@ -40,10 +41,16 @@ ivec3 brickOf(vec3 p) {
   return clamp(ivec3(floor(idx / float(uBrickSize))), ivec3(0), uBrickDims - 1);
 }
 
-float exitDistance(vec3 p, vec3 d) {
+// The largest empty cell of the pyramid around p's (empty) brick, and the distance to its exit
+// (core/occupancy.cpp emptyExitDistance).
+float emptyExitDistance(vec3 p, vec3 d) {
   ivec3 b = brickOf(p);
-  vec3 lo = uOrigin + vec3(b * uBrickSize) * uSpacing;
-  vec3 hi = uOrigin + vec3(max(min(b * uBrickSize + uBrickSize, uDims - 1), b * uBrickSize)) * uSpacing;
+  int L = 0;
+  while (L + 1 < uBrickLevels && texelFetch(uBricks, b >> (L + 1), L + 1).r == 0u) ++L;
+  ivec3 c0 = (b >> L) << L, c1 = min(c0 + (1 << L), uBrickDims);
+  ivec3 l = c0 * uBrickSize, h = max(min(c1 * uBrickSize, uDims - 1), l);
+  vec3 lo = uOrigin + vec3(l) * uSpacing;
+  vec3 hi = uOrigin + vec3(h) * uSpacing;
   float t = 1e30;
   for (int a = 0; a < 3; ++a) {
     if (d[a] > 1e-12) t = min(t, (hi[a] - p[a]) / d[a]);
@@ -64,10 +71,11 @@ bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out 
   for (int it = 0; it < 1 << 20; ++it) {
     vec3 here = o + t * d;
     if (t < tEnd && texelFetch(uBricks, brickOf(here), 0).r == 0u) {
-      tPrev = t;
-      sPrev = valueAt(here) - uIso;
-      float exitT = t + exitDistance(here, d);
-      t = t0 + (floor((exitT - t0) / dt) + 1.0) * dt;
+      float exitT = t + emptyExitDistance(here, d);
+      float next = t0 + (floor((exitT - t0) / dt) + 1.0) * dt;
+      tPrev = max(t, next - dt);
+      sPrev = valueAt(o + tPrev * d) - uIso;
+      t = next;
       if (t > tEnd && tPrev < tEnd) t = tEnd;
       else if (t > tEnd) return false;
       continue;
