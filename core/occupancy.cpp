@@ -116,6 +116,12 @@ void BrickOccupancy::buildPyramid() {
   }
 }
 
+bool BrickOccupancy::occupiedBrickAt(const glm::dvec3& p) const {
+  const glm::dvec3 idx = (p - origin_) / spacing_;
+  const glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
+  return occupied(b.x, b.y, b.z);
+}
+
 double BrickOccupancy::emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* levelOut) const {
   glm::dvec3 idx = (p - origin_) / spacing_;
   const glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);

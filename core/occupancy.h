@@ -27,6 +27,10 @@ class BrickOccupancy {
   [[nodiscard]] bool occupied(int bx, int by, int bz) const;
   /// True when the world point lies inside the volume box in an occupied brick.
   [[nodiscard]] bool occupiedAt(const glm::dvec3& p) const;
+  /// Whether the brick that holds p, clamped into the volume box, is occupied: what the march
+  /// asks (a ray's entry point may lie a rounding error outside the box, yet its brick is the
+  /// first the ray crosses; the GPU's brickOf clamps alike).
+  [[nodiscard]] bool occupiedBrickAt(const glm::dvec3& p) const;
   [[nodiscard]] std::size_t occupiedCount() const;
   [[nodiscard]] std::size_t brickCount() const { return flags_.size(); }
   /// The largest empty cell of the pyramid that holds p's brick (p inside the volume box, its

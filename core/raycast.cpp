@@ -34,7 +34,7 @@ bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupan
     // that touch share that side through their common voxels): the march jumps past the largest
     // empty cell of the pyramid around it onto the step grid, and the last grid point before the
     // exit, still in the empty cell, brackets any crossing just beyond it within one step.
-    if (t < t1 && !occupancy.occupiedAt(here)) {
+    if (t < t1 && !occupancy.occupiedBrickAt(here)) {
       const double exit = t + occupancy.emptyExitDistance(here, ray.dir);
       const double next = t0 + (std::floor((exit - t0) / dt) + 1.0) * dt;
       tPrev = std::max(t, next - dt);
