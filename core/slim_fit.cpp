@@ -1,0 +1,445 @@
+#include "core/slim_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <tbb/parallel_for.h>
+
+namespace isopoint {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const double kGolden = (std::sqrt(5.0) - 1.0) / 2.0;  // g of eq. 5
+
+/// The monomials 1, s, t, s^2, s t, t^2, s^3, s^2 t, s t^2, t^3 (slim.h's coefficient order).
+void monomials(double s, double t, double* m) {
+  m[0] = 1.0, m[1] = s, m[2] = t;
+  m[3] = s * s, m[4] = s * t, m[5] = t * t;
+  m[6] = s * s * s, m[7] = s * s * t, m[8] = s * t * t, m[9] = t * t * t;
+}
+
+/// Total degree of each monomial, to undo the 1/r scaling of the fit.
+constexpr int kMonomialDegree[kSlimMaxCoefficients] = {0, 1, 1, 2, 2, 2, 3, 3, 3, 3};
+
+/// Solves the symmetric positive semi-definite m x m system a x = b (row-major, m <= 10) by
+/// Cholesky with a Tikhonov shift of 1e-12 of the mean diagonal; Singular when a pivot falls
+/// below 1e-10 of the largest diagonal entry (the shift keeps x finite even then).
+FitStatus solveSymmetric(int m, const double* a, const double* b, double* x) {
+  double l[kSlimMaxCoefficients][kSlimMaxCoefficients] = {};
+  double trace = 0.0, largest = 0.0;
+  for (int i = 0; i < m; ++i) trace += a[i * m + i], largest = std::max(largest, a[i * m + i]);
+  if (!(largest > 0.0) || !std::isfinite(trace)) return FitStatus::Singular;
+  const double shift = 1e-12 * trace / m;
+  FitStatus status = FitStatus::Ok;
+  for (int j = 0; j < m; ++j) {
+    double d = a[j * m + j] + shift;
+    for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+    if (d < 1e-10 * largest) status = FitStatus::Singular;
+    d = std::max(d, shift);
+    l[j][j] = std::sqrt(d);
+    for (int i = j + 1; i < m; ++i) {
+      double s = a[i * m + j];
+      for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+      l[i][j] = s / l[j][j];
+    }
+  }
+  double y[kSlimMaxCoefficients];
+  for (int i = 0; i < m; ++i) {
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= l[i][k] * y[k];
+    y[i] = s / l[i][i];
+  }
+  for (int i = m - 1; i >= 0; --i) {
+    double s = y[i];
+    for (int k = i + 1; k < m; ++k) s -= l[k][i] * x[k];
+    x[i] = s / l[i][i];
+  }
+  return status;
+}
+
+/// Smallest eigenvalue of a symmetric 3x3 matrix, closed form (Smith 1961).
+double smallestEigenvalue(const glm::dmat3& a) {
+  const double p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+  if (p1 == 0.0) return std::min(a[0][0], std::min(a[1][1], a[2][2]));
+  const double q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+  const double p2 = (a[0][0] - q) * (a[0][0] - q) + (a[1][1] - q) * (a[1][1] - q) + (a[2][2] - q) * (a[2][2] - q) + 2.0 * p1;
+  const double p = std::sqrt(p2 / 6.0);
+  const double r = std::clamp(glm::determinant((a - q * glm::dmat3(1.0)) / p) / 2.0, -1.0, 1.0);
+  const double phi = std::acos(r) / 3.0;
+  return q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+}
+
+/// A right-handed orthonormal frame (u, v, n) around the unit normal n.
+void frameAround(const glm::dvec3& n, glm::dvec3& u, glm::dvec3& v) {
+  // Cross with the axis least aligned with n: never near-parallel, so u is well conditioned.
+  const glm::dvec3 a = std::abs(n.x) <= std::abs(n.y) && std::abs(n.x) <= std::abs(n.z) ? glm::dvec3(1, 0, 0)
+                       : std::abs(n.y) <= std::abs(n.z)                                 ? glm::dvec3(0, 1, 0)
+                                                                                         : glm::dvec3(0, 0, 1);
+  u = glm::normalize(glm::cross(a, n));
+  v = glm::cross(n, u);
+}
+
+/// Brent's parabolic minimisation without derivatives (Numerical Recipes "brent") on [a, b]
+/// started from the interior x with f(x) = fx, absolute tolerance tol. f may return +inf (a
+/// radius too small to fit): the parabolic step then fails its tests and a golden step is taken.
+template <class F>
+double brentMinimise(const F& f, double a, double b, double x, double fx, double tol, int maxIterations) {
+  constexpr double kCGold = 0.3819660112501051;
+  double w = x, v = x, fw = fx, fv = fx, d = 0.0, e = 0.0;
+  for (int it = 0; it < maxIterations; ++it) {
+    const double xm = 0.5 * (a + b);
+    if (std::abs(x - xm) <= 2.0 * tol - 0.5 * (b - a)) break;
+    bool golden = true;
+    if (std::abs(e) > tol) {
+      const double r = (x - w) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - w) * r;
+      q = 2.0 * (q - r);
+      if (q > 0.0) p = -p;
+      q = std::abs(q);
+      const double previous = e;
+      e = d;
+      // Accept the parabola's vertex only inside (a, b) and moving less than half the step before last.
+      if (std::abs(p) < std::abs(0.5 * q * previous) && p > q * (a - x) && p < q * (b - x)) {
+        d = p / q;
+        const double u = x + d;
+        if (u - a < 2.0 * tol || b - u < 2.0 * tol) d = xm >= x ? tol : -tol;
+        golden = false;
+      }
+    }
+    if (golden) {
+      e = x >= xm ? a - x : b - x;
+      d = kCGold * e;
+    }
+    const double u = std::abs(d) >= tol ? x + d : x + (d >= 0.0 ? tol : -tol);
+    const double fu = f(u);
+    if (fu <= fx) {
+      (u >= x ? a : b) = x;
+      v = w, fv = fw, w = x, fw = fx, x = u, fx = fu;
+    } else {
+      (u < x ? a : b) = u;
+      if (fu <= fw || w == x) {
+        v = w, fv = fw, w = u, fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = u, fv = fu;
+      }
+    }
+  }
+  return x;
+}
+
+/// What the level search decided for one centre.
+struct CentreFit {
+  SlimLocalFit fit;
+  bool leaf = false;
+};
+
+class Builder {
+ public:
+  Builder(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress)
+      : cloud_(cloud), params_(params), progress_(progress), tree_(cloud.positions) {
+    diagonal_ = glm::length(cloud.bounds().hi - cloud.bounds().lo);
+    r0_ = diagonal_ / 10.0;  // paper 002 section 2: r0 = L / 10
+    lambda_ = slimLambda(cloud, tree_);
+    tErr_ = params.tErr > 0.0 ? params.tErr : 3.0 * meanPointSpacing(cloud);
+  }
+
+  SlimModel run();
+
+ private:
+  double energy(const SlimLocalFit& f) const {
+    return f.status == FitStatus::Ok ? slimEnergy(f.error, lambda_, tErr_, f.surfel.radius) : kInf;
+  }
+  CentreFit fitCentre(const glm::dvec3& c, int level) const;
+  void addOverlap(const Surfel& s, std::vector<double>& overlap, std::vector<std::uint32_t>& scratch) const;
+  void link(SlimModel& model) const;
+
+  const PointCloud& cloud_;
+  const SlimFitParams& params_;
+  const SlimProgress& progress_;
+  KdTree tree_;
+  double diagonal_ = 0.0, r0_ = 0.0, lambda_ = 0.0, tErr_ = 0.0;
+};
+
+CentreFit Builder::fitCentre(const glm::dvec3& c, int level) const {
+  std::vector<std::uint32_t> scratch;
+  auto fit = [&](double r) { return fitSlimSurfel(cloud_, tree_, c, r, params_.degree, scratch); };
+  // The triplet (r_l, r_m, r_r) = r0 (g^(k+1), g^k, g^(k-1)) of eq. 5.
+  const double rr = r0_ * std::pow(kGolden, level - 1), rm = rr * kGolden, rl = rm * kGolden;
+  const SlimLocalFit fl = fit(rl), fm = fit(rm), fr = fit(rr);
+  const bool last = level >= params_.levels;
+  if (fm.status == FitStatus::Ok && fr.status == FitStatus::Ok) {
+    // Conditions (4). A ball at r_l too small to fit counts as E = +inf with no measurable error:
+    // the sampling resolves nothing below it, so a minimum of E lies above r_l.
+    const double el = energy(fl), em = energy(fm), er = energy(fr);
+    const bool smallFits = fl.status == FitStatus::Ok;
+    if (el > em && em < er && (!smallFits || fl.error < fm.error) && fm.error < fr.error) {
+      SlimLocalFit best = fm;
+      double bestEnergy = em;
+      auto e = [&](double r) {
+        SlimLocalFit f = fit(r);
+        const double value = energy(f);
+        if (value < bestEnergy) best = f, bestEnergy = value;
+        return value;
+      };
+      brentMinimise(e, rl, rr, rm, em, 1e-3 * rm, 40);
+      return {best, true};
+    }
+    if (em >= er) {
+      // E still falls at r_r: the minimum lies above this triplet, and the finer triplets of the
+      // next levels can never reach it (the paper's scheme would push the region down to the
+      // sampling limit). Follow E upwards in golden steps to a bracket, then Brent inside it.
+      double a = rm, mid = rr, midEnergy = er;
+      SlimLocalFit best = fr;
+      for (double r = rr / kGolden; r <= diagonal_; r /= kGolden) {
+        SlimLocalFit f = fit(r);
+        const double value = energy(f);
+        if (!(value < midEnergy)) {
+          double bestEnergy = midEnergy;
+          auto e = [&](double x) {
+            SlimLocalFit g = fit(x);
+            const double v = energy(g);
+            if (v < bestEnergy) best = g, bestEnergy = v;
+            return v;
+          };
+          brentMinimise(e, a, r, mid, midEnergy, 1e-3 * mid, 40);
+          return {best, true};
+        }
+        a = mid, mid = r, midEnergy = value, best = f;
+      }
+      return {best, true};
+    }
+    if (!last) return {fr, false};  // an internal surfel fitted with r = r0 g^(k-1)
+  }
+  // No essential minimum here and no finer level to look in (or the finer balls hold too few
+  // points): a leaf at the triplet radius of least energy, or the first ball large enough to fit.
+  const SlimLocalFit* best = nullptr;
+  for (const SlimLocalFit* f : {&fl, &fm, &fr})
+    if (f->status == FitStatus::Ok && (!best || energy(*f) < energy(*best))) best = f;
+  if (best) return {*best, true};
+  for (double r = rr / kGolden; r < 4.0 * diagonal_; r /= kGolden) {
+    SlimLocalFit f = fit(r);
+    if (f.status == FitStatus::Ok) return {f, true};
+  }
+  throw std::invalid_argument("SLIM fit: no ball around point (" + std::to_string(c.x) + ", " + std::to_string(c.y) + ", " +
+                              std::to_string(c.z) + ") holds a fit of degree " + std::to_string(params_.degree) +
+                              ": the points do not sample a surface");
+}
+
+void Builder::addOverlap(const Surfel& s, std::vector<double>& overlap, std::vector<std::uint32_t>& scratch) const {
+  // o(x) = sum_j G(|x - c_j| / (alpha r_j)): the overlap measure of paper 002 section 2.
+  const double support = kSlimAlpha * s.radius;
+  tree_.radius(s.centre, support, scratch);
+  for (std::uint32_t i : scratch) overlap[i] += slimWeight(glm::length(glm::dvec3(cloud_.positions[i]) - s.centre), support);
+}
+
+SlimModel Builder::run() {
+  const std::size_t n = cloud_.size();
+  SlimModel model;
+  model.degree = params_.degree;
+  model.tErr = tErr_;
+  model.alpha = kSlimAlpha;
+  std::vector<Surfel> surfels;
+  std::vector<double> leafOverlap(n, 0.0), levelOverlap(n, 0.0);
+  std::vector<std::uint32_t> scratch, order;
+  std::vector<std::uint32_t> blocked(n, 0);
+  std::uint32_t batchStamp = 0;
+  std::size_t coveredCount = 0;
+  std::mt19937 rng(params_.seed);
+  for (int level = 1; level <= params_.levels; ++level) {
+    // Level k covers what the leaves of levels 1..k-1 left uncovered (section 2).
+    order.clear();
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (leafOverlap[i] < kSlimGamma) order.push_back(i);
+    if (order.empty()) break;
+    std::shuffle(order.begin(), order.end(), rng);
+    std::fill(levelOverlap.begin(), levelOverlap.end(), 0.0);
+    const double rr = r0_ * std::pow(kGolden, level - 1);
+    auto covered = [&](std::uint32_t i) { return leafOverlap[i] + levelOverlap[i] >= kSlimGamma; };
+    for (;;) {
+      // A batch: uncovered points in random order, each at least r_r from the batch's earlier
+      // picks. A surfel of radius r <= r_r covers only within alpha r < r_r, so fitting the batch
+      // at once gives what fitting its centres one by one in this order would give.
+      ++batchStamp;
+      std::vector<std::uint32_t> batch;
+      for (std::uint32_t i : order) {
+        if (covered(i) || blocked[i] == batchStamp) continue;
+        batch.push_back(i);
+        tree_.radius(glm::dvec3(cloud_.positions[i]), rr, scratch);
+        for (std::uint32_t j : scratch) blocked[j] = batchStamp;
+      }
+      if (batch.empty()) break;
+      std::vector<CentreFit> fits(batch.size());
+      tbb::parallel_for(std::size_t(0), batch.size(),
+                        [&](std::size_t b) { fits[b] = fitCentre(glm::dvec3(cloud_.positions[batch[b]]), level); });
+      for (CentreFit& f : fits) {
+        Surfel s = f.fit.surfel;
+        s.level = level;
+        s.leaf = f.leaf;
+        addOverlap(s, f.leaf ? leafOverlap : levelOverlap, scratch);
+        surfels.push_back(s);
+      }
+      if (progress_) {
+        coveredCount = 0;
+        for (std::size_t i = 0; i < n; ++i) coveredCount += leafOverlap[i] >= kSlimGamma;
+        progress_(double(coveredCount) / double(n));
+      }
+    }
+  }
+  model.surfels = std::move(surfels);
+  link(model);
+  return model;
+}
+
+void Builder::link(SlimModel& model) const {
+  std::vector<Surfel>& s = model.surfels;
+  // The root: a ball around the box centre enclosing every surfel ball, with no surface of its own.
+  Surfel root;
+  root.centre = cloud_.bounds().centre();
+  for (const Surfel& x : s) root.radius = std::max(root.radius, glm::length(x.centre - root.centre) + x.radius);
+  root.level = 0;
+  root.leaf = false;
+  s.insert(s.begin(), root);
+  // Parent of a level k+1 surfel: the level-k internal surfel nearest to its centre (internal
+  // surfels of one level share r_r, so the nearest centre's ball contains it if any does).
+  int maxLevel = 0;
+  for (const Surfel& x : s) maxLevel = std::max(maxLevel, x.level);
+  std::vector<std::int32_t> parentOf(s.size(), -1);
+  for (int level = 1; level <= maxLevel; ++level) {
+    std::vector<std::int32_t> parents;
+    std::vector<glm::dvec3> centres;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s[i].level == level - 1 && !s[i].leaf) parents.push_back(std::int32_t(i)), centres.push_back(s[i].centre);
+    const KdTree parentTree(centres);
+    std::vector<std::uint32_t> nearest;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s[i].level != level) continue;
+      parentTree.nearest(s[i].centre, 1, nearest);
+      parentOf[i] = nearest.empty() ? 0 : parents[nearest[0]];
+    }
+  }
+  // Breadth-first order: each level after the one above, grouped by parent, so children are
+  // contiguous and parents come first.
+  std::vector<std::vector<std::int32_t>> children(s.size());
+  for (std::size_t i = 1; i < s.size(); ++i) children[std::size_t(parentOf[i])].push_back(std::int32_t(i));
+  std::vector<std::int32_t> order = {0}, newIndex(s.size(), -1);
+  newIndex[0] = 0;
+  for (std::size_t head = 0; head < order.size(); ++head)
+    for (std::int32_t i : children[std::size_t(order[head])]) newIndex[std::size_t(i)] = std::int32_t(order.size()), order.push_back(i);
+  std::vector<Surfel> sorted(s.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    Surfel x = s[std::size_t(order[k])];
+    x.parent = parentOf[std::size_t(order[k])] < 0 ? -1 : newIndex[std::size_t(parentOf[std::size_t(order[k])])];
+    x.firstChild = -1, x.childCount = 0;
+    sorted[k] = x;
+  }
+  for (std::size_t k = 1; k < sorted.size(); ++k) {
+    Surfel& p = sorted[std::size_t(sorted[k].parent)];
+    if (p.childCount++ == 0) p.firstChild = std::int32_t(k);
+  }
+  s = std::move(sorted);
+  model.root = 0;
+}
+
+}  // namespace
+
+SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const glm::dvec3& c, double r, int degree,
+                           std::vector<std::uint32_t>& scratch) {
+  SlimLocalFit out;
+  out.surfel.centre = c;
+  out.surfel.radius = r;
+  tree.radius(c, r, scratch);
+  // The normal at c: the weighted mean of the input normals in the ball (section 2).
+  glm::dvec3 normalSum(0.0);
+  double weightSum = 0.0;
+  for (std::uint32_t i : scratch) {
+    const double w = slimWeight(glm::length(glm::dvec3(cloud.positions[i]) - c), r);
+    if (w <= 0.0) continue;
+    normalSum += w * glm::dvec3(cloud.normals[i]);
+    weightSum += w;
+    ++out.points;
+  }
+  const int m = slimCoefficientCount(degree);
+  if (out.points < 2 * m) return out;
+  if (!(glm::length(normalSum) > 1e-3 * weightSum)) {
+    out.status = FitStatus::Singular;
+    return out;
+  }
+  Surfel& s = out.surfel;
+  s.n = glm::normalize(normalSum);
+  frameAround(s.n, s.u, s.v);
+  // Weighted least squares of w = poly(u, v) in coordinates scaled by 1/r, so the normal
+  // equations hold numbers near 1 whatever the radius.
+  double a[kSlimMaxCoefficients * kSlimMaxCoefficients] = {}, b[kSlimMaxCoefficients] = {}, mono[kSlimMaxCoefficients];
+  double zz = 0.0;
+  for (std::uint32_t i : scratch) {
+    const glm::dvec3 d = glm::dvec3(cloud.positions[i]) - c;
+    const double w = slimWeight(glm::length(d), r);
+    if (w <= 0.0) continue;
+    const double z = glm::dot(d, s.n) / r;
+    monomials(glm::dot(d, s.u) / r, glm::dot(d, s.v) / r, mono);
+    for (int j = 0; j < m; ++j) {
+      b[j] += w * mono[j] * z;
+      for (int k = 0; k <= j; ++k) a[j * m + k] += w * mono[j] * mono[k];
+    }
+    zz += w * z * z;
+  }
+  for (int j = 0; j < m; ++j)
+    for (int k = j + 1; k < m; ++k) a[j * m + k] = a[k * m + j];
+  double x[kSlimMaxCoefficients] = {};
+  out.status = solveSymmetric(m, a, b, x);
+  // e(r)^2 = sum w (z - m.x)^2 / sum w = (zz - 2 x.b + x.A x) / sum w, in the scaled units.
+  double residual = zz;
+  for (int j = 0; j < m; ++j) {
+    double ax = 0.0;
+    for (int k = 0; k < m; ++k) ax += a[j * m + k] * x[k];
+    residual += x[j] * (ax - 2.0 * b[j]);
+  }
+  out.error = r * std::sqrt(std::max(residual, 0.0) / weightSum);
+  for (int j = 0; j < m; ++j) s.coefficients[std::size_t(j)] = x[j] * std::pow(r, 1 - kMonomialDegree[j]);
+  return out;
+}
+
+double slimLambda(const PointCloud& cloud, const KdTree& tree) {
+  const std::size_t n = cloud.size();
+  std::vector<double> eigen(n, 0.0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    std::vector<std::uint32_t> near;
+    tree.nearest(glm::dvec3(cloud.positions[i]), 11, near);  // the point and its ten nearest neighbours
+    glm::dvec3 mean(0.0);
+    for (std::uint32_t j : near) mean += glm::dvec3(cloud.positions[j]);
+    mean /= double(near.size());
+    glm::dmat3 cov(0.0);
+    for (std::uint32_t j : near) {
+      const glm::dvec3 d = glm::dvec3(cloud.positions[j]) - mean;
+      cov += glm::outerProduct(d, d);
+    }
+    eigen[i] = std::max(0.0, smallestEigenvalue(cov / double(near.size())));
+  });
+  // Summed in index order so the answer does not depend on the thread schedule.
+  return n ? std::accumulate(eigen.begin(), eigen.end(), 0.0) / double(n) : 0.0;
+}
+
+SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress) {
+  if (params.degree < 1 || params.degree > 3)
+    throw std::invalid_argument("SLIM fit: degree " + std::to_string(params.degree) + " is not 1, 2 or 3");
+  if (!(params.tErr >= 0.0) || !std::isfinite(params.tErr))
+    throw std::invalid_argument("SLIM fit: T_err " + std::to_string(params.tErr) + " is not a finite length >= 0");
+  if (params.levels < 1) throw std::invalid_argument("SLIM fit: levels " + std::to_string(params.levels) + " < 1");
+  if (cloud.size() < 11)
+    throw std::invalid_argument("SLIM fit: " + std::to_string(cloud.size()) +
+                                " points; lambda of eq. 3 needs each point and ten neighbours (at least 11 points)");
+  if (!cloud.hasNormals()) throw std::invalid_argument("SLIM fit: the points have no normals");
+  validatePointCloud(cloud);
+  const Bounds b = cloud.bounds();
+  if (!(glm::length(b.hi - b.lo) > 0.0)) throw std::invalid_argument("SLIM fit: all points coincide (zero bounding box)");
+  return Builder(cloud, params, progress).run();
+}
+
+}  // namespace isopoint

@@ -1,0 +1,65 @@
+// Building a SLIM model from oriented points (paper 002 section 2): local polynomial fits in a
+// surfel frame, the radius of each surfel by the MDL energy E(r) (eq. 3) over sliding golden
+// triplets (eq. 4-5), gamma-coverage of the input by the overlap measure, and the multi-level
+// tree of leaf and internal surfels under one enclosing root ball.
+//
+// Sign convention: a surfel's implicit function is f(x) = w - poly(u, v) with (u, v, w) the
+// coordinates of x in the surfel frame; n (the w axis) follows the input normals, so f > 0 on the
+// side the normals point to (outside for outward normals). f < 0 inside is not guaranteed.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "core/kd_tree.h"
+#include "core/point_cloud.h"
+#include "core/slim.h"
+#include "core/solvers.h"
+
+namespace isopoint {
+
+struct SlimFitParams {
+  int degree = 2;       ///< of poly(u, v): 1, 2 or 3
+  /// T_err of eq. 3 in mm; 0 picks the default 3 x meanPointSpacing(cloud) (see buildSlim).
+  double tErr = 0.0;
+  int levels = 12;      ///< at most this many levels; the last one makes every surfel a leaf
+  unsigned seed = 1;    ///< of the random choice of centres among uncovered points
+};
+
+/// Called after each batch of surfels with the fraction of input points covered by leaves so far.
+using SlimProgress = std::function<void(double coveredFraction)>;
+
+/// The local fit of paper 002 section 2 at a centre and a radius.
+struct SlimLocalFit {
+  FitStatus status = FitStatus::TooFewNeighbours;
+  Surfel surfel;       ///< centre, frame, radius and coefficients (leaf and links unset)
+  double error = 0.0;  ///< e(r): the weighted RMS of w_i - poly(u_i, v_i) over the ball
+  int points = 0;      ///< input points with a non-zero weight
+};
+
+/// Fits the surfel of radius r at `centre`: n = normalised G-weighted mean of the input normals in
+/// the ball, the frame (u, v, n), and the weighted least-squares poly(u, v) of the given degree
+/// with weights G(|p - c| / r). TooFewNeighbours below twice as many weighted points as
+/// coefficients (the residual would measure an interpolation, not the surface); Singular when
+/// the normals cancel or the normal equations lose rank. `scratch` holds the ball's indices.
+[[nodiscard]] SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const glm::dvec3& centre, double r,
+                                         int degree, std::vector<std::uint32_t>& scratch);
+
+/// lambda of eq. 3: the mean over the points of the smallest eigenvalue of the covariance of each
+/// point with its ten nearest neighbours (mm^2).
+[[nodiscard]] double slimLambda(const PointCloud& cloud, const KdTree& tree);
+
+/// The MDL energy E(r) = e(r)^2 + lambda (T_err / r)^2 of paper 002, eq. 3.
+[[nodiscard]] inline double slimEnergy(double e, double lambda, double tErr, double r) {
+  return e * e + lambda * (tErr / r) * (tErr / r);
+}
+
+/// Builds the SLIM model of an oriented point cloud (positions and unit normals). Throws
+/// std::invalid_argument for a cloud without normals, with non-finite values, with fewer than 11
+/// points (lambda needs ten neighbours), with a zero bounding-box diagonal (all points coincident), or
+/// for a degree outside 1-3, a negative T_err or levels < 1. Deterministic for a given seed.
+[[nodiscard]] SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params = {},
+                                  const SlimProgress& progress = {});
+
+}  // namespace isopoint
