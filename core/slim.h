@@ -68,6 +68,18 @@ struct SlimModel {
          a[7] * u * u * v + a[8] * u * v * v + a[9] * v * v * v;
 }
 
+/// The first derivatives (d/du, d/dv) of poly(u, v): with n they give the gradient of f = w - poly.
+[[nodiscard]] inline glm::dvec2 slimPolyGradient(const std::array<double, kSlimMaxCoefficients>& a, double u, double v) {
+  return {a[1] + 2.0 * a[3] * u + a[4] * v + 3.0 * a[6] * u * u + 2.0 * a[7] * u * v + a[8] * v * v,
+          a[2] + a[4] * u + 2.0 * a[5] * v + a[7] * u * u + 2.0 * a[8] * u * v + 3.0 * a[9] * v * v};
+}
+
+/// The second derivatives (d2/du2, d2/du dv, d2/dv2) of poly(u, v), for curvature.
+[[nodiscard]] inline glm::dvec3 slimPolyHessian(const std::array<double, kSlimMaxCoefficients>& a, double u, double v) {
+  return {2.0 * a[3] + 6.0 * a[6] * u + 2.0 * a[7] * v, a[4] + 2.0 * a[7] * u + 2.0 * a[8] * v,
+          2.0 * a[5] + 2.0 * a[8] * u + 6.0 * a[9] * v};
+}
+
 /// The weight G(d / R) of paper 002 (a Gaussian-like function whose tails are splined to zero):
 /// the quadratic B-spline b(1.5 d / R) of the MPU implicits (Ohtake et al. 2003), 1 at d = 0,
 /// C1, zero for d >= R.
