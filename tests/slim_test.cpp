@@ -1,0 +1,421 @@
+// SLIM (paper 002): the k-d tree against brute force, the local fit and the ray-surfel roots
+// against exact answers, and models built from points sampled on a sphere against the sphere.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+#include "core/kd_tree.h"
+#include "core/slim_blend.h"
+#include "core/slim_fit.h"
+
+using namespace isopoint;
+
+namespace {
+
+constexpr double kR = 20.0;  // the test sphere's radius (mm)
+
+/// N points uniformly on the sphere |x| = kR with exact outward normals, each moved along its
+/// normal by Gaussian noise of deviation sigma.
+PointCloud sampleSphere(int n, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> gauss;
+  PointCloud cloud;
+  for (int i = 0; i < n; ++i) {
+    glm::dvec3 d;
+    do d = glm::dvec3(gauss(rng), gauss(rng), gauss(rng));
+    while (glm::length(d) < 1e-6);
+    d = glm::normalize(d);
+    cloud.positions.push_back(glm::vec3(d * (kR + sigma * gauss(rng))));
+    cloud.normals.push_back(glm::vec3(d));
+  }
+  return cloud;
+}
+
+struct Built {
+  PointCloud cloud;
+  SlimModel model;
+  double seconds = 0.0;
+};
+
+/// One model per (degree, sigma), built once for all the tests that look at it.
+const Built& sphereModel(int degree, double sigma) {
+  static std::map<std::pair<int, double>, Built> cache;
+  auto it = cache.find({degree, sigma});
+  if (it != cache.end()) return it->second;
+  Built b;
+  b.cloud = sampleSphere(10000, sigma, 11);
+  SlimFitParams params;
+  params.degree = degree;
+  params.tErr = 2.0;  // the same T_err for every degree, so their surfel counts compare (test d)
+  const auto start = std::chrono::steady_clock::now();
+  b.model = buildSlim(b.cloud, params);
+  b.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("[slim] degree %d sigma %.2f: %zu surfels, %zu leaves, built in %.3f s (%.0f points/s)\n", degree, sigma,
+              b.model.size(), b.model.leafCount(), b.seconds, double(b.cloud.size()) / b.seconds);
+  return cache.emplace(std::make_pair(degree, sigma), std::move(b)).first->second;
+}
+
+/// The first intersection of a ray with the true sphere (the rays all start outside it).
+bool sphereHit(const Ray& ray, double& t) {
+  const double b = glm::dot(ray.origin, ray.dir), c = glm::dot(ray.origin, ray.origin) - kR * kR;
+  const double disc = b * b - c;
+  if (disc <= 0.0) return false;
+  t = -b - std::sqrt(disc);
+  return t > 0.0;
+}
+
+struct RayStats {
+  int rays = 0, trueHits = 0, hits = 0;
+  double rmsRadial = 0.0, meanNormalDeg = 0.0, maxNormalDeg = 0.0, meanH = 0.0, meanK = 0.0, meanKmax = 0.0;
+};
+
+/// Rays from 3R away in random directions towards random points within R/2 of the centre: all
+/// of them cross the sphere well inside its silhouette.
+RayStats castRays(const SlimModel& model, int count, unsigned seed) {
+  const SlimIndex index(model);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> gauss;
+  RayStats s;
+  for (int i = 0; i < count; ++i) {
+    const glm::dvec3 from = 3.0 * kR * glm::normalize(glm::dvec3(gauss(rng), gauss(rng), gauss(rng)));
+    const glm::dvec3 to = 0.5 * kR / std::sqrt(3.0) * glm::clamp(glm::dvec3(gauss(rng), gauss(rng), gauss(rng)), -1.0, 1.0);
+    const Ray ray{from, glm::normalize(to - from)};
+    double tTrue;
+    ++s.rays;
+    if (!sphereHit(ray, tTrue)) continue;
+    ++s.trueHits;
+    glm::dvec3 hit, normal;
+    SlimHitInfo info;
+    if (!slimRayHit(model, index, ray, hit, normal, &info)) continue;
+    ++s.hits;
+    const double radial = glm::length(hit) - kR;
+    const double angle = std::acos(std::clamp(glm::dot(normal, glm::normalize(hit)), -1.0, 1.0)) * 180.0 / M_PI;
+    s.rmsRadial += radial * radial;
+    s.meanNormalDeg += angle;
+    s.maxNormalDeg = std::max(s.maxNormalDeg, angle);
+    s.meanH += info.meanCurvature, s.meanK += info.gaussianCurvature, s.meanKmax += info.maxCurvature;
+  }
+  if (s.hits) {
+    s.rmsRadial = std::sqrt(s.rmsRadial / s.hits);
+    s.meanNormalDeg /= s.hits, s.meanH /= s.hits, s.meanK /= s.hits, s.meanKmax /= s.hits;
+  }
+  return s;
+}
+
+std::vector<glm::dvec3> randomPoints(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-10.0, 10.0);
+  std::vector<glm::dvec3> p(static_cast<std::size_t>(n));
+  for (auto& x : p) x = glm::dvec3(uni(rng), uni(rng), uni(rng));
+  // Duplicates and points on one plane: the ties a median split has to get right.
+  for (int i = 0; i < n / 10; ++i) p[std::size_t(i)] = p[std::size_t(n - 1 - i)];
+  for (int i = n / 10; i < n / 5; ++i) p[std::size_t(i)].z = 0.0;
+  return p;
+}
+
+}  // namespace
+
+// --- (g) the k-d tree against brute force ----------------------------------------------------
+
+TEST(KdTree, RadiusQueriesMatchBruteForce) {
+  const std::vector<glm::dvec3> p = randomPoints(3000, 1);
+  const KdTree tree(p);
+  ASSERT_EQ(tree.size(), p.size());
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> uni(-12.0, 12.0), radius(0.0, 6.0);
+  std::vector<std::uint32_t> got;
+  for (int q = 0; q < 300; ++q) {
+    const glm::dvec3 x = q % 3 == 0 ? p[std::size_t(q)] : glm::dvec3(uni(rng), uni(rng), uni(rng));
+    const double r = q == 1 ? 0.0 : radius(rng);
+    std::vector<std::uint32_t> want;
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      if (glm::dot(p[i] - x, p[i] - x) <= r * r) want.push_back(i);
+    tree.radius(x, r, got);
+    std::sort(got.begin(), got.end());
+    ASSERT_EQ(got, want) << "query " << q << " r " << r;
+  }
+}
+
+TEST(KdTree, NearestNeighboursMatchBruteForce) {
+  const std::vector<glm::dvec3> p = randomPoints(3000, 3);
+  const KdTree tree(p);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> uni(-15.0, 15.0);
+  std::vector<std::uint32_t> got;
+  for (int q = 0; q < 300; ++q) {
+    const glm::dvec3 x(uni(rng), uni(rng), uni(rng));
+    const int k = 1 + q % 25;
+    std::vector<double> want;
+    for (const glm::dvec3& y : p) want.push_back(glm::length(y - x));
+    std::sort(want.begin(), want.end());
+    tree.nearest(x, k, got);
+    ASSERT_EQ(got.size(), std::size_t(k));
+    // Distances, not indices: duplicated points tie.
+    for (int j = 0; j < k; ++j) ASSERT_DOUBLE_EQ(glm::length(p[got[std::size_t(j)]] - x), want[std::size_t(j)]) << "query " << q;
+  }
+}
+
+TEST(KdTree, SmallAndEmptyTrees) {
+  std::vector<std::uint32_t> out = {7};
+  const KdTree empty{std::vector<glm::dvec3>{}};
+  empty.radius(glm::dvec3(0.0), 1.0, out);
+  EXPECT_TRUE(out.empty());
+  empty.nearest(glm::dvec3(0.0), 3, out);
+  EXPECT_TRUE(out.empty());
+  const KdTree three(std::vector<glm::vec3>{{0, 0, 0}, {1, 0, 0}, {3, 0, 0}});
+  three.nearest(glm::dvec3(2.9, 0, 0), 10, out);  // k > size: all of them, nearest first
+  EXPECT_EQ(out, (std::vector<std::uint32_t>{2, 1, 0}));
+}
+
+// --- the local fit and the ray-surfel roots against exact answers ---------------------------
+
+TEST(SlimLocalFit, PlaneIsFittedExactlyAtEveryDegree) {
+  // Points on the plane through p0 with normal nrm: every degree fits it with zero residual.
+  const glm::dvec3 nrm = glm::normalize(glm::dvec3(1, 2, 2)), p0(3, -1, 2);
+  glm::dvec3 a = glm::normalize(glm::cross(nrm, glm::dvec3(0, 0, 1))), b = glm::cross(nrm, a);
+  PointCloud cloud;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-5.0, 5.0);
+  for (int i = 0; i < 2000; ++i) {
+    cloud.positions.push_back(glm::vec3(p0 + uni(rng) * a + uni(rng) * b));
+    cloud.normals.push_back(glm::vec3(nrm));
+  }
+  const KdTree tree(cloud.positions);
+  std::vector<std::uint32_t> scratch;
+  for (int degree = 1; degree <= 3; ++degree) {
+    const SlimLocalFit f = fitSlimSurfel(cloud, tree, glm::dvec3(cloud.positions[0]), 2.0, degree, scratch);
+    ASSERT_EQ(f.status, FitStatus::Ok) << "degree " << degree;
+    EXPECT_NEAR(glm::dot(f.surfel.n, nrm), 1.0, 1e-6);
+    EXPECT_LT(f.error, 1e-5);  // float positions: ~1e-6 mm of rounding
+    const glm::dvec3 onSurface = f.surfel.centre + f.surfel.coefficients[0] * f.surfel.n;
+    EXPECT_NEAR(glm::dot(onSurface - p0, nrm), 0.0, 1e-5);
+    for (int k = 1; k < kSlimMaxCoefficients; ++k) EXPECT_NEAR(f.surfel.coefficients[std::size_t(k)], 0.0, 1e-5) << k;
+    const SlimLocalFit tiny = fitSlimSurfel(cloud, tree, glm::dvec3(cloud.positions[0]), 0.05, degree, scratch);
+    EXPECT_EQ(tiny.status, FitStatus::TooFewNeighbours);
+  }
+}
+
+TEST(SlimLocalFit, SphereCapGivesTheCurvature) {
+  // Noise-free sphere: a quadratic fit at a point has poly ~ -(u^2 + v^2) / (2R) (the sphere
+  // curves away from its outward normal) and a residual far below the cap's height.
+  const PointCloud cloud = sampleSphere(20000, 0.0, 6);
+  const KdTree tree(cloud.positions);
+  std::vector<std::uint32_t> scratch;
+  const SlimLocalFit f = fitSlimSurfel(cloud, tree, glm::dvec3(cloud.positions[0]), 4.0, 2, scratch);
+  ASSERT_EQ(f.status, FitStatus::Ok);
+  EXPECT_NEAR(f.surfel.coefficients[3], -1.0 / (2.0 * kR), 0.02 / (2.0 * kR));
+  EXPECT_NEAR(f.surfel.coefficients[5], -1.0 / (2.0 * kR), 0.02 / (2.0 * kR));
+  EXPECT_NEAR(f.surfel.coefficients[4], 0.0, 0.02 / (2.0 * kR));
+  EXPECT_LT(f.error, 1e-3 * 16.0 / (2.0 * kR));
+}
+
+TEST(SlimSurfelRoots, CubicAlongTheRayHasItsThreeRoots) {
+  // f = w - (u^3 - u) on the line w = 0 along u: roots at u = -1, 0, 1.
+  Surfel s;
+  s.coefficients[1] = -1.0, s.coefficients[6] = 1.0;
+  const Ray ray{{-2.0, 0.0, 0.0}, {1.0, 0.0, 0.0}};
+  double roots[3];
+  ASSERT_EQ(slimSurfelRoots(s, ray, 0.0, 4.0, roots), 3);
+  EXPECT_NEAR(roots[0], 1.0, 1e-12);
+  EXPECT_NEAR(roots[1], 2.0, 1e-12);
+  EXPECT_NEAR(roots[2], 3.0, 1e-12);
+  ASSERT_EQ(slimSurfelRoots(s, ray, 1.5, 2.5, roots), 1);  // only the interval's root
+  EXPECT_NEAR(roots[0], 2.0, 1e-12);
+  // A slanted ray through a paraboloid: one root, where the ray meets w = 0.1 (u^2 + v^2).
+  s = Surfel{};
+  s.centre = glm::dvec3(1, 2, 3);
+  s.coefficients[3] = s.coefficients[5] = 0.1;
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(0.2, -0.1, -1.0));
+  const Ray slanted{s.centre + glm::dvec3(0.5, 0.4, 5.0), dir};
+  ASSERT_EQ(slimSurfelRoots(s, slanted, 0.0, 20.0, roots), 1);
+  const glm::dvec3 x = slanted.origin + roots[0] * dir - s.centre;
+  EXPECT_NEAR(x.z, 0.1 * (x.x * x.x + x.y * x.y), 1e-12);
+}
+
+// --- models of a sphere ----------------------------------------------------------------------
+
+class SlimSphere : public ::testing::TestWithParam<int> {};
+
+TEST_P(SlimSphere, EveryPointIsGammaCoveredByLeaves) {  // (a)
+  const Built& b = sphereModel(GetParam(), 0.1);
+  std::vector<const Surfel*> leaves;
+  for (const Surfel& s : b.model.surfels)
+    if (s.leaf) leaves.push_back(&s);
+  int uncovered = 0;
+  for (const glm::vec3& p : b.cloud.positions) {
+    double o = 0.0;  // o(p) = sum_j G(|p - c_j| / (alpha r_j)), brute force over the leaves
+    for (const Surfel* s : leaves) o += slimWeight(glm::length(glm::dvec3(p) - s->centre), kSlimAlpha * s->radius);
+    uncovered += o < kSlimGamma;
+  }
+  EXPECT_EQ(uncovered, 0);
+}
+
+TEST_P(SlimSphere, LeafCentresAndTheirSurfacesLieOnTheSphere) {  // (b)
+  const Built& b = sphereModel(GetParam(), 0.1);
+  double worstCentre = 0.0, rmsSurface = 0.0;
+  int leaves = 0;
+  for (const Surfel& s : b.model.surfels) {
+    if (!s.leaf) continue;
+    ++leaves;
+    worstCentre = std::max(worstCentre, std::abs(glm::length(s.centre) - kR));
+    // The fitted surface above the centre, c + poly(0, 0) n: the noise averaged over the ball.
+    const double e = glm::length(s.centre + s.coefficients[0] * s.n) - kR;
+    rmsSurface += e * e;
+    EXPECT_GT(glm::dot(s.n, glm::normalize(s.centre)), 0.99);  // the outward normal
+  }
+  rmsSurface = std::sqrt(rmsSurface / leaves);
+  std::printf("[slim] degree %d: leaf centres within %.3f of R, their surfaces %.4f RMS\n", GetParam(), worstCentre, rmsSurface);
+  EXPECT_LT(worstCentre, 5.0 * 0.1);  // centres are input points: within 5 sigma
+  // The fit averages the noise over tens of points (sigma / sqrt(N) < 0.35 sigma); a plane also
+  // sags below the sphere by a share of r^2 / (2R).
+  EXPECT_LT(rmsSurface, (GetParam() >= 2 ? 0.35 : 0.6) * 0.1);
+}
+
+TEST_P(SlimSphere, RaysHitTheSphere) {  // (c)
+  const int degree = GetParam();
+  for (double sigma : {0.1, 0.0}) {
+    const RayStats s = castRays(sphereModel(degree, sigma).model, 2000, 21);
+    std::printf("[slim] degree %d sigma %.1f: %d/%d hits, radial RMS %.5f (%.4f%% of R), normal %.3f deg mean %.3f max, "
+                "H %.5f K %.6f kmax %.5f (1/R %.5f)\n",
+                degree, sigma, s.hits, s.trueHits, s.rmsRadial, 100.0 * s.rmsRadial / kR, s.meanNormalDeg, s.maxNormalDeg,
+                s.meanH, s.meanK, s.meanKmax, 1.0 / kR);
+    EXPECT_EQ(s.hits, s.trueHits);
+    if (degree >= 2) {
+      EXPECT_LT(s.rmsRadial, (sigma > 0.0 ? 1e-3 : 2e-4) * kR);
+      EXPECT_LT(s.meanNormalDeg, 1.0);
+      EXPECT_NEAR(s.meanH, 1.0 / kR, 0.02 / kR);
+      EXPECT_NEAR(s.meanK, 1.0 / (kR * kR), 0.04 / (kR * kR));
+    } else {
+      // Planes cannot follow the curvature: a plane over a ball of radius r sags by about
+      // r^2 / (2R) and tilts by r / R at its rim, and linear surfels have no second derivatives
+      // (H = K = 0). Only bounds a few times looser hold (paper 002 figure 2: linear SLIMs need
+      // many more surfels for the same look).
+      EXPECT_LT(s.rmsRadial, (sigma > 0.0 ? 3e-3 : 1e-3) * kR);
+      EXPECT_LT(s.meanNormalDeg, 3.0);
+    }
+  }
+}
+
+TEST_P(SlimSphere, HierarchyIsOrderedLinkedAndEnclosed) {  // (e)
+  const SlimModel& m = sphereModel(GetParam(), 0.1).model;
+  ASSERT_EQ(m.root, 0);
+  ASSERT_GT(m.size(), 1u);
+  const Surfel& root = m.surfels[0];
+  EXPECT_EQ(root.level, 0);
+  EXPECT_EQ(root.parent, -1);
+  EXPECT_FALSE(root.leaf);
+  std::size_t linked = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const Surfel& s = m.surfels[i];
+    if (i > 0) {
+      ASSERT_GE(s.parent, 0);
+      ASSERT_LT(std::size_t(s.parent), i) << "parents come first";
+      const Surfel& p = m.surfels[std::size_t(s.parent)];
+      EXPECT_EQ(p.level + 1, s.level);
+      EXPECT_FALSE(p.leaf);
+      EXPECT_GE(std::int32_t(i), p.firstChild);
+      EXPECT_LT(std::int32_t(i), p.firstChild + p.childCount);
+      if (s.parent != 0) {
+        EXPECT_LT(glm::length(s.centre - p.centre), p.radius) << "a child's centre lies in its parent's ball";
+      }
+      EXPECT_GE(s.level, m.surfels[i - 1].level) << "ordered by level";
+      EXPECT_LE(glm::length(s.centre - root.centre) + s.radius, root.radius * (1.0 + 1e-12));
+    }
+    if (s.leaf) {
+      EXPECT_EQ(s.childCount, 0);
+    }
+    EXPECT_GT(s.radius, 0.0);
+    linked += std::size_t(s.childCount);
+  }
+  EXPECT_EQ(linked, m.size() - 1);  // every surfel but the root is exactly one surfel's child
+}
+
+INSTANTIATE_TEST_SUITE_P(Degrees, SlimSphere, ::testing::Values(1, 2, 3));
+
+TEST(SlimBuild, LinearNeedsSeveralTimesMoreSurfelsThanQuadraticAndCubicAboutAsMany) {  // (d)
+  const std::size_t linear = sphereModel(1, 0.1).model.leafCount(), quadratic = sphereModel(2, 0.1).model.leafCount(),
+                    cubic = sphereModel(3, 0.1).model.leafCount();
+  std::printf("[slim] leaves at T_err 2 mm, sigma 0.1: linear %zu, quadratic %zu, cubic %zu\n", linear, quadratic, cubic);
+  EXPECT_GT(linear, 3 * quadratic);
+  EXPECT_LT(double(cubic), 1.5 * double(quadratic));
+  EXPECT_GT(double(cubic), double(quadratic) / 1.5);
+}
+
+TEST(SlimBuild, IsDeterministicForASeed) {
+  const PointCloud cloud = sampleSphere(3000, 0.1, 8);
+  SlimFitParams params;
+  params.seed = 5;
+  const SlimModel a = buildSlim(cloud, params), b = buildSlim(cloud, params);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a.surfels[i].centre, b.surfels[i].centre);
+    EXPECT_EQ(a.surfels[i].radius, b.surfels[i].radius);
+    EXPECT_EQ(a.surfels[i].coefficients, b.surfels[i].coefficients);
+  }
+  params.seed = 6;
+  const SlimModel c = buildSlim(cloud, params);
+  EXPECT_FALSE(c.size() == a.size() && c.surfels[1].centre == a.surfels[1].centre) << "another seed, other centres";
+}
+
+TEST(SlimBuild, ReportsProgressUpToFullCoverage) {
+  const PointCloud cloud = sampleSphere(3000, 0.1, 10);
+  std::vector<double> reported;
+  (void)buildSlim(cloud, {}, [&](double f) { reported.push_back(f); });
+  ASSERT_FALSE(reported.empty());
+  EXPECT_TRUE(std::is_sorted(reported.begin(), reported.end()));
+  EXPECT_DOUBLE_EQ(reported.back(), 1.0);
+}
+
+TEST(SlimBuild, DefaultTErrIsThreePointSpacings) {
+  const PointCloud cloud = sampleSphere(3000, 0.0, 9);
+  const SlimModel m = buildSlim(cloud, {});
+  EXPECT_DOUBLE_EQ(m.tErr, 3.0 * meanPointSpacing(cloud));
+}
+
+TEST(SlimBuild, DegenerateInputIsRejectedWithAReason) {  // (f)
+  auto rejects = [](const PointCloud& cloud, const SlimFitParams& params, const char* why) {
+    try {
+      (void)buildSlim(cloud, params);
+      ADD_FAILURE() << "accepted: " << why;
+    } catch (const std::invalid_argument& e) {
+      std::printf("[slim] %s: %s\n", why, e.what());
+      EXPECT_GT(std::string(e.what()).size(), 10u);
+    }
+  };
+  const SlimFitParams defaults;
+  rejects(PointCloud{}, defaults, "empty cloud");
+  PointCloud two;
+  two.positions = {{0, 0, 0}, {1, 0, 0}};
+  two.normals = {{0, 0, 1}, {0, 0, 1}};
+  rejects(two, defaults, "two points");
+  PointCloud same;
+  same.positions.assign(50, glm::vec3(1, 2, 3));
+  same.normals.assign(50, glm::vec3(0, 0, 1));
+  rejects(same, defaults, "coincident points");
+  PointCloud nan = sampleSphere(100, 0.0, 1);
+  nan.positions[17].y = std::numeric_limits<float>::quiet_NaN();
+  rejects(nan, defaults, "NaN position");
+  PointCloud nanNormal = sampleSphere(100, 0.0, 1);
+  nanNormal.normals[3].x = std::numeric_limits<float>::quiet_NaN();
+  rejects(nanNormal, defaults, "NaN normal");
+  PointCloud noNormals = sampleSphere(100, 0.0, 1);
+  noNormals.normals.clear();
+  rejects(noNormals, defaults, "no normals");
+  const PointCloud fine = sampleSphere(100, 0.0, 1);
+  SlimFitParams bad;
+  bad.degree = 4;
+  rejects(fine, bad, "degree 4");
+  bad = {};
+  bad.tErr = -1.0;
+  rejects(fine, bad, "negative T_err");
+  bad = {};
+  bad.levels = 0;
+  rejects(fine, bad, "no levels");
+}
