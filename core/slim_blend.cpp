@@ -1,6 +1,7 @@
 #include "core/slim_blend.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -71,8 +72,8 @@ glm::dmat3 curvatureTensor(const Surfel& s, double u, double v, glm::dvec3& unit
   const double len = glm::length(grad);
   unitGradient = grad / len;
   // Hess f = -Hess poly for f = w - poly(u, v).
-  const glm::dmat3 hess = -(h.x * glm::outerProduct(s.u, s.u) + h.y * (glm::outerProduct(s.u, s.v) + glm::outerProduct(s.v, s.u)) +
-                            h.z * glm::outerProduct(s.v, s.v));
+  const glm::dmat3 hess = -(h.x * glm::outerProduct(s.u, s.u) +
+                            h.y * (glm::outerProduct(s.u, s.v) + glm::outerProduct(s.v, s.u)) + h.z * glm::outerProduct(s.v, s.v));
   const glm::dmat3 p = glm::dmat3(1.0) - glm::outerProduct(unitGradient, unitGradient);
   return p * hess * p / len;
 }

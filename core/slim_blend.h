@@ -55,12 +55,12 @@ struct SlimHitInfo {
 
 /// Intersections of the ray with surfel s's surface f = 0 for t in [t0, t1], in increasing t
 /// (up to 3: f is a cubic in t); tangent double roots are not reported.
-int slimSurfelRoots(const Surfel& s, const Ray& ray, double t0, double t1, double roots[3]);
+[[nodiscard]] int slimSurfelRoots(const Surfel& s, const Ray& ray, double t0, double t1, double roots[3]);
 
 /// Casts a ray at a SLIM model (paper 002 section 3): false when stage 1 finds no leaf surface;
 /// else the blended hit (eq. 6), its unit outward normal (eq. 7) and, when info is given, the
 /// blended curvatures.
-bool slimRayHit(const SlimModel& model, const SlimIndex& index, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal,
-                SlimHitInfo* info = nullptr);
+[[nodiscard]] bool slimRayHit(const SlimModel& model, const SlimIndex& index, const Ray& ray, glm::dvec3& hit,
+                              glm::dvec3& normal, SlimHitInfo* info = nullptr);
 
 }  // namespace isopoint

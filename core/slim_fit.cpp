@@ -72,7 +72,7 @@ double smallestEigenvalue(const glm::dmat3& a) {
   const double p = std::sqrt(p2 / 6.0);
   const double r = std::clamp(glm::determinant((a - q * glm::dmat3(1.0)) / p) / 2.0, -1.0, 1.0);
   const double phi = std::acos(r) / 3.0;
-  return q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+  return q + 2.0 * p * std::cos(phi + 2.0 * std::acos(-1.0) / 3.0);
 }
 
 /// A right-handed orthonormal frame (u, v, n) around the unit normal n.
@@ -250,7 +250,6 @@ SlimModel Builder::run() {
   std::vector<std::uint32_t> scratch, order;
   std::vector<std::uint32_t> blocked(n, 0);
   std::uint32_t batchStamp = 0;
-  std::size_t coveredCount = 0;
   std::mt19937 rng(params_.seed);
   for (int level = 1; level <= params_.levels; ++level) {
     // Level k covers what the leaves of levels 1..k-1 left uncovered (section 2).
@@ -286,7 +285,7 @@ SlimModel Builder::run() {
         surfels.push_back(s);
       }
       if (progress_) {
-        coveredCount = 0;
+        std::size_t coveredCount = 0;
         for (std::size_t i = 0; i < n; ++i) coveredCount += leafOverlap[i] >= kSlimGamma;
         progress_(double(coveredCount) / double(n));
       }
@@ -331,7 +330,10 @@ void Builder::link(SlimModel& model) const {
   std::vector<std::int32_t> order = {0}, newIndex(s.size(), -1);
   newIndex[0] = 0;
   for (std::size_t head = 0; head < order.size(); ++head)
-    for (std::int32_t i : children[std::size_t(order[head])]) newIndex[std::size_t(i)] = std::int32_t(order.size()), order.push_back(i);
+    for (std::int32_t i : children[std::size_t(order[head])]) {
+      newIndex[std::size_t(i)] = std::int32_t(order.size());
+      order.push_back(i);
+    }
   std::vector<Surfel> sorted(s.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
     Surfel x = s[std::size_t(order[k])];

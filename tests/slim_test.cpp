@@ -50,7 +50,7 @@ const Built& sphereModel(int degree, double sigma) {
   auto it = cache.find({degree, sigma});
   if (it != cache.end()) return it->second;
   Built b;
-  b.cloud = sampleSphere(10000, sigma, 11);
+  b.cloud = sampleSphere(20000, sigma, 11);
   SlimFitParams params;
   params.degree = degree;
   params.tErr = 2.0;  // the same T_err for every degree, so their surfel counts compare (test d)
@@ -125,11 +125,12 @@ std::vector<glm::dvec3> randomPoints(int n, unsigned seed) {
 // --- (g) the k-d tree against brute force ----------------------------------------------------
 
 TEST(KdTree, RadiusQueriesMatchBruteForce) {
-  const std::vector<glm::dvec3> p = randomPoints(3000, 1);
+  // Enough points for the tree to build its upper levels as parallel tasks.
+  const std::vector<glm::dvec3> p = randomPoints(40000, 1);
   const KdTree tree(p);
   ASSERT_EQ(tree.size(), p.size());
   std::mt19937 rng(2);
-  std::uniform_real_distribution<double> uni(-12.0, 12.0), radius(0.0, 6.0);
+  std::uniform_real_distribution<double> uni(-12.0, 12.0), radius(0.0, 3.0);
   std::vector<std::uint32_t> got;
   for (int q = 0; q < 300; ++q) {
     const glm::dvec3 x = q % 3 == 0 ? p[std::size_t(q)] : glm::dvec3(uni(rng), uni(rng), uni(rng));
@@ -371,6 +372,24 @@ TEST(SlimBuild, ReportsProgressUpToFullCoverage) {
   ASSERT_FALSE(reported.empty());
   EXPECT_TRUE(std::is_sorted(reported.begin(), reported.end()));
   EXPECT_DOUBLE_EQ(reported.back(), 1.0);
+}
+
+TEST(SlimBuild, OneLevelMakesEveryFittedSurfelALeafAndStillCovers) {
+  const PointCloud cloud = sampleSphere(3000, 0.1, 12);
+  SlimFitParams params;
+  params.levels = 1;
+  const SlimModel m = buildSlim(cloud, params);
+  ASSERT_GT(m.size(), 1u);
+  EXPECT_EQ(m.leafCount(), m.size() - 1);
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_EQ(m.surfels[i].level, 1);
+  int uncovered = 0;
+  for (const glm::vec3& p : cloud.positions) {
+    double o = 0.0;
+    for (const Surfel& s : m.surfels)
+      if (s.leaf) o += slimWeight(glm::length(glm::dvec3(p) - s.centre), kSlimAlpha * s.radius);
+    uncovered += o < kSlimGamma;
+  }
+  EXPECT_EQ(uncovered, 0);
 }
 
 TEST(SlimBuild, DefaultTErrIsThreePointSpacings) {
