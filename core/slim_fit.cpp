@@ -146,8 +146,12 @@ class Builder {
       : cloud_(cloud), params_(params), progress_(progress), tree_(cloud.positions) {
     diagonal_ = glm::length(cloud.bounds().hi - cloud.bounds().lo);
     r0_ = diagonal_ / 10.0;  // paper 002 section 2: r0 = L / 10
-    lambda_ = slimLambda(cloud, tree_);
-    tErr_ = params.tErr > 0.0 ? params.tErr : 3.0 * meanPointSpacing(cloud);
+    const SlimNeighbourhood near = slimNeighbourhood(cloud, tree_);
+    lambda_ = near.lambda;
+    // Three spacings: the smallest T_err whose penalty outweighs the noise a fit of a few dozen
+    // points absorbs (measured on noisy spheres), so E(r) has an essential minimum above the
+    // sampling limit.
+    tErr_ = params.tErr > 0.0 ? params.tErr : 3.0 * near.spacing;
   }
 
   SlimModel run();
@@ -408,12 +412,15 @@ SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const gl
   return out;
 }
 
-double slimLambda(const PointCloud& cloud, const KdTree& tree) {
+SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree) {
   const std::size_t n = cloud.size();
-  std::vector<double> eigen(n, 0.0);
+  std::vector<double> eigen(n, 0.0), spacing(n, 0.0);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     std::vector<std::uint32_t> near;
-    tree.nearest(glm::dvec3(cloud.positions[i]), 11, near);  // the point and its ten nearest neighbours
+    const glm::dvec3 p(cloud.positions[i]);
+    tree.nearest(p, 11, near);  // the point and its ten nearest neighbours, nearest (itself) first
+    for (std::size_t k = 1; k <= 6 && k < near.size(); ++k)
+      spacing[i] += glm::length(glm::dvec3(cloud.positions[near[k]]) - p) / 6.0;
     glm::dvec3 mean(0.0);
     for (std::uint32_t j : near) mean += glm::dvec3(cloud.positions[j]);
     mean /= double(near.size());
@@ -425,7 +432,12 @@ double slimLambda(const PointCloud& cloud, const KdTree& tree) {
     eigen[i] = std::max(0.0, smallestEigenvalue(cov / double(near.size())));
   });
   // Summed in index order so the answer does not depend on the thread schedule.
-  return n ? std::accumulate(eigen.begin(), eigen.end(), 0.0) / double(n) : 0.0;
+  SlimNeighbourhood out;
+  if (n) {
+    out.lambda = std::accumulate(eigen.begin(), eigen.end(), 0.0) / double(n);
+    out.spacing = std::accumulate(spacing.begin(), spacing.end(), 0.0) / double(n);
+  }
+  return out;
 }
 
 SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress) {

@@ -3,6 +3,15 @@
 // triplets (eq. 4-5), gamma-coverage of the input by the overlap measure, and the multi-level
 // tree of leaf and internal surfels under one enclosing root ball.
 //
+// Where this goes beyond the paper: (1) when E still falls at a triplet's largest radius, its
+// minimum lies above the triplet, where the ever finer triplets of later levels cannot reach it;
+// the surfel becomes a leaf at the minimum found by following E upwards (a sphere's quadratic
+// surfels want radii above r0 = L / 10). (2) Centres are fitted in batches of uncovered points
+// at least r_r apart, in parallel; no surfel of the batch could have covered another's centre,
+// so the result is that of picking them one by one. (3) Internal surfels of a level count in
+// that level's coverage, so a level ends when each point is covered by leaves or by the level's
+// internal surfels; the next level starts from the points leaves leave uncovered.
+//
 // Sign convention: a surfel's implicit function is f(x) = w - poly(u, v) with (u, v, w) the
 // coordinates of x in the surfel frame; n (the w axis) follows the input normals, so f > 0 on the
 // side the normals point to (outside for outward normals). f < 0 inside is not guaranteed.
@@ -21,7 +30,7 @@ namespace isopoint {
 
 struct SlimFitParams {
   int degree = 2;       ///< of poly(u, v): 1, 2 or 3
-  /// T_err of eq. 3 in mm; 0 picks the default 3 x meanPointSpacing(cloud) (see buildSlim).
+  /// T_err of eq. 3 in mm; 0 picks the default: 3 x the mean point spacing (SlimNeighbourhood).
   double tErr = 0.0;
   int levels = 12;      ///< at most this many levels; the last one makes every surfel a leaf
   unsigned seed = 1;    ///< of the random choice of centres among uncovered points
@@ -46,9 +55,18 @@ struct SlimLocalFit {
 [[nodiscard]] SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const glm::dvec3& centre, double r,
                                          int degree, std::vector<std::uint32_t>& scratch);
 
-/// lambda of eq. 3: the mean over the points of the smallest eigenvalue of the covariance of each
-/// point with its ten nearest neighbours (mm^2).
-[[nodiscard]] double slimLambda(const PointCloud& cloud, const KdTree& tree);
+/// What the fitter takes from each point's ten nearest neighbours, over all points.
+struct SlimNeighbourhood {
+  /// lambda of eq. 3: the mean over the points of the smallest eigenvalue of the covariance of
+  /// each point with its ten nearest neighbours (mm^2).
+  double lambda = 0.0;
+  /// The mean distance of a point to its six nearest others (mm): the average spacing that
+  /// meanPointSpacing estimates, here exact over every point.
+  double spacing = 0.0;
+};
+
+/// The neighbourhood statistics of a cloud of at least 11 points (tree built on its positions).
+[[nodiscard]] SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree);
 
 /// The MDL energy E(r) = e(r)^2 + lambda (T_err / r)^2 of paper 002, eq. 3.
 [[nodiscard]] inline double slimEnergy(double e, double lambda, double tErr, double r) {

@@ -395,7 +395,18 @@ TEST(SlimBuild, OneLevelMakesEveryFittedSurfelALeafAndStillCovers) {
 TEST(SlimBuild, DefaultTErrIsThreePointSpacings) {
   const PointCloud cloud = sampleSphere(3000, 0.0, 9);
   const SlimModel m = buildSlim(cloud, {});
-  EXPECT_DOUBLE_EQ(m.tErr, 3.0 * meanPointSpacing(cloud));
+  EXPECT_NEAR(m.tErr, 3.0 * meanPointSpacing(cloud), 0.03 * m.tErr);  // that one samples 2000 of the points
+}
+
+TEST(SlimNeighbourhood, LambdaAndSpacingOfAPlanarGrid) {
+  // A unit square grid on a plane: no spread across it (lambda = 0); the six nearest others of an
+  // inner point lie at 1, 1, 1, 1, sqrt 2, sqrt 2.
+  PointCloud cloud;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j) cloud.positions.emplace_back(float(i), float(j), 0.0f), cloud.normals.emplace_back(0, 0, 1);
+  const SlimNeighbourhood s = slimNeighbourhood(cloud, KdTree(cloud.positions));
+  EXPECT_NEAR(s.lambda, 0.0, 1e-9);
+  EXPECT_NEAR(s.spacing, (4.0 + 2.0 * std::sqrt(2.0)) / 6.0, 0.02);  // border points sit a little farther
 }
 
 TEST(SlimBuild, DegenerateInputIsRejectedWithAReason) {  // (f)
@@ -418,6 +429,9 @@ TEST(SlimBuild, DegenerateInputIsRejectedWithAReason) {  // (f)
   same.positions.assign(50, glm::vec3(1, 2, 3));
   same.normals.assign(50, glm::vec3(0, 0, 1));
   rejects(same, defaults, "coincident points");
+  PointCloud line;  // finite, distinct and oriented, but no surface: every fit is singular
+  for (int i = 0; i < 50; ++i) line.positions.emplace_back(0.1f * float(i), 0.0f, 0.0f), line.normals.emplace_back(0, 0, 1);
+  rejects(line, defaults, "collinear points");
   PointCloud nan = sampleSphere(100, 0.0, 1);
   nan.positions[17].y = std::numeric_limits<float>::quiet_NaN();
   rejects(nan, defaults, "NaN position");
