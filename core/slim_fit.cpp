@@ -268,7 +268,8 @@ SlimModel Builder::run() {
     for (;;) {
       // A batch: uncovered points in random order, each at least r_r from the batch's earlier
       // picks. A surfel of radius r <= r_r covers only within alpha r < r_r, so fitting the batch
-      // at once gives what fitting its centres one by one in this order would give.
+      // at once gives what fitting its centres one by one in this order would give (up to the
+      // leaves that followed E above r_r).
       ++batchStamp;
       std::vector<std::uint32_t> batch;
       for (std::uint32_t i : order) {

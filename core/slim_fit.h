@@ -7,8 +7,9 @@
 // minimum lies above the triplet, where the ever finer triplets of later levels cannot reach it;
 // the surfel becomes a leaf at the minimum found by following E upwards (a sphere's quadratic
 // surfels want radii above r0 = L / 10). (2) Centres are fitted in batches of uncovered points
-// at least r_r apart, in parallel; no surfel of the batch could have covered another's centre,
-// so the result is that of picking them one by one. (3) Internal surfels of a level count in
+// at least r_r apart, in parallel; a surfel of radius <= r_r covers only within alpha r_r, so
+// none of the batch could have covered another's centre and the result is that of picking them
+// one by one (a leaf that followed E above r_r may overlap its batch neighbours more). (3) Internal surfels of a level count in
 // that level's coverage, so a level ends when each point is covered by leaves or by the level's
 // internal surfels; the next level starts from the points leaves leave uncovered.
 //

@@ -11,6 +11,8 @@
 #include <random>
 #include <stdexcept>
 
+#include <tbb/global_control.h>
+
 #include "core/kd_tree.h"
 #include "core/slim_blend.h"
 #include "core/slim_fit.h"
@@ -359,6 +361,13 @@ TEST(SlimBuild, IsDeterministicForASeed) {
     EXPECT_EQ(a.surfels[i].centre, b.surfels[i].centre);
     EXPECT_EQ(a.surfels[i].radius, b.surfels[i].radius);
     EXPECT_EQ(a.surfels[i].coefficients, b.surfels[i].coefficients);
+  }
+  {
+    // One worker thread: the parallel fits give what a serial build gives.
+    const tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+    const SlimModel one = buildSlim(cloud, params);
+    ASSERT_EQ(one.size(), a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(one.surfels[i].coefficients, a.surfels[i].coefficients);
   }
   params.seed = 6;
   const SlimModel c = buildSlim(cloud, params);
