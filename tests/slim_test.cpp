@@ -242,6 +242,54 @@ TEST(SlimSurfelRoots, CubicAlongTheRayHasItsThreeRoots) {
   EXPECT_NEAR(x.z, 0.1 * (x.x * x.x + x.y * x.y), 1e-12);
 }
 
+TEST(SlimBlend, TwoPlanesBlendWithTheirWeights) {
+  // Planes z = 0 (surfel at the origin) and z = 0.1 (surfel at x = 1), radius 3, normal +z. A ray
+  // straight down at x = 0.4: stage 1 meets the upper plane first, inside its alpha-ball; both
+  // balls hold that point, so eq. 6 averages the two hits with G(|q_i - c_i| / (alpha r)).
+  SlimModel m;
+  Surfel a, b;
+  a.radius = b.radius = 3.0;
+  b.centre = glm::dvec3(1.0, 0.0, 0.0);
+  b.coefficients[0] = 0.1;
+  m.surfels = {a, b};
+  const SlimIndex index(m);
+  const Ray ray{{0.4, 0.0, 10.0}, {0.0, 0.0, -1.0}};
+  glm::dvec3 hit, normal;
+  SlimHitInfo info;
+  ASSERT_TRUE(slimRayHit(m, index, ray, hit, normal, &info));
+  const double wa = slimWeight(0.4, kSlimAlpha * 3.0), wb = slimWeight(std::sqrt(0.36 + 0.01), kSlimAlpha * 3.0);
+  EXPECT_EQ(info.stage1Surfel, 1);
+  EXPECT_NEAR(info.stage1T, 9.9, 1e-12);
+  EXPECT_EQ(info.blended, 2);
+  EXPECT_NEAR(info.weightSum, wa + wb, 1e-12);
+  EXPECT_NEAR(hit.z, 0.1 * wb / (wa + wb), 1e-12);
+  EXPECT_NEAR(hit.x, 0.4, 1e-12);
+  EXPECT_NEAR(normal.z, 1.0, 1e-12);
+  EXPECT_NEAR(info.meanCurvature, 0.0, 1e-12);
+  // A ray beside both balls misses.
+  EXPECT_FALSE(slimRayHit(m, index, Ray{{10.0, 0.0, 10.0}, {0.0, 0.0, -1.0}}, hit, normal, &info));
+}
+
+TEST(SlimBlend, CurvatureOfAnEllipticApexIsExact) {
+  // w = -(u^2 / (2a) + v^2 / (2b)): at the apex the principal curvatures are 1/a and 1/b, positive
+  // because the surface curves away from its normal n = +z (a convex cap).
+  const double ra = 4.0, rb = 10.0;
+  SlimModel m;
+  Surfel s;
+  s.radius = 2.0;
+  s.coefficients[3] = -1.0 / (2.0 * ra);
+  s.coefficients[5] = -1.0 / (2.0 * rb);
+  m.surfels = {s};
+  const SlimIndex index(m);
+  glm::dvec3 hit, normal;
+  SlimHitInfo info;
+  ASSERT_TRUE(slimRayHit(m, index, Ray{{0.0, 0.0, 5.0}, {0.0, 0.0, -1.0}}, hit, normal, &info));
+  EXPECT_NEAR(glm::length(hit), 0.0, 1e-12);
+  EXPECT_NEAR(info.meanCurvature, 0.5 * (1.0 / ra + 1.0 / rb), 1e-12);
+  EXPECT_NEAR(info.gaussianCurvature, 1.0 / (ra * rb), 1e-12);
+  EXPECT_NEAR(info.maxCurvature, 1.0 / ra, 1e-12);
+}
+
 // --- models of a sphere ----------------------------------------------------------------------
 
 class SlimSphere : public ::testing::TestWithParam<int> {};
