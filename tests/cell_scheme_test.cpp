@@ -162,7 +162,7 @@ TEST(CellScheme, SphereAndTorusAreNearerTheTruthThanTheRayCasterAndTheSlices) {
 TEST(CellScheme, GpuDrawsWhatTheCpuDraws) {
   for (const char* spec : {"synthetic:sphere,n=40", "synthetic:torus,n=40,R=12,r=5,noise=0.05"}) {
     Grid grid = makeSynthetic(spec);
-    for (const char* m : {"predictor", "pss"}) {
+    for (const char* m : {"predictor", "pss", "raycast"}) {  // the march they seed from is the ray caster's
       RenderRun g = renderGrid(grid, settings(80, m, "gpu", PssScheme::Cells), &context());
       RenderRun c = renderGrid(grid, settings(80, m, "cpu", PssScheme::Cells));
       int differ = 0, both = 0, flagDiffers = 0, apart = 0;

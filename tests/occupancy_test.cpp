@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/metrics.h"
 #include "core/occupancy.h"
 #include "core/ray_extract.h"
 #include "core/raycast.h"
@@ -198,6 +199,61 @@ TEST(BrickOccupancy, ThePyramidCellIsEmptyExactlyWhenAllItsBricksAreAndTheSkipSt
     }
   }
   EXPECT_GT(coarse, 100);
+}
+
+namespace {
+
+// The march with no skipping at all, written out apart: every step of dt from the box entry, the
+// first sign change bisected as raycastFirstHit does.
+bool referenceFirstHit(const Grid& grid, double iso, const Ray& ray, double& tHit) {
+  double t0, t1;
+  if (!rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1) || !(t1 > t0)) return false;
+  const RaycastParams params;
+  const double dt = params.step * grid.minSpacing();
+  double tPrev = t0, sPrev = grid.trilinear(ray.origin + t0 * ray.dir) - iso;
+  for (double t = std::min(t0 + dt, t1);; t = std::min(t + dt, t1)) {
+    const double s = grid.trilinear(ray.origin + t * ray.dir) - iso;
+    if ((sPrev < 0) != (s < 0) || s == 0) {
+      double a = tPrev, b = t, sa = sPrev;
+      for (int i = 0; i < params.bisections; ++i) {
+        const double m = 0.5 * (a + b), sm = grid.trilinear(ray.origin + m * ray.dir) - iso;
+        if ((sm < 0) == (sa < 0)) a = m, sa = sm;
+        else b = m;
+      }
+      tHit = 0.5 * (a + b);
+      return true;
+    }
+    if (t >= t1) return false;
+    tPrev = t, sPrev = s;
+  }
+}
+
+}  // namespace
+
+TEST(Raycast, EmptyBrickSkippingFindsTheHitOfAMarchWithoutSkipping) {
+  // The noisy torus's rays enter the box through occupied bricks at grazing angles, where the
+  // entry point lies a rounding error outside the box.
+  for (const char* spec : {"synthetic:torus,n=40,R=12,r=5,noise=0.05", "synthetic:sphere,n=96,radius=30,noise=0.02"}) {
+    SCOPED_TRACE(spec);
+    test::VolumeFixture fx(makeSynthetic(spec), 0.5);
+    const BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
+    ASSERT_LT(occ.occupiedCount(), occ.brickCount());
+    const Camera cam(CameraSpec{}, fx.grid.boxMin(), fx.grid.boxMax(), 64, 64);
+    int hits = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        const Ray ray = cam.ray(x, y);
+        glm::dvec3 h, n;
+        double tRef = 0;
+        const bool a = raycastFirstHit(fx.grid, fx.gradient, occ, 0.5, {}, ray, h, n);
+        const bool b = referenceFirstHit(fx.grid, 0.5, ray, tRef);
+        ASSERT_EQ(a, b) << x << "," << y;
+        if (!a) continue;
+        ++hits;
+        EXPECT_NEAR(glm::dot(h - ray.origin, ray.dir), tRef, 1e-9) << x << "," << y;
+      }
+    EXPECT_GT(hits, 400);
+  }
 }
 
 TEST(Raycast, EmptyBrickSkippingFindsTheSameHitAsMarchingEverywhere) {
