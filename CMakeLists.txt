@@ -63,7 +63,8 @@ set(ISOPOINT_WARNINGS -Wall -Wextra)
 add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
   core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
-  core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp)
+  core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp
+  core/slim_sampler.cpp core/slim_render.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
 target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
@@ -98,7 +99,7 @@ target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURC
 target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- app: the isopoint executable ------------------------------------------------------------
-add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/method_registry.cpp app/options.cpp
+add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/method_registry.cpp app/slim_command.cpp app/options.cpp
   app/bench_command.cpp app/plot.cpp app/volume_commands.cpp)
 target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
 target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})

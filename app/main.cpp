@@ -12,6 +12,7 @@
 #include "app/bench_command.h"
 #include "app/method_registry.h"
 #include "app/render_command.h"
+#include "app/slim_command.h"
 #include "app/view_command.h"
 #include "app/volume_commands.h"
 
@@ -75,6 +76,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds):";
   for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
   cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
+  cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
+  cmd.add_option("--t-err", s.slim.tErr, "slim: T_err of the MDL radius choice in mm (default 0: 3 mean point spacings)")
+      ->check(CLI::NonNegativeNumber)->check(kFinite);
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
@@ -153,6 +157,17 @@ int main(int argc, char** argv) {
   addLoadOptions(*convertCmd, convert.load, convertLoad);
   BenchSettings bench;
   std::string benchSize;
+  CLI::App* slimCmd = app.add_subcommand("slim", "SLIM models (paper 002): slim build INPUT... -o model.slim");
+  CLI::App* slimBuildCmd = slimCmd->add_subcommand("build", "fit a SLIM model to oriented points or a volume's surface, write a .slim");
+  slimCmd->require_subcommand(1);
+  SlimBuildSettings slimBuild;
+  LoadText slimLoad;
+  slimBuildCmd->add_option("inputs", slimBuild.inputs, "point files with normals, synthetic-points: specs or volumes (they merge)")->required();
+  slimBuildCmd->add_option("-o,--output", slimBuild.output, "the model: a .slim file")->required();
+  slimBuildCmd->add_option("--degree", slimBuild.render.slim.degree, "degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
+  slimBuildCmd->add_option("--t-err", slimBuild.render.slim.tErr, "T_err in mm (default 0: 3 mean point spacings)")->check(CLI::NonNegativeNumber)->check(kFinite);
+  slimBuildCmd->add_option("--iso", slimBuild.render.iso, "volumes: the iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
+  addLoadOptions(*slimBuildCmd, slimBuild.render.load, slimLoad);
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
   benchCmd->add_option("--suite", bench.suite, "quick (under 3 minutes on 2 cores) | full")->check(CLI::IsMember({"quick", "full"}));
   benchCmd->add_option("--size", benchSize, "image size WxH (default: quick 128x128, full 256x256)");
@@ -183,6 +198,23 @@ int main(int argc, char** argv) {
       return runConvert(convert, std::cout);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "isopoint %s: %s\n", name, e.what());
+      return 1;
+    }
+  }
+  if (slimBuildCmd->parsed()) {
+    try {
+      applyLoadText(slimLoad, slimBuild.render.load);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint slim build: %s\n", e.what());
+      return 2;
+    }
+    try {
+      return runSlimBuild(slimBuild, std::cout);
+    } catch (const UsageError& e) {
+      std::fprintf(stderr, "isopoint slim build: %s\n", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint slim build: %s\n", e.what());
       return 1;
     }
   }

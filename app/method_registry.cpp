@@ -6,6 +6,8 @@
 #include "app/render_command.h"
 #include "core/cell_fits.h"
 #include "core/raycast.h"
+#include "core/slim_render.h"
+#include "core/slim_sampler.h"
 #include "core/ray_extract.h"
 #include "gpu/mesh_method.h"
 #include "gpu/point_splat_method.h"
@@ -100,6 +102,40 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
   return e;
 }
 
+}  // namespace
+
+// What a SLIM is fitted to: a cloud's own oriented points, or a volume's PSS samples (one per
+// crossing cell, core/slim_sampler.h).
+PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run) {
+  if (p.kind == SceneKind::Points) {
+    if (!p.cloud->hasNormals())
+      throw UsageError("--method slim needs oriented points: this cloud has no normals (estimating them is not built yet)");
+    return *p.cloud;
+  }
+  PssParams params = run.pss;
+  params.scheme = PssScheme::Cells;
+  const PssVolume volume = p.volume->volume();
+  if (!cellSchemeApplies(params, volume)) throw UsageError("--method slim samples iso-surfaces of volumes with a gradient");
+  return orientedSamples(buildCellFits(volume, params), volume);
+}
+
+SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {
+  auto t0 = std::chrono::steady_clock::now();
+  const PointCloud points = slimInputPoints(p, run);
+  SlimModel model;
+  try {
+    model = buildSlim(points, s.slim);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(s.input + ": no SLIM model: " + e.what());
+  }
+  run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  run.counters = {{"slim_points", points.size()}, {"surfels", model.size()}, {"leaves", model.leafCount()}};
+  run.counted = true;
+  return model;
+}
+
+namespace {
+
 std::vector<MethodEntry> makeRegistry() {
   std::vector<MethodEntry> r;
   r.push_back(pssEntry("predictor", PssMethod::Predictor, "the weighted-least-squares predictor alone (paper 001, section 5.1)"));
@@ -144,6 +180,25 @@ std::vector<MethodEntry> makeRegistry() {
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun&) -> std::unique_ptr<gpu::SceneMethod> {
       double radius = s.pointRadius * (p.pointSpacing > 0 ? p.pointSpacing : 0.01 * glm::length(p.bounds.hi - p.bounds.lo) + 1e-6);
       return std::make_unique<gpu::PointSplatMethod>(*p.cloud, radius);
+    };
+    r.push_back(std::move(e));
+  }
+  {
+    MethodEntry e;
+    e.name = "slim";
+    e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), blended along each ray (CPU for now)";
+    e.kinds = {SceneKind::Points, SceneKind::Volume};
+    e.counters = {"slim_points", "surfels", "leaves", "blended_surfels"};
+    e.isoOnly = true;
+    e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
+                  const ProgressFn& progress) {
+      const SlimModel model = buildSlimModel(p, s, run);
+      const SlimIndex index(model);
+      SlimFrameStats stats;
+      HitImage hits = renderSlimCpu(model, index, camera, stats, progress);
+      run.counters.emplace_back("blended_surfels", stats.blendedSurfels);
+      if (stats.hits) run.curvatureMeans = glm::dvec2(stats.meanCurvatureSum, stats.gaussianCurvatureSum) / double(stats.hits);
+      return hits;
     };
     r.push_back(std::move(e));
   }

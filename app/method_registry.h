@@ -11,6 +11,7 @@
 #include "core/camera.h"
 #include "core/ray_extract.h"
 #include "core/scene.h"
+#include "core/slim.h"
 #include "gpu/scene_method.h"
 
 namespace isopoint {
@@ -42,6 +43,13 @@ struct MethodEntry {
   [[nodiscard]] bool accepts(SceneKind kind) const;
   [[nodiscard]] bool hasCpuTwin() const { return bool(runCpu); }
 };
+
+/// The oriented points a SLIM is fitted to: a cloud's own (UsageError without normals), or a
+/// volume's PSS samples, one per surface-crossing cell (core/slim_sampler.h).
+[[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run);
+/// The SLIM model of a prepared scene for --method slim and `slim build` (its oriented points:
+/// the cloud's, or a volume's PSS samples), timed as the "build" stage with its counts.
+[[nodiscard]] SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run);
 
 /// Every method, in the order the CLI and the panel list them.
 [[nodiscard]] const std::vector<MethodEntry>& methodRegistry();

@@ -21,6 +21,7 @@
 #include "gpu/context.h"
 #include "gpu/scene_method.h"
 #include "gpu/volume_textures.h"
+#include "core/slim_fit.h"
 #include "volumes/load.h"
 
 namespace isopoint {
@@ -43,6 +44,7 @@ struct RenderSettings {
   RaycastParams raycastParams;
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
+  SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
@@ -77,6 +79,7 @@ struct RenderRun {
   std::size_t bricks = 0, occupiedBricks = 0;
   std::size_t voxels = 0;        ///< of the volume rendered (0 for other scenes)
   std::size_t cellFitBytes = 0;  ///< the cell scheme's table (core/cell_fits.h), 0 without one
+  std::optional<glm::dvec2> curvatureMeans;  ///< methods that blend curvature (slim): mean H and K over the hits
   std::size_t gradientBytes = 0; ///< the CPU gradient field held
   double gradientStored = 0;     ///< fraction of the voxels whose gradient is held (1: dense)
   int slices = 0;

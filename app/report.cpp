@@ -90,6 +90,11 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("gradient_stored_fraction", run.gradientStored);
     j.endObject();
   }
+  if (run.curvatureMeans) {
+    j.beginObject("curvature");
+    j.value("mean_H", run.curvatureMeans->x).value("mean_K", run.curvatureMeans->y);
+    j.endObject();
+  }
   j.value("hit_pixels", std::uint64_t(run.hitPixels));
   j.value("nan_pixels", std::uint64_t(run.nanPixels));
   j.value("non_finite_voxels", std::uint64_t(run.nonFiniteVoxels));

@@ -6,9 +6,11 @@
 #include <stdexcept>
 
 #include "app/render_command.h"
+#include "app/slim_command.h"
 #include "core/atomic_file.h"
 #include "volumes/formats.h"
 #include "volumes/points.h"
+#include "volumes/slim_file.h"
 
 namespace isopoint {
 
@@ -88,6 +90,7 @@ int runPointInfo(const InfoSettings& s, std::ostream& out) {
 
 int runInfo(const InfoSettings& s, std::ostream& out) {
   if (isPointInput(s.input)) return runPointInfo(s, out);
+  if (isSlimInput(s.input)) return runSlimInfo(s.input, s.load.maxMemory, out);
   OpenedVolume v = openVolume(s.input, s.load);
   const VolumeHeader& h = v.header;
   out << "input        " << s.input << "\n";

@@ -235,6 +235,10 @@ bool slimRayHit(const SlimModel& model, const SlimIndex& index, const Ray& ray, 
     for (int k = 1; k < count; ++k)
       if (std::abs(roots[k] - tHat) < std::abs(t - tHat)) t = roots[k];
     const glm::dvec3 q = ray.origin + t * ray.dir;
+    // Beyond the paper: a surfel whose surface meets the ray only far from g^ (a quarter of its
+    // radius) estimates another sheet or its own rim, not this hit; blended, it pulls silhouette
+    // pixels off the surface (the 64^3 sphere's RMS 0.018 -> 0.0027 voxel, README "SLIM").
+    if (std::abs(t - tHat) > 0.25 * s.radius) continue;
     const double w = slimWeight(glm::length(q - s.centre), alpha * s.radius);
     if (w <= 0.0) continue;
     glm::dvec3 unitGradient;

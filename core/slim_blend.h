@@ -1,7 +1,7 @@
 // The CPU reference of SLIM rendering (paper 002 section 3): along a ray, stage 1 finds the
 // nearest intersection g^ with a leaf surfel's surface f_i = 0 inside its alpha-shrunk ball;
 // stage 2 blends, over the leaves whose full balls contain g^, each surfel's intersection q_i
-// nearest to g^ with weights G(|q_i - c_i| / (alpha r_i)) (eq. 6), their unit gradients (eq. 7)
+// nearest to g^ (within r_i / 4 of it: beyond the paper) with weights G(|q_i - c_i| / (alpha r_i)) (eq. 6), their unit gradients (eq. 7)
 // and their curvature tensors (the matrix-valued D of eq. 8). Double precision throughout: the
 // GL renderer is checked against it.
 //

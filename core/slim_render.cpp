@@ -1,0 +1,46 @@
+#include "core/slim_render.h"
+
+#include <mutex>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace isopoint {
+
+HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Camera& camera, SlimFrameStats& stats,
+                       const ProgressFn& progress) {
+  HitImage img;
+  img.width = camera.width();
+  img.height = camera.height();
+  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
+  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  std::mutex merge;
+  tbb::parallel_for(tbb::blocked_range<int>(0, img.height), [&](const tbb::blocked_range<int>& rows) {
+    SlimFrameStats local;
+    for (int y = rows.begin(); y < rows.end(); ++y) {
+      for (int x = 0; x < img.width; ++x) {
+        const Ray ray = camera.ray(x, y);
+        glm::dvec3 hit, n;
+        SlimHitInfo info;
+        if (!slimRayHit(model, index, ray, hit, n, &info)) continue;
+        if (glm::dot(n, ray.dir) > 0) n = -n;
+        const std::size_t i = std::size_t(y) * img.width + x;
+        img.position[i] = glm::vec4(glm::vec3(hit), 1.0f);
+        img.normal[i] = glm::vec4(glm::vec3(n), 0.0f);
+        ++local.hits;
+        local.blendedSurfels += std::uint64_t(info.blended);
+        local.meanCurvatureSum += info.meanCurvature;
+        local.gaussianCurvatureSum += info.gaussianCurvature;
+      }
+    }
+    std::lock_guard<std::mutex> lock(merge);
+    stats.hits += local.hits;
+    stats.blendedSurfels += local.blendedSurfels;
+    stats.meanCurvatureSum += local.meanCurvatureSum;
+    stats.gaussianCurvatureSum += local.gaussianCurvatureSum;
+  });
+  if (progress) progress(1.0);
+  return img;
+}
+
+}  // namespace isopoint
