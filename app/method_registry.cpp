@@ -106,10 +106,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
 
 // What a SLIM is fitted to: a cloud's own oriented points, or a volume's PSS samples (one per
 // crossing cell, core/slim_sampler.h).
-PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run) {
+PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run, const std::string& input) {
   if (p.kind == SceneKind::Points) {
     if (!p.cloud->hasNormals())
-      throw UsageError("--method slim needs oriented points: this cloud has no normals (estimating them is not built yet)");
+      throw VolumeError(input, "has no normals: a SLIM is fitted to oriented points (estimating them is not built yet)");
     return *p.cloud;
   }
   PssParams params = run.pss;
@@ -121,7 +121,7 @@ PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run) {
 
 SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {
   auto t0 = std::chrono::steady_clock::now();
-  const PointCloud points = slimInputPoints(p, run);
+  const PointCloud points = slimInputPoints(p, run, s.input);
   SlimModel model;
   try {
     model = buildSlim(points, s.slim);

@@ -44,9 +44,9 @@ struct MethodEntry {
   [[nodiscard]] bool hasCpuTwin() const { return bool(runCpu); }
 };
 
-/// The oriented points a SLIM is fitted to: a cloud's own (UsageError without normals), or a
-/// volume's PSS samples, one per surface-crossing cell (core/slim_sampler.h).
-[[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run);
+/// The oriented points a SLIM is fitted to: a cloud's own (VolumeError naming `input` without
+/// normals), or a volume's PSS samples, one per surface-crossing cell (core/slim_sampler.h).
+[[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run, const std::string& input);
 /// The SLIM model of a prepared scene for --method slim and `slim build` (its oriented points:
 /// the cloud's, or a volume's PSS samples), timed as the "build" stage with its counts.
 [[nodiscard]] SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run);

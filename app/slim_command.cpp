@@ -25,7 +25,7 @@ int runSlimBuild(const SlimBuildSettings& s, std::ostream& out) {
     load.bytesPerVoxel = renderBytesPerVoxel(r);
     RenderRun run;
     std::unique_ptr<PreparedScene> prepared = prepareScene(loadScene(input, load, renderBytesPerPoint(r)), r, run);
-    const PointCloud points = slimInputPoints(*prepared, run);  // the path --method slim takes
+    const PointCloud points = slimInputPoints(*prepared, run, input);  // the path --method slim takes
     out << input << ": " << points.size() << " oriented points\n";
     merged.positions.insert(merged.positions.end(), points.positions.begin(), points.positions.end());
     merged.normals.insert(merged.normals.end(), points.normals.begin(), points.normals.end());

@@ -1,0 +1,101 @@
+// --method slim and `isopoint slim build` (issue 14): the model drawn from a noisy point sphere and
+// from a volume's PSS samples, measured against the analytic sphere and against the volume PSS;
+// the .slim file written by the CLI and read back; bad requests refused with nothing written.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "app/render_command.h"
+#include "fixtures.h"
+#include "volumes/slim_file.h"
+
+using namespace isopoint;
+
+namespace {
+
+RenderSettings slimSettings(const std::string& input, const std::string& method = "slim") {
+  RenderSettings s;
+  s.input = input;
+  s.method = method;
+  s.width = s.height = 160;
+  return s;
+}
+
+}  // namespace
+
+TEST(SlimMethod, APointSphereComesBackAsTheSphereWithItsCurvature) {
+  // Issue 14's figures: R = 20, 20 000 points; with sigma = 0.1 hits within 0.1 % of R RMS
+  // (0.02 mm), normals within 1 degree, mean H = 1/R within 2 %; with sigma = 0 within 0.02 %.
+  for (double sigma : {0.1, 0.0}) {
+    SCOPED_TRACE(sigma);
+    const RenderRun run = runRender(slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=" + std::to_string(sigma)));
+    ASSERT_TRUE(run.error);
+    EXPECT_LT(run.error->rmsVox, sigma > 0 ? 0.02 : 0.004);
+    EXPECT_LT(run.error->normalMeanDeg, 1.0);
+    EXPECT_GE(run.error->coverage, 0.995);  // no holes against the true sphere's pixels
+    ASSERT_TRUE(run.curvatureMeans);
+    EXPECT_NEAR(run.curvatureMeans->x, 1.0 / 20.0, 0.02 / 20.0);
+    EXPECT_NEAR(run.curvatureMeans->y, 1.0 / 400.0, 0.04 / 400.0);
+    EXPECT_EQ(run.counter("slim_points"), 20000u);
+    EXPECT_GT(run.counter("leaves"), 50u);
+    EXPECT_LT(run.counter("leaves"), 2000u);  // sparse: a few hundred surfels stand for 20 000 points
+    EXPECT_GT(run.timingsMs.at("build"), 0.0);
+    EXPECT_EQ(run.nanPixels, 0u);
+  }
+}
+
+TEST(SlimMethod, AVolumeSlimIsWithinOneAndAHalfTimesThePssError) {
+  // The volume path: the PSS samples of every crossing cell, fitted once, against the PSS itself
+  // on the same camera (issue 14: error against truth <= 1.5 x the PSS's).
+  for (const char* spec : {"synthetic:sphere,n=64", "synthetic:torus,n=64"}) {
+    SCOPED_TRACE(spec);
+    const RenderRun slim = runRender(slimSettings(spec));
+    const RenderRun pss = runRender(slimSettings(spec, "pss"));
+    ASSERT_TRUE(slim.error && pss.error);
+    EXPECT_LE(slim.error->rmsVox, 1.5 * pss.error->rmsVox);
+    EXPECT_LE(slim.error->normalMeanDeg, 1.5 * pss.error->normalMeanDeg);
+    EXPECT_GE(slim.error->coverage, pss.error->coverage - 0.005);
+    EXPECT_GT(slim.counter("slim_points"), 1000u);
+    EXPECT_LT(slim.counter("surfels"), slim.counter("slim_points") / 5);
+  }
+}
+
+TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
+  test::TempFolder dir("slim_build");
+  const std::string model = dir.path("sphere.slim");
+  const test::CliResult built =
+      test::runIsopoint("slim build synthetic-points:sphere,n=64,radius=20,count=5000,sigma=0.05 --degree 3 -o " + model);
+  ASSERT_EQ(built.code, 0) << built.output;
+  const SlimModel m = loadSlim(model, 0);
+  EXPECT_EQ(m.degree, 3);
+  EXPECT_GT(m.leafCount(), 10u);
+  EXPECT_NE(built.output.find(std::to_string(m.size()) + " surfels"), std::string::npos) << built.output;
+  // Every leaf centre lies near the sphere it was fitted to (a property of the file's content).
+  for (const Surfel& s : m.surfels)
+    if (s.leaf) EXPECT_NEAR(glm::length(s.centre - glm::dvec3(31.5)), 20.0, 0.3);
+  const test::CliResult info = test::runIsopoint("info " + model);
+  EXPECT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("SLIM model"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("degree       3"), std::string::npos) << info.output;
+}
+
+TEST(SlimMethod, BadRequestsAreRefusedAndWriteNothing) {
+  test::TempFolder dir("slim_refusals");
+  const std::string model = dir.path("m.slim");
+  // A cloud without normals: exit 1, naming the input and the reason.
+  const test::CliResult bare = test::runIsopoint("slim build synthetic-points:sphere,n=32,count=500,normals=none -o " + model);
+  EXPECT_EQ(bare.code, 1) << bare.output;
+  EXPECT_NE(bare.output.find("no normals"), std::string::npos) << bare.output;
+  // Too few points to fit: exit 1 with the input named.
+  const test::CliResult few = test::runIsopoint("slim build synthetic-points:sphere,n=32,count=5 -o " + model);
+  EXPECT_EQ(few.code, 1) << few.output;
+  EXPECT_NE(few.output.find("synthetic-points:sphere,n=32,count=5"), std::string::npos) << few.output;
+  // Usage errors: exit 2.
+  EXPECT_EQ(test::runIsopoint("slim build synthetic-points:sphere,n=32 -o " + dir.path("m.txt")).code, 2);
+  EXPECT_EQ(test::runIsopoint("slim build synthetic-points:sphere,n=32 --degree 4 -o " + model).code, 2);
+  EXPECT_FALSE(std::filesystem::exists(model));
+  EXPECT_FALSE(std::filesystem::exists(dir.path("m.txt")));
+  // It samples iso-surfaces: a gradient surface is a usage error.
+  const test::CliResult gradient = test::runIsopoint("render synthetic:sphere,n=32 --method slim --gradient 0.5");
+  EXPECT_EQ(gradient.code, 2) << gradient.output;
+}
