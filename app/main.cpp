@@ -73,7 +73,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
   auto* grad = cmd.add_option("--gradient", s.gradientThreshold, "surface of high gradient: |grad f|^2/max^2 >= T")->check(kFinite);
   iso->excludes(grad);
-  std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds):";
+  std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds, slim for .slim models):";
   for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
   cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
   cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));

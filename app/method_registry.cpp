@@ -187,12 +187,16 @@ std::vector<MethodEntry> makeRegistry() {
     MethodEntry e;
     e.name = "slim";
     e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), blended along each ray (CPU for now)";
-    e.kinds = {SceneKind::Points, SceneKind::Volume};
+    e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
     e.counters = {"slim_points", "surfels", "leaves", "blended_surfels"};
     e.isoOnly = true;
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                   const ProgressFn& progress) {
-      const SlimModel model = buildSlimModel(p, s, run);
+      // A .slim file is drawn as it is; clouds and volumes are fitted first.
+      SlimModel built;
+      if (p.kind != SceneKind::Slim) built = buildSlimModel(p, s, run);
+      else run.counters = {{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}}, run.counted = true;
+      const SlimModel& model = p.kind == SceneKind::Slim ? *p.slim : built;
       const SlimIndex index(model);
       SlimFrameStats stats;
       HitImage hits = renderSlimCpu(model, index, camera, stats, progress);
@@ -221,8 +225,8 @@ const MethodEntry* findMethod(const std::string& name) {
 }
 
 const std::string& defaultMethod(SceneKind kind) {
-  static const std::string volume = "pss", points = "points";
-  return kind == SceneKind::Volume ? volume : points;
+  static const std::string volume = "pss", points = "points", slim = "slim";
+  return kind == SceneKind::Volume ? volume : kind == SceneKind::Points ? points : slim;
 }
 
 std::vector<std::string> methodsFor(SceneKind kind) {

@@ -157,6 +157,9 @@ std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s
   if (scene.kind() == SceneKind::Volume) {
     out->truth = scene.grid().truth;
     out->volume = prepareVolume(std::move(scene.grid()), s, method, run);
+  } else if (scene.kind() == SceneKind::Slim) {
+    out->pointSpacing = scene.defaults().pointSpacing;
+    out->slim = std::make_shared<const SlimModel>(std::move(scene.model()));
   } else {
     auto t0 = Clock::now();
     out->truth = scene.cloud().truth;

@@ -117,6 +117,7 @@ struct PreparedScene {
   SceneKind kind = SceneKind::Volume;
   std::unique_ptr<PreparedVolume> volume;     ///< volume scenes
   std::shared_ptr<const PointCloud> cloud;    ///< point scenes
+  std::shared_ptr<const SlimModel> slim;      ///< SLIM scenes (a .slim file)
   double pointSpacing = 0;                    ///< point scenes: mean nearest-neighbour distance (mm)
   Bounds bounds;                              ///< what the camera frames
   std::shared_ptr<const Shape> truth;         ///< analytic truth, or null

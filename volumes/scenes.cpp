@@ -1,6 +1,7 @@
 #include "volumes/scenes.h"
 
 #include "volumes/points.h"
+#include "volumes/slim_file.h"
 
 namespace isopoint {
 
@@ -11,6 +12,7 @@ Scene loadScene(const std::string& input, const LoadOptions& options, double byt
     p.bytesPerPoint = bytesPerPoint;
     return Scene::points(loadPoints(input, p));
   }
+  if (isSlimInput(input)) return Scene::slim(loadSlim(input, options.maxMemory));
   return Scene::volume(loadVolume(input, options));
 }
 
