@@ -14,6 +14,7 @@
 #include "gpu/pss_cell_method.h"
 #include "gpu/pss_slice_method.h"
 #include "gpu/raycast_method.h"
+#include "gpu/slim_method.h"
 #include "volumes/mesh.h"
 
 namespace isopoint {
@@ -186,10 +187,17 @@ std::vector<MethodEntry> makeRegistry() {
   {
     MethodEntry e;
     e.name = "slim";
-    e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), blended along each ray (CPU for now)";
+    e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), drawn in its two stages: first hits, then blended";
     e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
     e.counters = {"slim_points", "surfels", "leaves", "blended_surfels"};
     e.isoOnly = true;
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+      // A .slim file is drawn as it is; clouds and volumes are fitted first.
+      if (p.kind == SceneKind::Slim)
+        return std::make_unique<gpu::SlimMethod>(*p.slim, gpu::Counters{{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}});
+      const SlimModel model = buildSlimModel(p, s, run);
+      return std::make_unique<gpu::SlimMethod>(model, run.counters);
+    };
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                   const ProgressFn& progress) {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.

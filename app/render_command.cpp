@@ -190,8 +190,7 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
     run.slices = makeSlicePlan(camera, prepared->volume->grid, pssConstants(run.pss, prepared->volume->grid).b).count;
   ProgressPrinter printer(s.progress);
 
-  if (s.backend == "cpu" || !entry.makeGpu) {
-    if (s.backend != "cpu") run.notes.push_back(entry.name + ": drawn by its CPU reference (its GL renderer is not built yet)");
+  if (s.backend == "cpu") {
     run.renderer = "cpu";
     run.timingsMs["upload"] = 0.0;
     auto t1 = Clock::now();

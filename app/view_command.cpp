@@ -141,8 +141,6 @@ class Viewer final : private ScriptTarget {
       RenderRun info;
       std::shared_ptr<const PreparedScene> prepared = prepareScene(*source_, current_, info);
       const MethodEntry& entry = resolveMethod(current_.method, prepared->kind);
-      if (!entry.makeGpu)
-        throw UsageError("method " + entry.name + " has no GL renderer yet (isopoint render draws it on the CPU)");
       auto refined = entry.makeGpu(*prepared, current_, info);
       std::unique_ptr<gpu::SceneMethod> interactive;
       // The cell scheme draws a frame at about the ray caster's cost: it is its own interactive
@@ -174,7 +172,6 @@ class Viewer final : private ScriptTarget {
     const MethodEntry& entry = resolveMethod(name, sceneKind());
     if (entry.isoOnly && current_.gradientThreshold)
       throw UsageError("method " + name + " renders iso-surfaces only (not gradient surfaces)");
-    if (!entry.makeGpu) throw UsageError("method " + name + " has no GL renderer yet (isopoint render draws it on the CPU)");
     current_.method = name;
     rebuild_ = true;
   }

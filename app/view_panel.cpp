@@ -87,7 +87,6 @@ void ViewPanel::drawControls(const RenderSettings& settings, const ViewStatus& s
   const std::vector<std::string> methods = methodsFor(scene_.kind);
   if (ImGui::BeginCombo("method", status.method.c_str())) {
     for (const std::string& name : methods) {
-      if (const MethodEntry* e = findMethod(name); e && !e->makeGpu) continue;  // CPU-only methods: render, not the viewer
       if (ImGui::Selectable(name.c_str(), name == status.method) && name != status.method) out.method = name;
       if (const MethodEntry* e = findMethod(name); e && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", e->summary.c_str());
     }

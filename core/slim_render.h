@@ -1,6 +1,6 @@
 // A SLIM frame on the CPU: every pixel's ray through the double-precision blend of
-// core/slim_blend.h (paper 002 section 3), in parallel over rows. The GL renderer of the paper's
-// two splatting stages is not built yet; this is `--method slim` today.
+// core/slim_blend.h (paper 002 section 3), in parallel over rows: `--method slim --backend cpu`,
+// the reference gpu/slim_method is tested against.
 #pragma once
 
 #include <cstdint>

@@ -161,6 +161,7 @@ TEST(Composition, EachPixelShowsTheNearerOfAVolumeAndAPointCloud) {
 TEST(MethodRegistry, EveryKindHasItsDefaultAndRefusalsNameTheMethodsThatWork) {
   EXPECT_EQ(resolveMethod("", SceneKind::Volume).name, "pss");
   EXPECT_EQ(resolveMethod("", SceneKind::Points).name, "points");
+  EXPECT_EQ(resolveMethod("", SceneKind::Slim).name, "slim");
   for (const MethodEntry& e : methodRegistry()) {
     EXPECT_FALSE(e.kinds.empty()) << e.name;
     EXPECT_TRUE(bool(e.makeGpu)) << e.name;

@@ -28,7 +28,10 @@ TEST(SlimMethod, APointSphereComesBackAsTheSphereWithItsCurvature) {
   // (0.02 mm), normals within 1 degree, mean H = 1/R within 2 %; with sigma = 0 within 0.02 %.
   for (double sigma : {0.1, 0.0}) {
     SCOPED_TRACE(sigma);
-    const RenderRun run = runRender(slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=" + std::to_string(sigma)));
+    // The blended curvature comes from the CPU reference (the GL stages blend positions and normals).
+    RenderSettings s = slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=" + std::to_string(sigma));
+    s.backend = "cpu";
+    const RenderRun run = runRender(s);
     ASSERT_TRUE(run.error);
     EXPECT_LT(run.error->rmsVox, sigma > 0 ? 0.02 : 0.004);
     EXPECT_LT(run.error->normalMeanDeg, 1.0);
@@ -57,6 +60,36 @@ TEST(SlimMethod, AVolumeSlimIsWithinOneAndAHalfTimesThePssError) {
     EXPECT_GE(slim.error->coverage, pss.error->coverage - 0.005);
     EXPECT_GT(slim.counter("slim_points"), 1000u);
     EXPECT_LT(slim.counter("surfels"), slim.counter("slim_points") / 5);
+  }
+}
+
+TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
+  // Issue 14: GPU and CPU agree on >= 99 % of hit pixels, positions within 1e-3 of the bounding
+  // radius (float against double: root bracketing, the weights, the blend).
+  for (const char* spec : {"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", "synthetic:torus,n=64"}) {
+    SCOPED_TRACE(spec);
+    RenderSettings s = slimSettings(spec);
+    s.backend = "gpu";
+    const RenderRun g = runRender(s);
+    s.backend = "cpu";
+    const RenderRun c = runRender(s);
+    ASSERT_EQ(g.hits.position.size(), c.hits.position.size());
+    Bounds drawn;  // the bounding radius of what was drawn
+    for (const glm::vec4& p : c.hits.position)
+      if (p.w > 0.5f) drawn.add(glm::dvec3(p));
+    const double radius = 0.5 * glm::length(drawn.hi - drawn.lo);
+    std::size_t either = 0, both = 0, close = 0;
+    for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
+      const bool hg = g.hits.position[i].w > 0.5f, hc = c.hits.position[i].w > 0.5f;
+      either += hg || hc;
+      if (!(hg && hc)) continue;
+      ++both;
+      close += glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(c.hits.position[i])) <= 1e-3 * radius;
+    }
+    EXPECT_GT(both, 2000u);
+    EXPECT_GE(double(both), 0.99 * double(either));
+    EXPECT_GE(double(close), 0.99 * double(both));
+    EXPECT_EQ(g.nanPixels, 0u);
   }
 }
 

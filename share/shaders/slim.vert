@@ -1,0 +1,23 @@
+// One camera-facing quad per leaf surfel covering the projection of its ball: radius alpha r in
+// stage 1, r in stage 2 (the instance's SlimSurfel in the SSBO, share/shaders/slim_surfel.glsl).
+uniform int uStage;
+flat out int vSurfel;
+void main() {
+  vSurfel = gl_InstanceID;
+  SlimSurfel s = uSurfels[gl_InstanceID];
+  vec3 c = s.centreRadius.xyz;
+  float R = (uStage == 1 ? uAlpha : 1.0) * s.centreRadius.w;
+  vec2 corner = vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0);
+  vec3 toC = c - uEye;
+  float dist = length(toC);
+  if (uOrtho == 0 && dist <= 1.01 * R) {
+    gl_Position = vec4(corner, -1.0, 1.0);  // the eye is inside the ball: the whole screen
+    return;
+  }
+  // The tangent cone's trace on the plane through c facing the eye holds the ball's silhouette.
+  vec3 axis = uOrtho != 0 ? uForward : toC / dist;
+  vec3 a = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+  vec3 b = cross(axis, a);
+  float extent = uOrtho != 0 ? R : R * dist / sqrt(dist * dist - R * R);
+  gl_Position = uViewProj * vec4(c + extent * (corner.x * a + corner.y * b), 1.0);
+}
