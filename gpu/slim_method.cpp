@@ -1,5 +1,7 @@
 #include "gpu/slim_method.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -21,6 +23,7 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
                {}, {"uAlpha", "uStage"}),
       vao_(VertexArray::create()),
       surfels_(Buffer::create()),
+      order_(Buffer::create()),
       counters_(std::move(counters)) {
   std::vector<SurfelRecord> records;
   records.reserve(model.leafCount());
@@ -36,6 +39,7 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
     r.a1 = glm::vec4(float(a[4]), float(a[5]), float(a[6]), float(a[7]));
     r.a2 = glm::vec4(float(a[8]), float(a[9]), 0.0f, 0.0f);
     records.push_back(r);
+    centres_.emplace_back(s.centre);
   }
   if (records.size() > std::size_t(std::numeric_limits<GLsizei>::max()))
     throw std::invalid_argument("too many surfels for one draw (" + std::to_string(records.size()) + ")");
@@ -46,6 +50,15 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
   checkGlError("slim upload");
 }
 
+void SlimMethod::prepareFrame(const Camera& camera) {
+  std::vector<std::pair<float, int>> depth(centres_.size());
+  for (std::size_t i = 0; i < centres_.size(); ++i) depth[i] = {float(camera.depth(glm::dvec3(centres_[i]))), int(i)};
+  std::sort(depth.begin(), depth.end());
+  std::vector<std::int32_t> order(std::max<std::size_t>(1, depth.size()), 0);
+  for (std::size_t i = 0; i < depth.size(); ++i) order[i] = depth[i].second;
+  glNamedBufferData(order_.id(), GLsizeiptr(order.size() * sizeof(std::int32_t)), order.data(), GL_DYNAMIC_DRAW);
+}
+
 void SlimMethod::draw(const FrameTargets& targets) {
   if (count_ == 0) return;
   glDisable(GL_CULL_FACE);
@@ -53,6 +66,7 @@ void SlimMethod::draw(const FrameTargets& targets) {
   program_.use();
   glBindVertexArray(vao_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, surfels_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, order_.id());
   // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth.
   program_.set("uStage", 1);
   program_.validate();

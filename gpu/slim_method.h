@@ -16,7 +16,8 @@ class SlimMethod final : public SceneMethod {
   /// Uploads the model's leaves; `counters` are reported as the frame's counts (the build's).
   SlimMethod(const SlimModel& model, Counters counters);
   [[nodiscard]] const char* name() const override { return "slim"; }
-  void prepareFrame(const Camera&) override {}
+  /// Sorts the leaves front to back for this camera (the depth test then rejects hidden quads early).
+  void prepareFrame(const Camera& camera) override;
   void draw(const FrameTargets& targets) override;
   [[nodiscard]] bool blends() const override { return true; }
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
@@ -24,7 +25,8 @@ class SlimMethod final : public SceneMethod {
  private:
   Program program_;
   VertexArray vao_;
-  Buffer surfels_;
+  Buffer surfels_, order_;
+  std::vector<glm::vec3> centres_;
   GLsizei count_ = 0;
   Counters counters_;
 };

@@ -4,6 +4,7 @@
 // of it, as the CPU reference) with the weight G(|q - c| / (alpha r)) and its unit gradient to the
 // accumulation targets; the renderer's normalisation divides (eq. 6, 7).
 uniform int uStage;
+layout(depth_greater) out float gl_FragDepth;
 layout(binding = 2) uniform sampler2D uStageOne;  // stage 2 reads stage 1's positions (w = 1 where hit)
 flat in int vSurfel;
 layout(location = 0) out vec4 outPosition;

@@ -1,10 +1,14 @@
 // One camera-facing quad per leaf surfel covering the projection of its ball: radius alpha r in
-// stage 1, r in stage 2 (the instance's SlimSurfel in the SSBO, share/shaders/slim_surfel.glsl).
+// stage 1, r in stage 2 (the instance's SlimSurfel in the SSBO, share/shaders/slim_surfel.glsl),
+// drawn in the frame's front-to-back order. The quad lies at the depth of the ball's front, so
+// every hit inside is behind it (the fragment shader's conservative depth_greater lets the depth
+// test reject hidden quads before their cubic is solved).
 uniform int uStage;
+layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 flat out int vSurfel;
 void main() {
-  vSurfel = gl_InstanceID;
-  SlimSurfel s = uSurfels[gl_InstanceID];
+  vSurfel = uOrder[gl_InstanceID];
+  SlimSurfel s = uSurfels[vSurfel];
   vec3 c = s.centreRadius.xyz;
   float R = (uStage == 1 ? uAlpha : 1.0) * s.centreRadius.w;
   vec2 corner = vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0);
@@ -20,4 +24,6 @@ void main() {
   vec3 b = cross(axis, a);
   float extent = uOrtho != 0 ? R : R * dist / sqrt(dist * dist - R * R);
   gl_Position = uViewProj * vec4(c + extent * (corner.x * a + corner.y * b), 1.0);
+  vec4 front = uViewProj * vec4(uEye + max(dot(toC, uForward) - R, uNear) * uForward, 1.0);
+  gl_Position.z = clamp(front.z / front.w, -1.0, 1.0) * gl_Position.w;
 }
