@@ -5,6 +5,7 @@
 
 #include "app/render_command.h"
 #include "core/cell_fits.h"
+#include "core/normal_estimation.h"
 #include "core/raycast.h"
 #include "core/slim_render.h"
 #include "core/slim_sampler.h"
@@ -107,11 +108,20 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
 
 // What a SLIM is fitted to: a cloud's own oriented points, or a volume's PSS samples (one per
 // crossing cell, core/slim_sampler.h).
-PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run, const std::string& input) {
+PointCloud slimInputPoints(const PreparedScene& p, RenderRun& run, const std::string& input) {
   if (p.kind == SceneKind::Points) {
-    if (!p.cloud->hasNormals())
-      throw VolumeError(input, "has no normals: a SLIM is fitted to oriented points (estimating them is not built yet)");
-    return *p.cloud;
+    PointCloud cloud = *p.cloud;
+    if (cloud.hasNormals()) return cloud;
+    NormalEstimate estimate;
+    try {
+      estimate = estimateNormals(cloud);
+    } catch (const std::invalid_argument& e) {
+      throw VolumeError(input, std::string("no normals can be estimated: ") + e.what());
+    }
+    run.notes.push_back(input + ": normals estimated (PCA over 10 neighbours, oriented over the neighbour graph): " +
+                        std::to_string(estimate.unoriented) + " of " + std::to_string(cloud.size()) +
+                        " points could not be oriented, " + std::to_string(estimate.components) + " pieces");
+    return cloud;
   }
   PssParams params = run.pss;
   params.scheme = PssScheme::Cells;
@@ -189,7 +199,7 @@ std::vector<MethodEntry> makeRegistry() {
     e.name = "slim";
     e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), drawn in its two stages: first hits, then blended";
     e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
-    e.counters = {"slim_points", "surfels", "leaves", "blended_surfels"};
+    e.counters = {"slim_points", "surfels", "leaves"};
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.
@@ -208,7 +218,6 @@ std::vector<MethodEntry> makeRegistry() {
       const SlimIndex index(model);
       SlimFrameStats stats;
       HitImage hits = renderSlimCpu(model, index, camera, stats, progress);
-      run.counters.emplace_back("blended_surfels", stats.blendedSurfels);
       if (stats.hits) run.curvatureMeans = glm::dvec2(stats.meanCurvatureSum, stats.gaussianCurvatureSum) / double(stats.hits);
       return hits;
     };

@@ -44,9 +44,10 @@ struct MethodEntry {
   [[nodiscard]] bool hasCpuTwin() const { return bool(runCpu); }
 };
 
-/// The oriented points a SLIM is fitted to: a cloud's own (VolumeError naming `input` without
-/// normals), or a volume's PSS samples, one per surface-crossing cell (core/slim_sampler.h).
-[[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, const RenderRun& run, const std::string& input);
+/// The oriented points a SLIM is fitted to: a cloud's own, its normals estimated where it has none
+/// (core/normal_estimation.h; the run's notes say how many could not be oriented), or a volume's
+/// PSS samples, one per surface-crossing cell (core/slim_sampler.h).
+[[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, RenderRun& run, const std::string& input);
 /// The SLIM model of a prepared scene for --method slim and `slim build` (its oriented points:
 /// the cloud's, or a volume's PSS samples), timed as the "build" stage with its counts.
 [[nodiscard]] SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run);

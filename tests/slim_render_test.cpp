@@ -93,6 +93,21 @@ TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
   }
 }
 
+TEST(SlimMethod, ACloudWithoutNormalsGetsEstimatedOutwardNormals) {
+  // The points of the sphere without their normals: PCA and propagation give them back, outward,
+  // so the model is the sphere's (its curvature positive) and the run says what was estimated.
+  RenderSettings s = slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0,normals=none");
+  s.backend = "cpu";
+  const RenderRun run = runRender(s);
+  ASSERT_TRUE(run.error && run.curvatureMeans);
+  EXPECT_LT(run.error->rmsVox, 0.02);
+  EXPECT_LT(run.error->normalMeanDeg, 1.0);
+  EXPECT_NEAR(run.curvatureMeans->x, 1.0 / 20.0, 0.02 / 20.0);
+  bool noted = false;
+  for (const std::string& n : run.notes) noted = noted || n.find("normals estimated") != std::string::npos;
+  EXPECT_TRUE(noted);
+}
+
 TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
   test::TempFolder dir("slim_build");
   const std::string model = dir.path("sphere.slim");
@@ -126,10 +141,6 @@ TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
 TEST(SlimMethod, BadRequestsAreRefusedAndWriteNothing) {
   test::TempFolder dir("slim_refusals");
   const std::string model = dir.path("m.slim");
-  // A cloud without normals: exit 1, naming the input and the reason.
-  const test::CliResult bare = test::runIsopoint("slim build synthetic-points:sphere,n=32,count=500,normals=none -o " + model);
-  EXPECT_EQ(bare.code, 1) << bare.output;
-  EXPECT_NE(bare.output.find("no normals"), std::string::npos) << bare.output;
   // Too few points to fit: exit 1 with the input named.
   const test::CliResult few = test::runIsopoint("slim build synthetic-points:sphere,n=32,count=5 -o " + model);
   EXPECT_EQ(few.code, 1) << few.output;
