@@ -28,14 +28,12 @@ HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Cam
         img.position[i] = glm::vec4(glm::vec3(hit), 1.0f);
         img.normal[i] = glm::vec4(glm::vec3(n), 0.0f);
         ++local.hits;
-        local.blendedSurfels += std::uint64_t(info.blended);
         local.meanCurvatureSum += info.meanCurvature;
         local.gaussianCurvatureSum += info.gaussianCurvature;
       }
     }
     std::lock_guard<std::mutex> lock(merge);
     stats.hits += local.hits;
-    stats.blendedSurfels += local.blendedSurfels;
     stats.meanCurvatureSum += local.meanCurvatureSum;
     stats.gaussianCurvatureSum += local.gaussianCurvatureSum;
   });

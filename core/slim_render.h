@@ -15,7 +15,6 @@ namespace isopoint {
 /// Counts of a SLIM frame.
 struct SlimFrameStats {
   std::uint64_t hits = 0;
-  std::uint64_t blendedSurfels = 0;                            ///< surfels blended over all hits (eq. 6)
   double meanCurvatureSum = 0.0, gaussianCurvatureSum = 0.0;   ///< over the hits (the report's means)
 };
 
