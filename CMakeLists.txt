@@ -74,7 +74,7 @@ add_library(isopoint_volumes
   volumes/load.cpp volumes/source.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp
   volumes/dicom.cpp volumes/isolated_reader.cpp volumes/reader_worker.cpp volumes/worker_protocol.cpp
   volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp volumes/scenes.cpp volumes/input_file.cpp
-  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp)
+  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp volumes/registration.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
 if(ISOPOINT_SANITIZE)

@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
   slimBuildCmd->add_option("-o,--output", slimBuild.output, "the model: a .slim file")->required();
   slimBuildCmd->add_option("--degree", slimBuild.render.slim.degree, "degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   slimBuildCmd->add_option("--t-err", slimBuild.render.slim.tErr, "T_err in mm (default 0: 3 mean point spacings)")->check(CLI::NonNegativeNumber)->check(kFinite);
+  slimBuildCmd->add_option("--registration", slimBuild.registration, "a Stanford .conf: bmesh FILE tx ty tz qx qy qz qw moves each input (matched by file name)");
   slimBuildCmd->add_option("--iso", slimBuild.render.iso, "volumes: the iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
   addLoadOptions(*slimBuildCmd, slimBuild.render.load, slimLoad);
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");

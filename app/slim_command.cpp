@@ -5,6 +5,7 @@
 
 #include "app/method_registry.h"
 #include "core/atomic_file.h"
+#include "volumes/registration.h"
 #include "volumes/scenes.h"
 #include "volumes/slim_file.h"
 
@@ -15,6 +16,8 @@ int runSlimBuild(const SlimBuildSettings& s, std::ostream& out) {
   if (s.output.empty()) throw UsageError("slim build: give the model's file with -o model.slim");
   if (std::filesystem::path(s.output).extension() != ".slim") throw UsageError(s.output + ": the model's file must end in .slim");
   requireWritableTarget(s.output);
+  std::map<std::string, RigidTransform> transforms;
+  if (!s.registration.empty()) transforms = loadRegistration(s.registration);
   const auto t0 = std::chrono::steady_clock::now();
   PointCloud merged;
   for (const std::string& input : s.inputs) {
@@ -25,7 +28,14 @@ int runSlimBuild(const SlimBuildSettings& s, std::ostream& out) {
     load.bytesPerVoxel = renderBytesPerVoxel(r);
     RenderRun run;
     std::unique_ptr<PreparedScene> prepared = prepareScene(loadScene(input, load, renderBytesPerPoint(r)), r, run);
-    const PointCloud points = slimInputPoints(*prepared, run, input);  // the path --method slim takes
+    PointCloud points = slimInputPoints(*prepared, run, input);  // the path --method slim takes
+    for (const std::string& n : run.notes) out << n << "\n";
+    if (!s.registration.empty()) {
+      const auto it = transforms.find(std::filesystem::path(input).filename().string());
+      if (it == transforms.end())
+        throw VolumeError(input, "has no bmesh line in " + s.registration + " (entries are matched by file name)");
+      applyTransform(points, it->second);
+    }
     out << input << ": " << points.size() << " oriented points\n";
     merged.positions.insert(merged.positions.end(), points.positions.begin(), points.positions.end());
     merged.normals.insert(merged.normals.end(), points.normals.begin(), points.normals.end());

@@ -14,6 +14,7 @@ namespace isopoint {
 struct SlimBuildSettings {
   std::vector<std::string> inputs;
   std::string output;     ///< the .slim file
+  std::string registration;  ///< a Stanford .conf: each input moved by its bmesh transform (matched by file name)
   RenderSettings render;  ///< the load, surface and PSS options for volume inputs; render.slim: the fit
 };
 
