@@ -481,6 +481,21 @@ TEST(Viewer, OpensAPointFileAndMatchesRender) {
   fs::remove_all(dir);
 }
 
+TEST(Viewer, OpensASlimModelAndMatchesRender) {
+  // A .slim is a scene of its own: the viewer draws it with the GL stages as render does.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_slim";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string model = (dir / "sphere.slim").string();
+  Result built = shell(std::string(ISOPOINT_EXE) + " slim build synthetic-points:sphere,n=64,radius=20,count=5000 -o " + model);
+  ASSERT_EQ(built.code, 0) << built.output;
+  ViewAndRender run = viewAndRender(dir, model, {"azimuth=30,elevation=20,distance=3"}, "160x120");
+  ASSERT_EQ(run.images.size(), 1u);
+  EXPECT_GE(agreement(run.images[0].first, run.images[0].second, 2), 0.995);
+  fs::remove_all(dir);
+}
+
 TEST(Viewer, APointSceneRefusesVolumeMethodsAndSurfacesNamingTheLine) {
   if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
   fs::path dir = fs::temp_directory_path() / "isopoint_view_points_refusals";
