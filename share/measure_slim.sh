@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Produces the README's SLIM table (issue 14): the model fitted to point clouds (synthetic spheres
-# with and without noise at degrees 1-3, the CGAL kitten and oni when ../shared/data is there) and
+# with and without noise at degrees 1-3, the CGAL kitten and oni and the bunny's zipper mesh
+# vertices, its normals estimated, when ../shared/data is there) and
 # to volumes through their PSS samples (the 64^3 sphere and torus, the CT tooth), drawn at 512^2
 # by the GL stages (3 frames, the median of the last two) with the CPU reference's curvature and
 # the PSS and ray caster frames on the same volumes for comparison.
@@ -21,6 +22,7 @@ runs=(
 )
 [ -f "$data/points/cgal/kitten.xyz" ] && runs+=("kitten|$data/points/cgal/kitten.xyz|")
 [ -f "$data/points/cgal/oni.pwn" ] && runs+=("oni|$data/points/cgal/oni.pwn|")
+[ -f "$data/points/bunny/bun_zipper.ply" ] && runs+=("bunny|$data/points/bunny/bun_zipper.ply|")
 [ -f "$data/volumes/tooth/tooth.nhdr" ] && runs+=("vol-tooth|$data/volumes/tooth/tooth.nhdr|")
 for r in "${runs[@]}"; do
   IFS='|' read -r key input opts <<< "$r"
