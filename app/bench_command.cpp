@@ -23,7 +23,7 @@ struct BenchCase {
   RenderSettings settings;
 };
 
-// The method/parameter variants; the quick suite runs the first seven.
+// The method/parameter variants; the quick suite runs those before the "full only" line.
 std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   std::vector<std::pair<std::string, RenderSettings>> v;
   RenderSettings base;
@@ -56,6 +56,7 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
     s.smooth = true;
   });
   add("mesh", [](RenderSettings& s) { s.method = "mesh"; });
+  add("slim", [](RenderSettings& s) { s.method = "slim"; });  // fitted to the volume's PSS samples (issue 14)
   if (!full) return v;
   add("pss-projected", [](RenderSettings& s) { s.pss.fitPoints = FitPoints::Projected; });  // the default before issue 12
   add("pss-no-fallback", [](RenderSettings& s) { s.pss.fallback = false; });
@@ -123,7 +124,7 @@ int runBench(const BenchSettings& b) {
     timeOnly.push_back(b.dataDir + "/volumes/tooth/tooth.nhdr");
   for (const std::string& in : timeOnly)
     for (const auto& [name, s] : vars)
-      if (name == "pss" || name == "raycast" || name == "mesh") cases.push_back({in, name, s});
+      if (name == "pss" || name == "raycast" || name == "mesh" || name == "slim") cases.push_back({in, name, s});
   // Point scenes (their default method): points on the same analytic surfaces, with truth.
   RenderSettings pointSettings;
   pointSettings.countFragments = full;
@@ -131,7 +132,12 @@ int runBench(const BenchSettings& b) {
   if (full) pointInputs.push_back("synthetic-points:sphere,count=20000,sigma=0.1");
   if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/cgal/kitten.xyz"))
     pointInputs.push_back(b.dataDir + "/points/cgal/kitten.xyz");
-  for (const std::string& in : pointInputs) cases.push_back({in, "points", pointSettings});
+  RenderSettings pointSlim = pointSettings;
+  pointSlim.method = "slim";
+  for (const std::string& in : pointInputs) {
+    cases.push_back({in, "points", pointSettings});
+    cases.push_back({in, "slim", pointSlim});  // the model's build is the record's timings_ms.build
+  }
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
   JsonWriter json;
