@@ -175,11 +175,7 @@ int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstan
 
 HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const CellFitTable& table, const Camera& camera,
                          const BrickOccupancy& occupancy, CellExtractStats& stats) {
-  HitImage img;
-  img.width = camera.width();
-  img.height = camera.height();
-  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
-  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  HitImage img = HitImage::empty(camera.width(), camera.height());
   stats = CellExtractStats{};
   const PssConstants c = pssConstants(params, vol.grid);
   const double step = RaycastParams{}.step * vol.grid.minSpacing();  // the march's (the GPU's uStep)

@@ -41,14 +41,19 @@ std::vector<std::pair<std::string, std::uint64_t>> ExtractStats::named() const {
   return out;
 }
 
+HitImage HitImage::empty(int width, int height) {
+  HitImage img;
+  img.width = width;
+  img.height = height;
+  img.position.assign(std::size_t(width) * std::size_t(height), glm::vec4(0.0f));
+  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  return img;
+}
+
 HitImage extractCpu(const PssVolume& vol, const PssParams& params, const Camera& camera,
                     const BrickOccupancy& occupancy, const SlicePlan& plan, ExtractStats& stats,
                     const ProgressFn& progress) {
-  HitImage img;
-  img.width = camera.width();
-  img.height = camera.height();
-  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
-  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  HitImage img = HitImage::empty(camera.width(), camera.height());
   const PssConstants c = pssConstants(params, vol.grid);
   stats = ExtractStats{};
   const bool fallback = pssFallbackApplies(params, vol);

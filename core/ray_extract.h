@@ -43,6 +43,8 @@ struct HitImage {
   std::vector<glm::vec4> normal;    ///< xyz unit normal facing the viewer, w = 0
   [[nodiscard]] bool hit(int x, int y) const { return position[std::size_t(y) * width + x].w > 0.5f; }
   [[nodiscard]] std::size_t hitCount() const;
+  /// An image of the camera's size without hits.
+  [[nodiscard]] static HitImage empty(int width, int height);
 };
 
 /// Called with the fraction done; may be empty.

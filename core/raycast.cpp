@@ -74,11 +74,7 @@ bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupan
 
 HitImage raycastCpu(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy, double iso,
                     const RaycastParams& params, const Camera& camera) {
-  HitImage img;
-  img.width = camera.width();
-  img.height = camera.height();
-  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
-  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  HitImage img = HitImage::empty(camera.width(), camera.height());
   tbb::parallel_for(0, img.height, [&](int y) {
     for (int x = 0; x < img.width; ++x) {
       glm::dvec3 hit, n;

@@ -116,45 +116,42 @@ int SlimIndex::build(const SlimModel& model, int first, int count) {
   return id;
 }
 
-void SlimIndex::alongRay(const SlimModel& model, const Ray& ray, double scale, std::vector<int>& out) const {
-  out.clear();
+template <class Meets, class Visit>
+void SlimIndex::walk(Meets meets, Visit visit) const {
   if (nodes_.empty()) return;
   std::vector<int> stack = {0};
   while (!stack.empty()) {
     const int id = stack.back();
     stack.pop_back();
     const Node& node = nodes_[std::size_t(id)];
-    if (!rayMeetsBox(ray, node.lo, node.hi)) continue;
+    if (!meets(node.lo, node.hi)) continue;
     if (node.count == 0) {
       stack.push_back(node.right), stack.push_back(id + 1);
       continue;
     }
-    for (int k = node.first; k < node.first + node.count; ++k) {
-      const Surfel& s = model.surfels[std::size_t(items_[std::size_t(k)])];
-      double t0, t1;
-      if (ballInterval(ray, s.centre, scale * s.radius, t0, t1)) out.push_back(items_[std::size_t(k)]);
-    }
+    for (int k = node.first; k < node.first + node.count; ++k) visit(items_[std::size_t(k)]);
   }
+}
+
+void SlimIndex::alongRay(const SlimModel& model, const Ray& ray, double scale, std::vector<int>& out) const {
+  out.clear();
+  walk([&](const glm::dvec3& lo, const glm::dvec3& hi) { return rayMeetsBox(ray, lo, hi); },
+       [&](int i) {
+         const Surfel& s = model.surfels[std::size_t(i)];
+         double t0, t1;
+         if (ballInterval(ray, s.centre, scale * s.radius, t0, t1)) out.push_back(i);
+       });
 }
 
 void SlimIndex::containing(const SlimModel& model, const glm::dvec3& x, std::vector<int>& out) const {
   out.clear();
-  if (nodes_.empty()) return;
-  std::vector<int> stack = {0};
-  while (!stack.empty()) {
-    const int id = stack.back();
-    stack.pop_back();
-    const Node& node = nodes_[std::size_t(id)];
-    if (glm::any(glm::lessThan(x, node.lo)) || glm::any(glm::greaterThan(x, node.hi))) continue;
-    if (node.count == 0) {
-      stack.push_back(node.right), stack.push_back(id + 1);
-      continue;
-    }
-    for (int k = node.first; k < node.first + node.count; ++k) {
-      const Surfel& s = model.surfels[std::size_t(items_[std::size_t(k)])];
-      if (glm::length(x - s.centre) < s.radius) out.push_back(items_[std::size_t(k)]);
-    }
-  }
+  walk([&](const glm::dvec3& lo, const glm::dvec3& hi) {
+         return !(glm::any(glm::lessThan(x, lo)) || glm::any(glm::greaterThan(x, hi)));
+       },
+       [&](int i) {
+         const Surfel& s = model.surfels[std::size_t(i)];
+         if (glm::length(x - s.centre) < s.radius) out.push_back(i);
+       });
 }
 
 int slimSurfelRoots(const Surfel& s, const Ray& ray, double t0, double t1, double roots[3]) {

@@ -37,6 +37,9 @@ class SlimIndex {
     int right = 0;             // the second child of an inner node (the first follows it)
   };
   int build(const SlimModel& model, int first, int count);
+  // Calls visit(surfel index) for the items of every node whose box meets(lo, hi) accepts.
+  template <class Meets, class Visit>
+  void walk(Meets meets, Visit visit) const;
   std::vector<Node> nodes_;
   std::vector<int> items_;  // surfel indices
 };

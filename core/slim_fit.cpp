@@ -174,6 +174,17 @@ class Builder {
 CentreFit Builder::fitCentre(const glm::dvec3& c, int level) const {
   std::vector<std::uint32_t> scratch;
   auto fit = [&](double r) { return fitSlimSurfel(cloud_, tree_, c, r, params_.degree, scratch); };
+  // Brent on E over [lo, hi] from (x, its fit, E(x)): the fit of the least E met.
+  auto minimiseInside = [&](double lo, double hi, double x, SlimLocalFit best, double bestEnergy) {
+    auto e = [&](double r) {
+      SlimLocalFit f = fit(r);
+      const double value = energy(f);
+      if (value < bestEnergy) best = f, bestEnergy = value;
+      return value;
+    };
+    brentMinimise(e, lo, hi, x, bestEnergy, 1e-3 * x, 40);
+    return best;
+  };
   // The triplet (r_l, r_m, r_r) = r0 (g^(k+1), g^k, g^(k-1)) of eq. 5.
   const double rr = r0_ * std::pow(kGolden, level - 1), rm = rr * kGolden, rl = rm * kGolden;
   const SlimLocalFit fl = fit(rl), fm = fit(rm), fr = fit(rr);
@@ -184,16 +195,7 @@ CentreFit Builder::fitCentre(const glm::dvec3& c, int level) const {
     const double el = energy(fl), em = energy(fm), er = energy(fr);
     const bool smallFits = fl.status == FitStatus::Ok;
     if (el > em && em < er && (!smallFits || fl.error < fm.error) && fm.error < fr.error) {
-      SlimLocalFit best = fm;
-      double bestEnergy = em;
-      auto e = [&](double r) {
-        SlimLocalFit f = fit(r);
-        const double value = energy(f);
-        if (value < bestEnergy) best = f, bestEnergy = value;
-        return value;
-      };
-      brentMinimise(e, rl, rr, rm, em, 1e-3 * rm, 40);
-      return {best, true};
+      return {minimiseInside(rl, rr, rm, fm, em), true};
     }
     if (em >= er) {
       // E still falls at r_r: the minimum lies above this triplet, and the finer triplets of the
@@ -204,17 +206,7 @@ CentreFit Builder::fitCentre(const glm::dvec3& c, int level) const {
       for (double r = rr / kGolden; r <= diagonal_; r /= kGolden) {
         SlimLocalFit f = fit(r);
         const double value = energy(f);
-        if (!(value < midEnergy)) {
-          double bestEnergy = midEnergy;
-          auto e = [&](double x) {
-            SlimLocalFit g = fit(x);
-            const double v = energy(g);
-            if (v < bestEnergy) best = g, bestEnergy = v;
-            return v;
-          };
-          brentMinimise(e, a, r, mid, midEnergy, 1e-3 * mid, 40);
-          return {best, true};
-        }
+        if (!(value < midEnergy)) return {minimiseInside(a, r, mid, best, midEnergy), true};
         a = mid, mid = r, midEnergy = value, best = f;
       }
       return {best, true};

@@ -9,11 +9,7 @@ namespace isopoint {
 
 HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Camera& camera, SlimFrameStats& stats,
                        const ProgressFn& progress) {
-  HitImage img;
-  img.width = camera.width();
-  img.height = camera.height();
-  img.position.assign(std::size_t(img.width) * img.height, glm::vec4(0.0f));
-  img.normal.assign(img.position.size(), glm::vec4(0.0f));
+  HitImage img = HitImage::empty(camera.width(), camera.height());
   std::mutex merge;
   tbb::parallel_for(tbb::blocked_range<int>(0, img.height), [&](const tbb::blocked_range<int>& rows) {
     SlimFrameStats local;
