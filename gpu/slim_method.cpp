@@ -15,12 +15,17 @@ struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
 };
 
+Program stageProgram(int stage) {
+  return Program({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
+                  {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
+                 {{"SLIM_STAGE", std::to_string(stage)}}, {"uAlpha"});
+}
+
 }  // namespace
 
 SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
-    : program_({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
-                {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
-               {}, {"uAlpha", "uStage"}),
+    : stage1_(stageProgram(1)),
+      stage2_(stageProgram(2)),
       vao_(VertexArray::create()),
       surfels_(Buffer::create()),
       order_(Buffer::create()),
@@ -46,7 +51,8 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
   count_ = GLsizei(records.size());
   glNamedBufferData(surfels_.id(), GLsizeiptr(std::max<std::size_t>(1, records.size()) * sizeof(SurfelRecord)),
                     records.empty() ? nullptr : records.data(), GL_STATIC_DRAW);
-  program_.set("uAlpha", float(model.alpha));
+  stage1_.set("uAlpha", float(model.alpha));
+  stage2_.set("uAlpha", float(model.alpha));
   checkGlError("slim upload");
 }
 
@@ -63,13 +69,12 @@ void SlimMethod::draw(const FrameTargets& targets) {
   if (count_ == 0) return;
   glDisable(GL_CULL_FACE);
   glDisable(GL_BLEND);
-  program_.use();
   glBindVertexArray(vao_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, surfels_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, order_.id());
   // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth.
-  program_.set("uStage", 1);
-  program_.validate();
+  stage1_.use();
+  stage1_.validate();
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
@@ -77,15 +82,16 @@ void SlimMethod::draw(const FrameTargets& targets) {
   // Stage 2: every support ball holding the first hit adds its weighted intersection.
   targets.bindAccumulation();
   glBindTextureUnit(2, targets.position().id());
-  program_.set("uStage", 2);
-  glDisable(GL_DEPTH_TEST);
+  stage2_.use();
+  stage2_.validate();
+  glDepthFunc(GL_LEQUAL);  // against the first hit's depth: a ball whose front is behind it cannot hold it
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count_);
   glDisable(GL_BLEND);
   glDepthMask(GL_TRUE);
-  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
   targets.bindExtraction();
   checkGlError("slim stages");
 }

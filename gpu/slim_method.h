@@ -23,7 +23,7 @@ class SlimMethod final : public SceneMethod {
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
 
  private:
-  Program program_;
+  Program stage1_, stage2_;
   VertexArray vao_;
   Buffer surfels_, order_;
   std::vector<glm::vec3> centres_;

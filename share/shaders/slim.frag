@@ -3,8 +3,11 @@
 // Stage 2: each surfel whose full ball holds g^ adds its intersection nearest to g^ (within r / 4
 // of it, as the CPU reference) with the weight G(|q - c| / (alpha r)) and its unit gradient to the
 // accumulation targets; the renderer's normalisation divides (eq. 6, 7).
-uniform int uStage;
+// SLIM_STAGE (1 or 2) is defined by the program: only stage 1 writes depth, so stage 2 keeps the
+// early depth test.
+#if SLIM_STAGE == 1
 layout(depth_greater) out float gl_FragDepth;
+#endif
 layout(binding = 2) uniform sampler2D uStageOne;  // stage 2 reads stage 1's positions (w = 1 where hit)
 flat in int vSurfel;
 layout(location = 0) out vec4 outPosition;
@@ -16,7 +19,8 @@ void main() {
   vec3 c = s.centreRadius.xyz;
   float r = s.centreRadius.w;
   float roots[3];
-  if (uStage == 1) {
+#if SLIM_STAGE == 1
+  {
     float tc, span;
     if (!ballSpan(o, d, c, uAlpha * r, tc, span)) discard;
     float s0 = max(-span, -tc);  // not behind the eye
@@ -29,6 +33,7 @@ void main() {
     gl_FragDepth = depthOf(g);
     return;
   }
+#else
   vec4 first = texelFetch(uStageOne, ivec2(gl_FragCoord.xy), 0);
   if (!(first.w > 0.5)) discard;
   vec3 g = first.xyz;
@@ -47,4 +52,5 @@ void main() {
   if (!(w > 0.0)) discard;
   outPosition = vec4(w * q, w);
   outNormal = vec4(w * slimUnitGradient(s, q), 0.0);
+#endif
 }

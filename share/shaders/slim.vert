@@ -1,16 +1,17 @@
 // One camera-facing quad per leaf surfel covering the projection of its ball: radius alpha r in
 // stage 1, r in stage 2 (the instance's SlimSurfel in the SSBO, share/shaders/slim_surfel.glsl),
 // drawn in the frame's front-to-back order. The quad lies at the depth of the ball's front, so
-// every hit inside is behind it (the fragment shader's conservative depth_greater lets the depth
-// test reject hidden quads before their cubic is solved).
-uniform int uStage;
+// every point inside is behind it: in stage 1 the conservative depth_greater hit depth lets the
+// depth test reject hidden quads before their cubic is solved, and in stage 2 (no depth write) a
+// ball whose front lies behind the first hit cannot hold it and is rejected the same way.
+// SLIM_STAGE (1 or 2) is defined by the program (gpu/slim_method.cpp).
 layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 flat out int vSurfel;
 void main() {
   vSurfel = uOrder[gl_InstanceID];
   SlimSurfel s = uSurfels[vSurfel];
   vec3 c = s.centreRadius.xyz;
-  float R = (uStage == 1 ? uAlpha : 1.0) * s.centreRadius.w;
+  float R = (SLIM_STAGE == 1 ? uAlpha : 1.0) * s.centreRadius.w;
   vec2 corner = vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0);
   vec3 toC = c - uEye;
   float dist = length(toC);
