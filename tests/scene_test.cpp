@@ -80,6 +80,20 @@ TEST(PointScene, BoundsAreThePointsBoxAndDefaultsGiveTheirSpacing) {
   }
   EXPECT_NEAR(meanPointSpacing(grid), expected, 1e-9);
   EXPECT_GT(expected, 2.27);  // the lattice's own six-neighbour mean, raised at the border
+  // Collinear points (a box of zero area): a uniform grid sized from the area once scanned
+  // billions of empty cells here; the spacing is exact and immediate. 2001 points 0.5 apart.
+  PointCloud line;
+  for (int i = 0; i <= 2000; ++i) line.positions.emplace_back(0.5f * float(i), 0.0f, 0.0f);
+  double lineExpected = 0;
+  for (const glm::vec3& p : line.positions) {
+    std::vector<double> d;
+    for (const glm::vec3& q : line.positions)
+      if (&p != &q) d.push_back(glm::length(glm::dvec3(p) - glm::dvec3(q)));
+    std::partial_sort(d.begin(), d.begin() + 6, d.end());
+    lineExpected += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6 / double(line.size());
+  }
+  EXPECT_NEAR(meanPointSpacing(line, 6, std::size_t(1) << 20), lineExpected, 1e-9);
+  EXPECT_NEAR(lineExpected, 1.0, 0.002);  // inside: 0.5, 0.5, 1, 1, 1.5, 1.5
   EXPECT_THROW((void)s.grid(), std::logic_error);
 }
 
