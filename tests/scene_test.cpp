@@ -54,6 +54,24 @@ RenderSettings pointSettings(int size) {
 
 }  // namespace
 
+
+namespace {
+
+// Each point's mean distance to its six nearest others, averaged over the points, over every pair.
+double bruteForceSpacing(const PointCloud& cloud) {
+  double sum = 0;
+  for (const glm::vec3& p : cloud.positions) {
+    std::vector<double> d;
+    for (const glm::vec3& q : cloud.positions)
+      if (&p != &q) d.push_back(glm::length(glm::dvec3(p) - glm::dvec3(q)));
+    std::partial_sort(d.begin(), d.begin() + 6, d.end());
+    sum += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6 / double(cloud.size());
+  }
+  return sum;
+}
+
+}  // namespace
+
 TEST(PointScene, BoundsAreThePointsBoxAndDefaultsGiveTheirSpacing) {
   PointCloud c;
   c.positions = {{1, 2, 3}, {4, -1, 3}, {2, 2, 9}};
@@ -70,28 +88,14 @@ TEST(PointScene, BoundsAreThePointsBoxAndDefaultsGiveTheirSpacing) {
   PointCloud grid;
   for (int i = 0; i < 30; ++i)
     for (int j = 0; j < 30; ++j) grid.positions.emplace_back(2.0f * i, 2.0f * j, 0.1f * float((i * 7 + j * 3) % 5));
-  double expected = 0;
-  for (const glm::vec3& p : grid.positions) {
-    std::vector<double> d;
-    for (const glm::vec3& q : grid.positions)
-      if (&p != &q) d.push_back(glm::length(glm::dvec3(p) - glm::dvec3(q)));
-    std::partial_sort(d.begin(), d.begin() + 6, d.end());
-    expected += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6 / double(grid.size());
-  }
+  const double expected = bruteForceSpacing(grid);
   EXPECT_NEAR(meanPointSpacing(grid), expected, 1e-9);
   EXPECT_GT(expected, 2.27);  // the lattice's own six-neighbour mean, raised at the border
   // Collinear points (a box of zero area): a uniform grid sized from the area once scanned
   // billions of empty cells here; the spacing is exact and immediate. 2001 points 0.5 apart.
   PointCloud line;
   for (int i = 0; i <= 2000; ++i) line.positions.emplace_back(0.5f * float(i), 0.0f, 0.0f);
-  double lineExpected = 0;
-  for (const glm::vec3& p : line.positions) {
-    std::vector<double> d;
-    for (const glm::vec3& q : line.positions)
-      if (&p != &q) d.push_back(glm::length(glm::dvec3(p) - glm::dvec3(q)));
-    std::partial_sort(d.begin(), d.begin() + 6, d.end());
-    lineExpected += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6 / double(line.size());
-  }
+  const double lineExpected = bruteForceSpacing(line);
   EXPECT_NEAR(meanPointSpacing(line, 6, std::size_t(1) << 20), lineExpected, 1e-9);
   EXPECT_NEAR(lineExpected, 1.0, 0.002);  // inside: 0.5, 0.5, 1, 1, 1.5, 1.5
   EXPECT_THROW((void)s.grid(), std::logic_error);

@@ -3,6 +3,8 @@
 // the .slim file written by the CLI and read back; bad requests refused with nothing written.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "app/render_command.h"
@@ -119,19 +121,34 @@ TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
   EXPECT_GT(m.leafCount(), 10u);
   EXPECT_NE(built.output.find(std::to_string(m.size()) + " surfels"), std::string::npos) << built.output;
   // Every leaf centre lies near the sphere it was fitted to (a property of the file's content).
-  for (const Surfel& s : m.surfels)
-    if (s.leaf) EXPECT_NEAR(glm::length(s.centre - glm::dvec3(31.5)), 20.0, 0.3);
+  std::size_t leaves = 0;
+  double worstCentre = 0;
+  for (const Surfel& s : m.surfels) {
+    if (!s.leaf) continue;
+    ++leaves;
+    worstCentre = std::max(worstCentre, std::abs(glm::length(s.centre - glm::dvec3(31.5)) - 20.0));
+  }
+  EXPECT_EQ(leaves, m.leafCount());
+  EXPECT_LT(worstCentre, 0.3);
   // A .slim is a scene: rendered as it is, without a fit, by the default method of its kind.
   RenderSettings r = slimSettings(model, "");
   const RenderRun drawn = runRender(r);
   EXPECT_EQ(drawn.method, "slim");
   EXPECT_EQ(drawn.sceneKind, SceneKind::Slim);
   EXPECT_EQ(drawn.counter("surfels"), m.size());
-  EXPECT_EQ(drawn.timingsMs.count("build") ? drawn.timingsMs.at("build") : 0.0, 0.0);
+  EXPECT_EQ(drawn.timingsMs.count("build"), 0u);  // no fit ran
+  EXPECT_EQ(drawn.counter("slim_points"), 0u);
   EXPECT_GT(drawn.hitPixels, 2000u);
   // Every hit lies on the sphere the model was fitted to.
-  for (const glm::vec4& p : drawn.hits.position)
-    if (p.w > 0.5f) ASSERT_NEAR(glm::length(glm::dvec3(p) - glm::dvec3(31.5)), 20.0, 0.3);
+  std::size_t hits = 0;
+  double worstHit = 0;
+  for (const glm::vec4& p : drawn.hits.position) {
+    if (!(p.w > 0.5f)) continue;
+    ++hits;
+    worstHit = std::max(worstHit, std::abs(glm::length(glm::dvec3(p) - glm::dvec3(31.5)) - 20.0));
+  }
+  EXPECT_EQ(hits, drawn.hitPixels);
+  EXPECT_LT(worstHit, 0.3);
   const test::CliResult info = test::runIsopoint("info " + model);
   EXPECT_EQ(info.code, 0) << info.output;
   EXPECT_NE(info.output.find("SLIM model"), std::string::npos) << info.output;
