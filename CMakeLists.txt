@@ -99,7 +99,7 @@ target_compile_definitions(isopoint_gpu PUBLIC ISOPOINT_SHARE_DIR="${CMAKE_SOURC
 target_compile_options(isopoint_gpu PRIVATE ${ISOPOINT_WARNINGS})
 
 # --- app: the isopoint executable ------------------------------------------------------------
-add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/method_registry.cpp app/slim_command.cpp app/options.cpp
+add_library(isopoint_app_lib app/report.cpp app/image_output.cpp app/render_command.cpp app/method_registry.cpp app/slim_command.cpp app/extract_command.cpp app/options.cpp
   app/bench_command.cpp app/plot.cpp app/volume_commands.cpp)
 target_link_libraries(isopoint_app_lib PUBLIC isopoint_volumes isopoint_gpu PkgConfig::OIIO CLI11::CLI11)
 target_compile_options(isopoint_app_lib PRIVATE ${ISOPOINT_WARNINGS})

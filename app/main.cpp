@@ -12,6 +12,7 @@
 #include "app/bench_command.h"
 #include "app/method_registry.h"
 #include "app/render_command.h"
+#include "app/extract_command.h"
 #include "app/slim_command.h"
 #include "app/view_command.h"
 #include "app/volume_commands.h"
@@ -169,6 +170,18 @@ int main(int argc, char** argv) {
   slimBuildCmd->add_option("--registration", slimBuild.registration, "a Stanford .conf: bmesh FILE tx ty tz qx qy qz qw moves each input (matched by file name)");
   slimBuildCmd->add_option("--iso", slimBuild.render.iso, "volumes: the iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
   addLoadOptions(*slimBuildCmd, slimBuild.render.load, slimLoad);
+  ExtractSettings extract;
+  LoadText extractLoad;
+  CLI::App* extractCmd = app.add_subcommand("extract", "a volume's surface as oriented points: extract VOLUME -o points.ply");
+  extractCmd->add_option("input", extract.render.input, kInputHelp)->required();
+  extractCmd->add_option("-o,--output", extract.output, "the points: a .ply file (binary little-endian x y z nx ny nz value)")->required();
+  auto* extractIso = extractCmd->add_option("--iso", extract.render.iso, "the iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
+  extractCmd->add_option("--gradient", extract.render.gradientThreshold, "the surface of high gradient: |grad f|^2/max^2 >= T")
+      ->check(kFinite)->excludes(extractIso);
+  extractCmd->add_option("--point-spacing", extract.spacing, "thin the points: no two closer than this (mm; default 0: every sample; --spacing is the voxel spacing, as everywhere)")
+      ->check(CLI::NonNegativeNumber)->check(kFinite);
+  extractCmd->add_flag("--from-mesh", extract.fromMesh, "marching-cubes vertices (OpenVDB volumeToMesh) instead of the PSS samples");
+  addLoadOptions(*extractCmd, extract.render.load, extractLoad);
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
   benchCmd->add_option("--suite", bench.suite, "quick (under 3 minutes on 2 cores) | full")->check(CLI::IsMember({"quick", "full"}));
   benchCmd->add_option("--size", benchSize, "image size WxH (default: quick 128x128, full 256x256)");
@@ -216,6 +229,23 @@ int main(int argc, char** argv) {
       return 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "isopoint slim build: %s\n", e.what());
+      return 1;
+    }
+  }
+  if (extractCmd->parsed()) {
+    try {
+      applyLoadText(extractLoad, extract.render.load);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint extract: %s\n", e.what());
+      return 2;
+    }
+    try {
+      return runExtract(extract, std::cout);
+    } catch (const UsageError& e) {
+      std::fprintf(stderr, "isopoint extract: %s\n", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "isopoint extract: %s\n", e.what());
       return 1;
     }
   }

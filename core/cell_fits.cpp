@@ -52,6 +52,16 @@ bool crossesIso(const Grid& g, int x, int y, int z, double iso) {
   return below && above;
 }
 
+// A cell of a gradient surface: a corner's feature |grad f|^2 / max^2 passes the threshold.
+bool touchesGradientSurface(const PssVolume& v, int x, int y, int z) {
+  for (int k = 0; k < 8; ++k) {
+    const int i = x + (k & 1), j = y + ((k >> 1) & 1), l = z + ((k >> 2) & 1);
+    const glm::dvec3 grad(v.gradient.at(v.grid, i, j, l));
+    if (featurePasses(featureAt(v.surface, 0.0, grad, v.maxGradient), v.surface)) return true;
+  }
+  return false;
+}
+
 // One brick's fits, in the order of its cells (x fastest).
 struct BrickFits {
   std::vector<std::pair<int, LocalPolynomial>> fits;  // local cell index, polynomial
@@ -98,9 +108,9 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
   t.bricks = (t.cells + kBrick - 1) / kBrick;
   const std::size_t brickCount = std::size_t(t.bricks.x) * t.bricks.y * t.bricks.z;
   t.brickBase.assign(brickCount, -1);
-  if (brickCount == 0 || vol.surface.kind != SurfaceKind::Iso) return t;
+  if (brickCount == 0 || (vol.surface.kind == SurfaceKind::Gradient && !(vol.maxGradient > 0.0))) return t;
+  const bool iso = vol.surface.kind == SurfaceKind::Iso;
   const PssConstants c = pssConstants(params, g);
-  const double iso = vol.surface.iso;
   std::vector<BrickFits> perBrick(brickCount);
   std::atomic<std::size_t> done{0};
   std::mutex progressMutex;
@@ -111,7 +121,7 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
     for (int z = lo.z; z < hi.z; ++z)
       for (int y = lo.y; y < hi.y; ++y)
         for (int x = lo.x; x < hi.x; ++x) {
-          if (!crossesIso(g, x, y, z, iso)) continue;
+          if (iso ? !crossesIso(g, x, y, z, vol.surface.iso) : !touchesGradientSurface(vol, x, y, z)) continue;
           ++out.crossing;
           const glm::dvec3 centreIndex = glm::dvec3(x, y, z) + 0.5;
           const glm::dvec3 centre = g.origin + centreIndex * g.spacing;

@@ -28,7 +28,7 @@ struct CellFitTable {
   /// Three per fit, the polynomial's frame origin moved onto the surface (D = 0):
   /// (q, A), (n, B), (u, C); the frame's w is n x u (kernel/fits.glsl tangentFrame).
   std::vector<glm::vec4> fits;
-  std::uint64_t crossingCells = 0;  ///< cells with corners on both sides of the iso-value
+  std::uint64_t crossingCells = 0;  ///< cells with corners on both sides of the iso-value (a gradient surface: a corner passing its threshold)
   std::uint64_t fitted = 0;         ///< of those, whose projection hit near the cell
   std::uint64_t projectedAway = 0;  ///< projections that landed further than kMaxCellProjection from the cell
   /// Projections of the crossing cells by outcome (kernel::STATUS_*).
@@ -50,7 +50,9 @@ inline constexpr double kMaxCellProjection = 1.5;
 [[nodiscard]] bool cellSchemeApplies(const PssParams& params, const PssVolume& volume);
 
 /// Projects the centre of every cell the iso-surface crosses (pssProject with params), in parallel;
-/// progress gets the fraction done.
+/// progress gets the fraction done. For a gradient surface (what `extract --gradient` samples; the
+/// renderer keeps the slice passes for those) the cells with a corner whose feature passes the
+/// threshold are projected.
 [[nodiscard]] CellFitTable buildCellFits(const PssVolume& volume, const PssParams& params, const ProgressFn& progress = {});
 
 /// The zero of the fits' blend on the ray nearest its trilinear crossing at ray parameter tSeed,

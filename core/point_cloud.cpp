@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace isopoint {
 
@@ -73,6 +74,48 @@ double meanPointSpacing(const PointCloud& cloud, int kWanted, std::size_t sample
     }
   }
   return counted ? sum / double(counted) : 0.0;
+}
+
+PointCloud thinPoints(const PointCloud& cloud, double spacing) {
+  if (!(spacing > 0.0) || cloud.size() < 2) return cloud;
+  // A hash of cells of side `spacing`: a kept point within `spacing` lies in the 27 cells around.
+  const Bounds box = cloud.bounds();
+  const glm::dvec3 extent = (box.hi - box.lo) / spacing + 1.0;
+  if (!(extent.x * extent.y * extent.z < 9e18)) throw std::invalid_argument("the thinning spacing is too small for the cloud's extent");
+  const auto key = [&](const glm::ivec3& c) {
+    return (std::uint64_t(c.z) * std::uint64_t(extent.y + 1) + std::uint64_t(c.y)) * std::uint64_t(extent.x + 1) + std::uint64_t(c.x);
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> kept;
+  PointCloud out;
+  out.valueName = cloud.valueName;
+  out.truth = cloud.truth;
+  const double s2 = spacing * spacing;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const glm::dvec3 p(cloud.positions[i]);
+    const glm::ivec3 c = glm::ivec3(glm::floor((p - box.lo) / spacing));
+    bool near = false;
+    for (int dz = -1; dz <= 1 && !near; ++dz)
+      for (int dy = -1; dy <= 1 && !near; ++dy)
+        for (int dx = -1; dx <= 1 && !near; ++dx) {
+          const glm::ivec3 n = c + glm::ivec3(dx, dy, dz);
+          if (glm::any(glm::lessThan(n, glm::ivec3(0)))) continue;
+          const auto it = kept.find(key(n));
+          if (it == kept.end()) continue;
+          for (const std::uint32_t k : it->second) {
+            const glm::dvec3 d = glm::dvec3(out.positions[k]) - p;
+            if (glm::dot(d, d) < s2) {
+              near = true;
+              break;
+            }
+          }
+        }
+    if (near) continue;
+    kept[key(c)].push_back(std::uint32_t(out.positions.size()));
+    out.positions.push_back(cloud.positions[i]);
+    if (cloud.hasNormals()) out.normals.push_back(cloud.normals[i]);
+    if (cloud.hasValues()) out.values.push_back(cloud.values[i]);
+  }
+  return out;
 }
 
 }  // namespace isopoint

@@ -52,4 +52,9 @@ void validatePointCloud(const PointCloud& cloud);
 /// understate the gaps of randomly placed points.
 [[nodiscard]] double meanPointSpacing(const PointCloud& cloud, int k = 6, std::size_t samples = 2000);
 
+/// The points kept when no two may lie closer than `spacing` (mm): each point in order is kept
+/// unless a kept one lies within `spacing`, so every dropped point has a kept one within
+/// `spacing`. Normals and values follow their points; spacing <= 0 keeps all.
+[[nodiscard]] PointCloud thinPoints(const PointCloud& cloud, double spacing);
+
 }  // namespace isopoint

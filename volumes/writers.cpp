@@ -2,11 +2,14 @@
 
 #include <zlib.h>
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 #include "core/atomic_file.h"
 
@@ -209,6 +212,41 @@ void writeVolume(const Grid& grid, const std::string& path, const WriteOptions& 
   if (format == "NRRD") writeNrrdFile(grid, file.path(), options.compress);
   else if (format == "NIfTI") writeNiftiFile(grid, file.path());
   else writeVdbFile(grid, file.path(), options.gridName);
+  file.commit();
+}
+
+void writePointsPly(const PointCloud& cloud, const std::string& path) {
+  validatePointCloud(cloud);
+  const std::string valueName = cloud.valueName.empty() ? "value" : cloud.valueName;
+  for (const char c : valueName)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) throw std::runtime_error(path + ": the value name '" + valueName + "' is not a PLY property name");
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by isopoint\nelement vertex " +
+                       std::to_string(cloud.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (cloud.hasNormals()) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (cloud.hasValues()) header += "property float " + valueName + "\n";
+  header += "end_header\n";
+  const std::size_t floats = 3 + (cloud.hasNormals() ? 3 : 0) + (cloud.hasValues() ? 1 : 0);
+  std::vector<float> row(floats);
+  std::string body;
+  body.reserve(cloud.size() * floats * sizeof(float));
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    std::size_t k = 0;
+    for (int a = 0; a < 3; ++a) row[k++] = cloud.positions[i][a];
+    if (cloud.hasNormals())
+      for (int a = 0; a < 3; ++a) row[k++] = cloud.normals[i][a];
+    if (cloud.hasValues()) row[k++] = cloud.values[i];
+    for (const float f : row) {  // little-endian whatever the host is
+      std::uint32_t bits;
+      std::memcpy(&bits, &f, sizeof bits);
+      for (int b = 0; b < 4; ++b) body.push_back(char((bits >> (8 * b)) & 0xffu));
+    }
+  }
+  PendingFile file(path);
+  std::ofstream out(file.path(), std::ios::binary | std::ios::trunc);
+  out.write(header.data(), std::streamsize(header.size()));
+  out.write(body.data(), std::streamsize(body.size()));
+  out.close();
+  if (!out) throw std::runtime_error(path + ": cannot write (disk full?)");
   file.commit();
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/grid.h"
+#include "core/point_cloud.h"
 
 namespace isopoint {
 
@@ -20,6 +21,11 @@ struct WriteOptions {
 /// Writes `grid` to `path` (.nrrd, .nii, .nii.gz, .vdb); throws std::runtime_error naming the path.
 /// Never leaves a partial file: an existing `path` is replaced only by a complete new one.
 void writeVolume(const Grid& grid, const std::string& path, const WriteOptions& options = {});
+
+/// Writes a point cloud as binary little-endian PLY (what MeshLab and CloudCompare read): float32
+/// x y z, then nx ny nz when it has normals, then its value (named cloud.valueName, else "value")
+/// when it has values. Atomic like writeVolume; throws std::runtime_error naming the path.
+void writePointsPly(const PointCloud& cloud, const std::string& path);
 
 // Format writers onto an already chosen (temporary) path.
 void writeNrrdFile(const Grid& grid, const std::string& path, bool gzip);
