@@ -64,7 +64,7 @@ add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
   core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
   core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp
-  core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp)
+  core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp core/point_pss.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
 target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
@@ -86,7 +86,7 @@ endif()
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu
   gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
-  gpu/pss_slice_method.cpp gpu/pss_cell_method.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp
+  gpu/pss_slice_method.cpp gpu/pss_cell_method.cpp gpu/point_pss_method.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp
   gpu/camera_block.cpp gpu/frame_passes.cpp gpu/point_splat_method.cpp gpu/slim_method.cpp gpu/kernel_probe.cpp gpu/lattice_probe.cpp gpu/pss_program.cpp gpu/ray_march.cpp)
 target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
 if(EGL_FOUND)

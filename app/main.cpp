@@ -80,6 +80,10 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   cmd.add_option("--t-err", s.slim.tErr, "slim: T_err of the MDL radius choice in mm (default 0: 3 mean point spacings)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
+  cmd.add_option("--point-h", s.pointH, "points, --method pss: smoothing length h in mean point spacings (default 2)")
+      ->check(CLI::Range(0.25, 20.0))->check(kFinite);
+  cmd.add_option("--point-iterations", s.pointIterations, "points, --method pss: MLS projections per ray, 1..8 (default 2)")
+      ->check(CLI::Range(1, 8));
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");

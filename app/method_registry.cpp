@@ -6,11 +6,13 @@
 #include "app/render_command.h"
 #include "core/cell_fits.h"
 #include "core/normal_estimation.h"
+#include "core/point_pss.h"
 #include "core/raycast.h"
 #include "core/slim_render.h"
 #include "core/slim_sampler.h"
 #include "core/ray_extract.h"
 #include "gpu/mesh_method.h"
+#include "gpu/point_pss_method.h"
 #include "gpu/point_splat_method.h"
 #include "gpu/pss_cell_method.h"
 #include "gpu/pss_slice_method.h"
@@ -30,7 +32,35 @@ std::vector<std::string> pssCounterNames() {
   for (const char* n : {"cells", "cell_fits", "cells_away"}) names.emplace_back(n);
   names.push_back("fallback");  // pixels given the trilinear crossing (counted on the image)
   names.push_back("blended");   // pixels the PSS drew (counted on the image)
+  // The PSS of a point cloud (core/point_pss.h): the points with and without an initial quadric,
+  // and on the CPU the rays by outcome (kernel::POINT_*).
+  for (const char* n : {"point_fits", "points_unfitted", "rays_converged", "rays_unsettled", "rays_initial", "rays_missed",
+                        "rays_budget"})
+    names.emplace_back(n);
   return names;
+}
+
+// The point PSS model of a cloud, its build timed as the "build" stage.
+PointPssModel timedPointPss(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {
+  auto t0 = std::chrono::steady_clock::now();
+  PointPssModel model;
+  try {
+    model = buildPointPss(*p.cloud, pointPssParams(*p.cloud, s.pointH, s.pointIterations));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(s.input + ": no point set surface: " + e.what());
+  }
+  run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  run.pointModelBytes = model.bytes();
+  run.pointModelPoints = p.cloud->size();
+  if (model.unfitted > 0)
+    run.notes.push_back(s.input + ": " + std::to_string(model.unfitted) + " of " + std::to_string(p.cloud->size()) +
+                        " points have fewer than " + std::to_string(kernel::POINT_MIN_NEIGHBOURS) +
+                        " neighbours within 2h: no quadric there (isolated points; raise --point-h to bridge them)");
+  return model;
+}
+
+gpu::Counters pointBuildCounters(const PointPssModel& m) {
+  return {{"point_fits", m.fitted}, {"points_unfitted", m.unfitted}};
 }
 
 gpu::Counters cellCounters(const CellFitTable& t) {
@@ -71,6 +101,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
   e.interactive = "predictor";
   e.pssParameters = true;
   e.makeGpu = [which](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+    if (p.kind == SceneKind::Points) {
+      const PointPssModel model = timedPointPss(p, s, run);
+      return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model));
+    }
     PssParams params = run.pss;
     params.method = which;
     const PssVolume volume = p.volume->volume();
@@ -80,8 +114,18 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     }
     return std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
   };
-  e.runCpu = [which](const PreparedScene& p, const RenderSettings&, const Camera& camera, RenderRun& run,
+  e.runCpu = [which](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                      const ProgressFn& progress) {
+    if (p.kind == SceneKind::Points) {
+      const PointPssModel model = timedPointPss(p, s, run);
+      PointPssStats stats;
+      HitImage hits = renderPointPssCpu(model, camera, stats, progress);
+      run.counters = pointBuildCounters(model);
+      const char* names[] = {"rays_converged", "rays_unsettled", "rays_initial", "rays_missed", "rays_budget"};
+      for (int o = 0; o < kernel::POINT_STATUS_COUNT; ++o) run.counters.emplace_back(names[o], stats.outcomes[std::size_t(o)]);
+      run.counted = true;
+      return hits;
+    }
     PssParams params = run.pss;
     params.method = which;
     const Grid& grid = p.volume->grid;
@@ -151,7 +195,8 @@ std::vector<MethodEntry> makeRegistry() {
   std::vector<MethodEntry> r;
   r.push_back(pssEntry("predictor", PssMethod::Predictor, "the weighted-least-squares predictor alone (paper 001, section 5.1)"));
   r.push_back(pssEntry("pss", PssMethod::PredictorCorrector,
-                       "point set surface: WLS predictor and MLS corrector per slice fragment (paper 001)"));
+                       "point set surface: WLS predictor and MLS corrector (paper 001); of a point cloud, ray traced with MLS projection (section 5.2)"));
+  r.back().kinds.push_back(SceneKind::Points);
   {
     MethodEntry e;
     e.name = "raycast";

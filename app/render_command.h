@@ -45,6 +45,8 @@ struct RenderSettings {
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
+  double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
+  int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
@@ -79,6 +81,7 @@ struct RenderRun {
   std::size_t bricks = 0, occupiedBricks = 0;
   std::size_t voxels = 0;        ///< of the volume rendered (0 for other scenes)
   std::size_t cellFitBytes = 0;  ///< the cell scheme's table (core/cell_fits.h), 0 without one
+  std::size_t pointModelBytes = 0, pointModelPoints = 0;  ///< the point PSS's grid and quadrics (core/point_pss.h)
   std::optional<glm::dvec2> curvatureMeans;  ///< methods that blend curvature (slim): mean H and K over the hits
   std::size_t gradientBytes = 0; ///< the CPU gradient field held
   double gradientStored = 0;     ///< fraction of the voxels whose gradient is held (1: dense)

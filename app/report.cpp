@@ -88,6 +88,8 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("cell_fits_bytes", std::uint64_t(run.cellFitBytes));
     j.value("gradient_bytes", std::uint64_t(run.gradientBytes));
     j.value("gradient_stored_fraction", run.gradientStored);
+    j.value("point_model_bytes", std::uint64_t(run.pointModelBytes));
+    j.value("point_model_bytes_per_point", run.pointModelPoints ? double(run.pointModelBytes) / double(run.pointModelPoints) : 0.0);
     j.endObject();
   }
   if (run.curvatureMeans) {

@@ -147,7 +147,8 @@ class Viewer final : private ScriptTarget {
       // method (a second table for the predictor would double the build).
       const bool cellScheme = entry.pssParameters && info.pss.scheme == PssScheme::Cells &&
                               prepared->volume && cellSchemeApplies(info.pss, prepared->volume->volume());
-      if (!entry.interactive.empty() && entry.interactive != entry.name && !cellScheme) {
+      const MethodEntry* fastEntry = entry.interactive.empty() ? nullptr : findMethod(entry.interactive);
+      if (fastEntry && fastEntry->accepts(prepared->kind) && entry.interactive != entry.name && !cellScheme) {
         RenderSettings fast = current_;
         fast.method = entry.interactive;
         RenderRun fastInfo = info;

@@ -81,3 +81,18 @@ KCONST int CELL_SEED_ATTEMPTS = 4;         // trilinear crossings along one ray 
 KCONST int CELL_HIT = 0;                   // outcomes of cellSurfaceHit
 KCONST int CELL_NO_FITS = 1;
 KCONST int CELL_FAILED = 2;
+
+// The PSS of a point cloud (paper 001, section 5.2; share/shaders/kernel/point_pss.glsl). Lengths
+// are in units of the smoothing length h.
+KCONST real POINT_NEIGHBOUR_RADIUS = 2.0;  // of h: the range query around a fit's point (the paper's 2h)
+KCONST int POINT_MIN_NEIGHBOURS = 6;       // fewer in range: no fit there
+KCONST real POINT_EPSILON = 1e-3;          // of h: a projection moving the point less has converged
+KCONST real POINT_BALL_SLACK = 2.0;        // of b: how far from the first ball's centre the iterations may go
+KCONST int POINT_LOOP_BUDGET = 60000;      // loop iterations per ray (llvmpipe ends shaders at 65535)
+KCONST int POINT_HIT = 0;                  // outcomes of pointSurfaceHit: converged within epsilon
+KCONST int POINT_UNSETTLED = 1;            // drawn at the last iteration's intersection, not yet within epsilon
+KCONST int POINT_INITIAL = 2;              // the projection left the first ball (the paper kills it) or found too
+                                           // few neighbours: drawn at the first intersection
+KCONST int POINT_MISSED = 3;               // no point's quadric meets the ray inside its ball
+KCONST int POINT_BUDGET = 4;               // the ray ran out of POINT_LOOP_BUDGET
+KCONST int POINT_STATUS_COUNT = 5;

@@ -1,0 +1,82 @@
+// The point set surface of a point cloud, ray traced (paper 001, section 5.2): the CPU reference
+// in double precision of share/shaders/kernel/point_pss.glsl (the same source the GPU pass
+// compiles) and the uniform grid both range-query through.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/camera.h"
+#include "core/kernel_constants.h"
+#include "core/point_cloud.h"
+#include "core/ray_extract.h"
+
+namespace isopoint {
+
+/// The PSS's lengths for one cloud.
+struct PointPssParams {
+  double h = 0;           ///< smoothing length (mm): Gaussian weights exp(-d^2/h^2), range query 2h
+  double ballRadius = 0;  ///< b (mm): how far from its point a quadric is trusted
+  int iterations = 2;     ///< projections per ray (the paper's 2-3)
+};
+
+/// h = hSpacings mean point spacings (core/point_cloud.h meanPointSpacing), b = h; throws
+/// std::invalid_argument when the cloud has no spacing (fewer than two distinct points).
+[[nodiscard]] PointPssParams pointPssParams(const PointCloud& cloud, double hSpacings, int iterations);
+
+/// A uniform grid of cells of side `cell` over the cloud: the points sorted by cell with each
+/// cell's range (the range query), and for each cell the points whose ball of radius b touches it
+/// (the first intersection). What the GPU pass uploads as storage buffers.
+struct PointGrid {
+  glm::dvec3 origin{0.0};
+  double cell = 1.0;
+  glm::ivec3 dims{0};
+  std::vector<glm::vec4> points;         ///< xyz sorted by cell, w unused
+  std::vector<std::uint32_t> original;   ///< the input index of each sorted point
+  std::vector<std::int32_t> cellStart;   ///< per cell (x fastest) its first point, then the end
+  std::vector<std::int32_t> ballStart;   ///< per cell its first entry in balls, then the end
+  std::vector<std::int32_t> balls;       ///< sorted point indices
+
+  [[nodiscard]] std::size_t cellCount() const { return std::size_t(dims.x) * dims.y * dims.z; }
+  [[nodiscard]] std::size_t bytes() const;
+};
+
+/// The most cells a grid takes (the cell grows past its nominal size beyond that).
+inline constexpr std::size_t kMaxPointGridCells = std::size_t(1) << 22;
+
+/// The grid of cells of side >= cell (grown to keep within kMaxPointGridCells) with balls of
+/// radius ballRadius; throws std::invalid_argument for an empty cloud or lengths that are not positive.
+[[nodiscard]] PointGrid buildPointGrid(const PointCloud& cloud, double cell, double ballRadius);
+
+/// The cloud made ready to trace: its grid and each point's initial quadric (step 1 of the paper's
+/// pipeline, kernel/point_pss.glsl), three vec4 per sorted point as the cell fits store theirs:
+/// (q, A), (n, B), (u, C) with the frame moved onto the quadric (D = 0); n = 0 where no fit.
+struct PointPssModel {
+  PointPssParams params;
+  PointGrid grid;
+  std::vector<glm::vec4> fits;
+  std::size_t fitted = 0, unfitted = 0;  ///< points with and without an initial quadric
+
+  [[nodiscard]] std::size_t bytes() const { return grid.bytes() + fits.size() * sizeof(glm::vec4); }
+};
+
+/// Builds the grid (cells of side 2h) and the initial quadrics in parallel.
+[[nodiscard]] PointPssModel buildPointPss(const PointCloud& cloud, const PointPssParams& params, const ProgressFn& progress = {});
+
+/// The PSS hit of one ray: its outcome kernel::POINT_* (all but MISSED and BUDGET draw), the hit and the
+/// unit normal facing the ray.
+[[nodiscard]] int pointRayOutcome(const PointPssModel& model, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal);
+
+/// The rays of a frame by outcome.
+struct PointPssStats {
+  std::array<std::uint64_t, kernel::POINT_STATUS_COUNT> outcomes{};
+};
+
+/// Every pixel's ray (parallel over rows).
+[[nodiscard]] HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats,
+                                         const ProgressFn& progress = {});
+
+}  // namespace isopoint

@@ -1,0 +1,58 @@
+#include "gpu/point_pss_method.h"
+
+namespace isopoint::gpu {
+
+namespace {
+
+template <class T>
+void upload(const Buffer& buffer, const std::vector<T>& data) {
+  static const T none[4] = {};
+  const void* p = data.empty() ? static_cast<const void*>(none) : static_cast<const void*>(data.data());
+  const GLsizeiptr bytes = data.empty() ? GLsizeiptr(sizeof none) : GLsizeiptr(data.size() * sizeof(T));
+  glNamedBufferStorage(buffer.id(), bytes, p, 0);
+}
+
+}  // namespace
+
+PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters)
+    : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
+                {GL_FRAGMENT_SHADER,
+                 {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
+                  "point_grid.glsl", "kernel/point_pss.glsl", "point_pss.frag"}}},
+               {}, {"uPgOrigin", "uPgCell", "uPgDims", "uPointH", "uPointBall", "uPointIterations"}),
+      vao_(VertexArray::create()),
+      points_(Buffer::create()),
+      cellStart_(Buffer::create()),
+      ballStart_(Buffer::create()),
+      balls_(Buffer::create()),
+      fits_(Buffer::create()),
+      counters_(std::move(counters)) {
+  // Float positions on the GPU: the grid's origin and cell as the CPU has them.
+  program_.set("uPgOrigin", glm::vec3(model.grid.origin));
+  program_.set("uPgCell", float(model.grid.cell));
+  program_.set("uPgDims", model.grid.dims);
+  program_.set("uPointH", float(model.params.h));
+  program_.set("uPointBall", float(model.params.ballRadius));
+  program_.set("uPointIterations", model.params.iterations);
+  upload(points_, model.grid.points);
+  upload(cellStart_, model.grid.cellStart);
+  upload(ballStart_, model.grid.ballStart);
+  upload(balls_, model.grid.balls);
+  upload(fits_, model.fits);
+  checkGlError("point PSS set-up");
+}
+
+void PointPssMethod::draw(const FrameTargets&) {
+  program_.validate();
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, points_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, cellStart_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ballStart_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, balls_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, fits_.id());
+  program_.use();
+  glBindVertexArray(vao_.id());
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  checkGlError("point PSS pass");
+}
+
+}  // namespace isopoint::gpu

@@ -1,0 +1,201 @@
+// Ray tracing the point set surface of a point cloud (paper 001, section 5.2), in the kernel
+// dialect: one source for the CPU reference (double) and the GPU pass (float). Where the paper
+// spreads each step over render passes because it had no range query on the GPU, this runs them
+// in one invocation per ray over a uniform grid uploaded as storage buffers (its "beyond the
+// paper"): exact neighbour sets instead of discs of radius 2h.
+//   1. Initial approximation (once per cloud): at each point p_i the normal of the weighted
+//      covariance of its neighbours and the height quadric z = A x^2 + B y^2 + C x y + D over
+//      that plane (paper 001 eq. 2 with t = 0).
+//   2. Intersection: the nearest ray parameter where the ray meets a point's quadric inside the
+//      ball of radius b around the point (the paper's view-aligned discs, nearest by depth).
+//   3. Projection, repeated: at the ray's point r the covariance of the neighbours within 2h
+//      (Gaussian weights exp(-d^2/h^2)) gives n by inverse power, the quadric in the frame (r, n)
+//      gives the projection r + D n; within epsilon r is the hit, else the ray's intersection
+//      with that quadric is the next r, unless it leaves POINT_BALL_SLACK times the first ball:
+//      the paper kills such a fragment, which leaves pinholes where a ray grazes a ball's rim;
+//      here the first intersection is drawn instead (POINT_INITIAL, counted).
+// The covariance is taken about the neighbours' weighted mean, not about r as the paper's t = 0
+// does: about r it gains W (m - r)(m - r)^T, which tilts n wherever r is off the surface.
+// It needs a grid provider declared before it:
+//   vec3 uPgOrigin; real uPgCell; ivec3 uPgDims;      the grid (world mm; cells of side uPgCell)
+//   vec3 gridPoint(int slot)                         the points, sorted by cell
+//   int gridCellStart(int cell)                      the first slot of a cell (cell + 1: its end)
+//   int ballCellStart(int cell), ballEntry(int k)    the slots whose balls of radius b touch a cell
+//   bool pointPolynomialAt(int slot, OUT(LocalPolynomial) p)  step 1's fit, false where none
+
+UNIFORM real uPointH;           // smoothing length h (mm)
+UNIFORM real uPointBall;        // ball radius b (mm)
+UNIFORM int uPointIterations;   // projections per ray (the paper's 2-3)
+
+int pointCellIndex(ivec3 c) { return (c.z * uPgDims.y + c.y) * uPgDims.x + c.x; }
+
+ivec3 pointCellOf(vec3 x) { return clamp(ivec3(floor((x - uPgOrigin) / uPgCell)), ivec3(0), uPgDims - 1); }
+
+// The MLS fit at x (paper 001 eq. 2 and section 5.1's height quadric): the covariance of the
+// neighbours within POINT_NEIGHBOUR_RADIUS h gives the normal (started from `guess`), the quadric
+// in the frame (x, n) the projection. Returns FIT_OK, FIT_TOO_FEW, or STATUS_BUDGET.
+int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budget) {
+  real radius = POINT_NEIGHBOUR_RADIUS * uPointH;
+  real r2 = radius * radius;
+  real invH2 = 1.0 / (uPointH * uPointH);
+  ivec3 lo = pointCellOf(x - vec3(radius));
+  ivec3 hi = pointCellOf(x + vec3(radius));
+  PlaneFit plane;
+  planeFitInit(plane);
+  QuadricFit quadric;
+  quadricFitInit(quadric, x, guess, uPointH);  // set again once the normal is known
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      if (plane.count < POINT_MIN_NEIGHBOURS || planeFitFinalize(plane) != FIT_OK) return FIT_TOO_FEW;
+      vec3 mean = plane.S1 / plane.W;
+      vec3 n = smallestEigenvector(planeFitCovarianceAbout(plane, mean), guess);
+      quadricFitInit(quadric, x, n, uPointH);
+    }
+    for (int z = lo.z; z <= hi.z; ++z)
+      for (int y = lo.y; y <= hi.y; ++y)
+        for (int cx = lo.x; cx <= hi.x; ++cx) {
+          int cell = pointCellIndex(ivec3(cx, y, z));
+          int end = gridCellStart(cell + 1);
+          for (int s = gridCellStart(cell); s < end; ++s) {
+            if (--budget <= 0) return STATUS_BUDGET;
+            vec3 d = gridPoint(s) - x;
+            real d2 = dot(d, d);
+            if (d2 > r2) continue;
+            real w = exp(-d2 * invH2);
+            if (pass == 0) planeFitAdd(plane, d, w);
+            else quadricFitAdd(quadric, d, w);
+          }
+        }
+  }
+  quadricFitFinalize(quadric);  // a singular system keeps its regularised solution
+  poly = quadric.poly;
+  return FIT_OK;
+}
+
+// Slab test of the ray o + t d against the grid's box: false when it misses, else [t0, t1].
+bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
+  vec3 lo = uPgOrigin, hi = uPgOrigin + vec3(uPgDims) * uPgCell;
+  t0 = 0.0;
+  t1 = 1e30;
+  for (int a = 0; a < 3; ++a) {
+    if (abs(d[a]) < 1e-30) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    real ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    t0 = max(t0, min(ta, tb));
+    t1 = min(t1, max(ta, tb));
+  }
+  return t0 <= t1;
+}
+
+// Step 2: the nearest t where the ray meets a point's quadric inside its ball, walking the grid's
+// cells front to back (3D DDA); a hit at t lies in the cell the walk is in at t, so the first cell
+// whose exit lies beyond the best hit ends the walk. slotHit < 0 when none.
+bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
+  tHit = 1e30;
+  slotHit = -1;
+  real t0, t1;
+  if (!pointGridRange(o, d, t0, t1)) return false;
+  real b2 = uPointBall * uPointBall;
+  ivec3 cell = pointCellOf(o + t0 * d);
+  ivec3 stepDir = ivec3(d.x >= 0.0 ? 1 : -1, d.y >= 0.0 ? 1 : -1, d.z >= 0.0 ? 1 : -1);
+  vec3 tNext, tDelta;
+  for (int a = 0; a < 3; ++a) {
+    if (abs(d[a]) < 1e-30) {
+      tNext[a] = 1e30;
+      tDelta[a] = 1e30;
+      continue;
+    }
+    real edge = uPgOrigin[a] + real(cell[a] + (stepDir[a] > 0 ? 1 : 0)) * uPgCell;
+    tNext[a] = (edge - o[a]) / d[a];
+    tDelta[a] = uPgCell / abs(d[a]);
+  }
+  for (;;) {
+    if (--budget <= 0) return false;
+    int c = pointCellIndex(cell);
+    int end = ballCellStart(c + 1);
+    for (int k = ballCellStart(c); k < end; ++k) {
+      if (--budget <= 0) return false;
+      int slot = ballEntry(k);
+      LocalPolynomial p;
+      if (!pointPolynomialAt(slot, p)) continue;
+      vec3 centre = gridPoint(slot);
+      real tc = dot(centre - o, d);  // the ray's point nearest the ball's centre
+      vec3 rc = o + tc * d;
+      if (dot(rc - centre, rc - centre) > b2) continue;
+      real s;
+      if (!intersectRayPolynomial(p, rc, d, s)) continue;
+      real t = tc + s;
+      vec3 x = o + t * d;
+      if (t > 0.0 && t < tHit && dot(x - centre, x - centre) <= b2) {
+        tHit = t;
+        slotHit = slot;
+      }
+    }
+    real tExit = min(tNext.x, min(tNext.y, tNext.z));
+    if (slotHit >= 0 && tHit <= tExit) return true;
+    if (tExit > t1) return slotHit >= 0;
+    int axis = tNext.x == tExit ? 0 : (tNext.y == tExit ? 1 : 2);
+    cell[axis] += stepDir[axis];
+    if (cell[axis] < 0 || cell[axis] >= uPgDims[axis]) return slotHit >= 0;
+    tNext[axis] += tDelta[axis];
+  }
+}
+
+// Steps 2 and 3 for one ray (d unit): POINT_HIT, POINT_UNSETTLED or POINT_INITIAL with the hit
+// and its unit normal facing the ray, or why there is none (POINT_MISSED, POINT_BUDGET).
+int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
+  int budget = POINT_LOOP_BUDGET;
+  hit = vec3(0.0);
+  normal = vec3(0.0);
+  real t;
+  int slot;
+  if (!pointFirstIntersection(o, d, t, slot, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
+  LocalPolynomial first;
+  pointPolynomialAt(slot, first);
+  vec3 centre = gridPoint(slot);
+  real b2 = uPointBall * uPointBall;
+  vec3 r = o + t * d;
+  vec3 guess = first.n;
+  LocalPolynomial p = first;
+  real tolerance = POINT_EPSILON * uPointH;
+  vec3 r0 = r;
+  bool drawInitial = false;
+  for (int it = 0; it < uPointIterations; ++it) {
+    int fit = pointLocalFit(r, guess, p, budget);
+    if (fit == STATUS_BUDGET) return POINT_BUDGET;
+    if (fit != FIT_OK) {
+      drawInitial = true;
+      break;
+    }
+    if (abs(p.coeff.w) < tolerance) {
+      hit = r;
+      normal = polynomialNormalAt(p, 0.0, 0.0);
+      if (dot(normal, d) > 0.0) normal = -normal;
+      return POINT_HIT;
+    }
+    real s;
+    bool met = intersectRayPolynomial(p, r, d, s);
+    vec3 next = r + s * d;
+    if (!met || dot(next - centre, next - centre) > POINT_BALL_SLACK * POINT_BALL_SLACK * b2) {
+      drawInitial = true;
+      break;
+    }
+    r = next;
+    guess = p.n;
+  }
+  if (drawInitial) {
+    hit = r0;
+    vec3 o1 = r0 - first.q;
+    normal = polynomialNormalAt(first, dot(o1, first.u), dot(o1, first.w));
+    if (dot(normal, d) > 0.0) normal = -normal;
+    return POINT_INITIAL;
+  }
+  // The fixed number of passes ran out: the last intersection stands, as in the paper.
+  hit = r;
+  vec3 o2 = r - p.q;
+  normal = polynomialNormalAt(p, dot(o2, p.u), dot(o2, p.w));
+  if (dot(normal, d) > 0.0) normal = -normal;
+  return POINT_UNSETTLED;
+}
