@@ -118,12 +118,12 @@ bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, IN
     for (int k = ballCellStart(c); k < end; ++k) {
       if (--budget <= 0) return false;
       int slot = ballEntry(k);
-      LocalPolynomial p;
-      if (!pointPolynomialAt(slot, p)) continue;
       vec3 centre = gridPoint(slot);
       real tc = dot(centre - o, d);  // the ray's point nearest the ball's centre
       vec3 rc = o + tc * d;
-      if (dot(rc - centre, rc - centre) > b2) continue;
+      if (dot(rc - centre, rc - centre) > b2 || tc - uPointBall > tHit) continue;
+      LocalPolynomial p;
+      if (!pointPolynomialAt(slot, p)) continue;
       real s;
       if (!intersectRayPolynomial(p, rc, d, s)) continue;
       real t = tc + s;

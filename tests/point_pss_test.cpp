@@ -1,0 +1,163 @@
+// The PSS of point clouds (paper 001 section 5.2; core/point_pss.h): accuracy against the
+// analytic truth, the grid against brute force, the GPU pass against the CPU reference, and
+// degenerate clouds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "app/method_registry.h"
+#include "app/render_command.h"
+#include "core/point_pss.h"
+#include "core/shapes.h"
+#include "gpu/context.h"
+#include "tests/fixtures.h"
+#include "volumes/points.h"
+
+namespace isopoint {
+namespace {
+
+gpu::Context& context() {
+  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
+  return *ctx;
+}
+
+RenderSettings pssSettings(int size, const std::string& backend) {
+  RenderSettings s;
+  s.method = "pss";
+  s.backend = backend;
+  s.width = s.height = size;
+  return s;
+}
+
+const char* kNoisySphere = "synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1";
+
+TEST(PointPss, NoisySphereHitsLieWithinATenthOfTheNoise) {
+  RenderRun run = renderScene(Scene::points(makeSyntheticPoints(kNoisySphere)), pssSettings(128, "cpu"));
+  ASSERT_TRUE(run.error);
+  EXPECT_EQ(run.nanPixels, 0u);
+  // The goal: 0.2 % of R RMS against the truth, where the points scatter by sigma = 0.1.
+  EXPECT_LT(run.error->rmsVox, 0.04);
+  EXPECT_LT(run.error->normalMeanDeg, 3.0);
+  EXPECT_GE(run.error->coverage, 0.995);
+  EXPECT_LT(run.error->falseHitRate, 0.01);
+  EXPECT_EQ(run.counter("point_fits"), 20000u);
+  // Most rays settle within epsilon in the two projections; the paper's kill is rare.
+  const double drawn = double(run.counter("rays_converged") + run.counter("rays_unsettled") + run.counter("rays_initial"));
+  EXPECT_EQ(std::size_t(drawn), run.hitPixels);
+  EXPECT_LT(double(run.counter("rays_initial")), 0.01 * drawn);
+  EXPECT_EQ(run.counter("rays_budget"), 0u);
+}
+
+TEST(PointPss, CleanSphereHitsLieOnTheTruth) {
+  RenderRun run = renderScene(Scene::points(makeSyntheticPoints("synthetic-points:sphere,n=64,radius=20,count=20000")),
+                              pssSettings(96, "cpu"));
+  ASSERT_TRUE(run.error);
+  EXPECT_LT(run.error->rmsVox, 0.01);
+  EXPECT_LT(run.error->normalMeanDeg, 1.0);
+  EXPECT_GE(run.error->coverage, 0.995);
+}
+
+TEST(PointPss, MoreProjectionsSettleMoreRays) {
+  RenderSettings s = pssSettings(96, "cpu");
+  const PointCloud cloud = makeSyntheticPoints(kNoisySphere);
+  std::uint64_t settled[3];
+  for (int it = 1; it <= 3; ++it) {
+    s.pointIterations = it;
+    settled[it - 1] = renderScene(Scene::points(cloud), s).counter("rays_converged");
+  }
+  EXPECT_LT(settled[0], settled[1]);
+  EXPECT_LT(settled[1], settled[2]);
+}
+
+TEST(PointPss, TheGridListsEveryPointInItsCellAndEveryBallWhereItReaches) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+  PointCloud cloud;
+  for (int i = 0; i < 600; ++i) cloud.positions.emplace_back(u(rng), u(rng), 0.3f * u(rng));
+  const double cell = 1.7, ball = 0.9;
+  const PointGrid g = buildPointGrid(cloud, cell, ball);
+  ASSERT_EQ(g.points.size(), cloud.size());
+  std::size_t misplaced = 0, missingBalls = 0, extraBalls = 0;
+  for (int z = 0; z < g.dims.z; ++z)
+    for (int y = 0; y < g.dims.y; ++y)
+      for (int x = 0; x < g.dims.x; ++x) {
+        const std::size_t c = (std::size_t(z) * g.dims.y + y) * g.dims.x + x;
+        const glm::dvec3 lo = g.origin + glm::dvec3(x, y, z) * g.cell, hi = lo + g.cell;
+        for (int s = g.cellStart[c]; s < g.cellStart[c + 1]; ++s) {
+          const glm::dvec3 p(g.points[std::size_t(s)]);
+          misplaced += glm::any(glm::lessThan(p, lo)) || glm::any(glm::greaterThan(p, hi));
+          misplaced += glm::vec3(g.points[std::size_t(s)]) != cloud.positions[g.original[std::size_t(s)]];
+        }
+        std::vector<bool> listed(g.points.size(), false);
+        for (int k = g.ballStart[c]; k < g.ballStart[c + 1]; ++k) listed[std::size_t(g.balls[std::size_t(k)])] = true;
+        for (std::size_t s = 0; s < g.points.size(); ++s) {
+          const glm::dvec3 p(g.points[s]);
+          const glm::dvec3 nearest = glm::clamp(p, lo, hi);
+          const double d = glm::length(p - nearest);
+          if (d <= ball) missingBalls += !listed[s];  // the ball reaches the cell: it must be listed
+          if (glm::any(glm::greaterThan(glm::abs(p - nearest), glm::dvec3(ball + 1e-9)))) extraBalls += listed[s];
+        }
+      }
+  EXPECT_EQ(misplaced, 0u);
+  EXPECT_EQ(missingBalls, 0u);
+  EXPECT_EQ(extraBalls, 0u);
+}
+
+TEST(PointPss, GpuAndCpuAgreeOnTheNoisySphere) {
+  (void)context();
+  const PointCloud cloud = makeSyntheticPoints(kNoisySphere);
+  RenderRun gpu = renderScene(Scene::points(cloud), pssSettings(128, "gpu"), &context());
+  RenderRun cpu = renderScene(Scene::points(cloud), pssSettings(128, "cpu"));
+  ASSERT_EQ(gpu.hits.width, cpu.hits.width);
+  std::size_t either = 0, both = 0, apart = 0;
+  for (int y = 0; y < cpu.hits.height; ++y)
+    for (int x = 0; x < cpu.hits.width; ++x) {
+      const bool a = gpu.hits.hit(x, y), b = cpu.hits.hit(x, y);
+      either += a || b;
+      if (!(a && b)) continue;
+      ++both;
+      const std::size_t i = std::size_t(y) * cpu.hits.width + x;
+      apart += glm::distance(glm::vec3(gpu.hits.position[i]), glm::vec3(cpu.hits.position[i])) > 1e-3f;
+    }
+  ASSERT_GT(either, 5000u);
+  EXPECT_GE(double(both), 0.99 * double(either));
+  EXPECT_LE(double(apart), 0.01 * double(both)) << "hits further apart than 1e-3 mm (float against double)";
+  EXPECT_EQ(gpu.nanPixels, 0u);
+}
+
+TEST(PointPss, DegenerateCloudsRenderWhatTheyCanOrSayWhy) {
+  test::TempFolder dir("point_pss");
+  std::string plane, line;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) plane += std::to_string(0.5 * i) + " " + std::to_string(0.5 * j) + " 3\n";
+  for (int i = 0; i < 500; ++i) line += std::to_string(0.1 * i) + " 0 0\n";
+  const std::string planeFile = dir.file("plane.xyz", plane), lineFile = dir.file("line.xyz", line);
+  // A plane is a surface: drawn, flat (every hit at z = 3).
+  RenderSettings s = pssSettings(64, "cpu");
+  s.camera.elevationDeg = 60.0;
+  RenderRun run = renderScene(Scene::points(loadPoints(planeFile, {})), s);
+  ASSERT_GT(run.hitPixels, 500u);
+  double worst = 0;
+  for (const glm::vec4& p : run.hits.position)
+    if (p.w > 0.5f) worst = std::max(worst, std::abs(double(p.z) - 3.0));
+  EXPECT_LT(worst, 1e-3);
+  // A line has no surface: no NaN and no crash, whatever is drawn.
+  for (const std::string& backend : {"cpu", "gpu"}) {
+    RenderRun l = renderScene(Scene::points(loadPoints(lineFile, {})), pssSettings(64, backend), &context());
+    EXPECT_EQ(l.nanPixels, 0u) << backend;
+  }
+  // One point repeated: no spacing to scale h by, said with the file's name.
+  const std::string same = dir.file("same.xyz", "1 2 3\n1 2 3\n1 2 3\n");
+  const test::CliResult r = test::runIsopoint("render " + same + " --method pss --backend cpu -o " + dir.path("same.png"));
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("same.xyz"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path("same.png")));
+  const std::string empty = dir.file("empty.xyz", "");
+  const test::CliResult e = test::runIsopoint("render " + empty + " --method pss -o " + dir.path("empty.png"));
+  EXPECT_EQ(e.code, 1) << e.output;
+  EXPECT_NE(e.output.find("empty.xyz"), std::string::npos) << e.output;
+}
+
+}  // namespace
+}  // namespace isopoint
