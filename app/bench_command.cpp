@@ -132,11 +132,15 @@ int runBench(const BenchSettings& b) {
   if (full) pointInputs.push_back("synthetic-points:sphere,count=20000,sigma=0.1");
   if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/cgal/kitten.xyz"))
     pointInputs.push_back(b.dataDir + "/points/cgal/kitten.xyz");
-  RenderSettings pointSlim = pointSettings;
+  if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/bunny/bun_zipper.ply"))
+    pointInputs.push_back(b.dataDir + "/points/bunny/bun_zipper.ply");
+  RenderSettings pointSlim = pointSettings, pointPss = pointSettings;
   pointSlim.method = "slim";
+  pointPss.method = "pss";  // the point PSS ray traced (paper 001 section 5.2), 2 projections
   for (const std::string& in : pointInputs) {
     cases.push_back({in, "points", pointSettings});
     cases.push_back({in, "slim", pointSlim});  // the model's build is the record's timings_ms.build
+    cases.push_back({in, "point-pss", pointPss});
   }
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
@@ -153,6 +157,7 @@ int runBench(const BenchSettings& b) {
   std::vector<std::string> seriesNames;
   for (const auto& v : vars) seriesNames.push_back(v.first);
   seriesNames.push_back("points");
+  seriesNames.push_back("point-pss");
   std::vector<PlotPoint> points;
   int done = 0;
   for (BenchCase& c : cases) {

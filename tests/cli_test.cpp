@@ -215,7 +215,7 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
   }
   EXPECT_GE(rows, 20);
   EXPECT_EQ(variants,
-            (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "pss-slices", "raycast", "raycast-smooth", "mesh", "slim", "points"}));
+            (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "pss-slices", "raycast", "raycast-smooth", "mesh", "slim", "points", "point-pss"}));
   std::string json = slurp(path("bench/bench.json"));
   EXPECT_NE(json.find("\"gl_renderer\""), std::string::npos);
   EXPECT_NE(json.find("\"machine\""), std::string::npos);

@@ -4,14 +4,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <sstream>
 
+#include "app/extract_command.h"
 #include "app/method_registry.h"
 #include "app/render_command.h"
 #include "core/point_pss.h"
 #include "core/shapes.h"
 #include "gpu/context.h"
 #include "tests/fixtures.h"
+#include "tests/test_support.h"
 #include "volumes/points.h"
 
 namespace isopoint {
@@ -157,6 +161,38 @@ TEST(PointPss, DegenerateCloudsRenderWhatTheyCanOrSayWhy) {
   const test::CliResult e = test::runIsopoint("render " + empty + " --method pss -o " + dir.path("empty.png"));
   EXPECT_EQ(e.code, 1) << e.output;
   EXPECT_NE(e.output.find("empty.xyz"), std::string::npos) << e.output;
+}
+
+// Paper 001's knee pipeline on a real CT: the tooth -> extract (the volume PSS's samples, which lie
+// on the volume PSS's surface: extract_test) -> the point PSS. A ray from 2 voxels out along each
+// sample's normal meets the point PSS at the sample: the two surfaces agree.
+TEST(PointPss, ToothSamplesLieOnThePointPssOfThemselves) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  ExtractSettings s;
+  s.render.input = data + "/volumes/tooth/tooth.nhdr";
+  std::ostringstream notes;
+  const PointCloud cloud = extractSurfacePoints(s, notes);
+  ASSERT_GT(cloud.size(), 10000u);
+  RenderSettings r;
+  const PointPssModel model = buildPointPss(cloud, pointPssParams(cloud, r.pointH, r.pointIterations));
+  std::size_t tried = 0, found = 0;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < cloud.size(); i += 11) {
+    const glm::dvec3 p(cloud.positions[i]), n(cloud.normals[i]);
+    glm::dvec3 hit, normal;
+    ++tried;
+    const int outcome = pointRayOutcome(model, Ray{p + 2.0 * n, -n}, hit, normal);
+    if (outcome == kernel::POINT_MISSED || outcome == kernel::POINT_BUDGET) continue;
+    ++found;
+    sum2 += glm::dot(hit - p, hit - p);
+  }
+  EXPECT_GT(double(found), 0.98 * double(tried));
+  const double rms = std::sqrt(sum2 / double(found));
+  // The point PSS smooths over 2h = 4 sample spacings (about 3.6 voxels), the volume PSS over 1 voxel:
+  // measured 0.13 voxel RMS apart at the default h.
+  EXPECT_LT(rms, 0.2) << "voxels RMS between the volume PSS samples and the point PSS";
+  std::printf("tooth: %zu samples, point PSS within %.4f voxel RMS of them (%zu of %zu rays)\n", cloud.size(), rms, found, tried);
 }
 
 }  // namespace
