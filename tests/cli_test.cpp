@@ -267,7 +267,7 @@ TEST_F(Cli, PointScenesRenderWithTheirDefaultMethodAndRefuseVolumeMethods) {
   fs::remove(image);
   r = run("render synthetic-points:sphere,count=500 --method raycast -o " + image);
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("methods that do: points"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("methods that do: pss, points, slim"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(image));
   r = run("render synthetic:sphere,n=16 --method points -o " + image);
   EXPECT_EQ(r.code, 2) << r.output;

@@ -189,7 +189,7 @@ TEST(MethodRegistry, EveryKindHasItsDefaultAndRefusalsNameTheMethodsThatWork) {
     (void)resolveMethod("raycast", SceneKind::Points);
     FAIL() << "raycast accepted a point scene";
   } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find("methods that do: points"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("methods that do: pss, points, slim"), std::string::npos) << e.what();
   }
   try {
     (void)resolveMethod("points", SceneKind::Volume);

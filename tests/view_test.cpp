@@ -118,7 +118,7 @@ struct ViewAndRender {
 // renders the same cameras with `isopoint render`.
 
 ViewAndRender viewAndRender(const fs::path& dir, const std::string& input, const std::vector<std::string>& cameras,
-                            const std::string& size) {
+                            const std::string& size, const std::string& options = "") {
   ViewAndRender out;
   const std::string script = (dir / "s.txt").string();
   std::ofstream f(script);
@@ -130,11 +130,11 @@ ViewAndRender viewAndRender(const fs::path& dir, const std::string& input, const
   f.close();
   const std::string report = (dir / "view.json").string();
   Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view '" + input + "' --script " +
-                   script + " --report " + report);
+                   script + " --report " + report + options);
   EXPECT_EQ(v.code, 0) << v.output;
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     Result r = shell(std::string(ISOPOINT_EXE) + " render '" + input + "' --size " + size + " --no-count --camera " + cameras[i] +
-                     " -o " + out.images[i].second);
+                     " -o " + out.images[i].second + options);
     EXPECT_EQ(r.code, 0) << r.output;
   }
   out.report = readText(report);
@@ -481,6 +481,19 @@ TEST(Viewer, OpensAPointFileAndMatchesRender) {
   fs::remove_all(dir);
 }
 
+TEST(Viewer, DrawsThePssOfAPointCloudAsRenderDoes) {
+  // The point PSS (issue 15) in the viewer, beside SLIM and splats in the panel's method list.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_point_pss";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ViewAndRender run = viewAndRender(dir, "synthetic-points:sphere,n=64,radius=20,count=5000", {"azimuth=30,elevation=20,distance=3"},
+                                    "160x120", " --method pss");
+  ASSERT_EQ(run.images.size(), 1u);
+  EXPECT_GE(agreement(run.images[0].first, run.images[0].second, 2), 0.995);
+  fs::remove_all(dir);
+}
+
 TEST(Viewer, OpensASlimModelAndMatchesRender) {
   // A .slim is a scene of its own: the viewer draws it with the GL stages as render does.
   if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
@@ -503,14 +516,14 @@ TEST(Viewer, APointSceneRefusesVolumeMethodsAndSurfacesNamingTheLine) {
   fs::create_directories(dir);
   const std::string view = "xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
                            " view synthetic-points:sphere,count=2000 ";
-  Result cli = shell(view + "--method pss");
+  Result cli = shell(view + "--method raycast");
   EXPECT_EQ(cli.code, 1) << cli.output;
-  EXPECT_NE(cli.output.find("does not render a points scene; methods that do: points"), std::string::npos) << cli.output;
-  std::ofstream(dir / "m.txt") << "size 64x64\nmethod pss\nwait\n";
+  EXPECT_NE(cli.output.find("does not render a points scene; methods that do: pss, points, slim"), std::string::npos) << cli.output;
+  std::ofstream(dir / "m.txt") << "size 64x64\nmethod raycast\nwait\n";
   Result method = shell(view + "--script " + (dir / "m.txt").string());
   EXPECT_EQ(method.code, 1) << method.output;
   EXPECT_NE(method.output.find("m.txt:2: "), std::string::npos) << method.output;
-  EXPECT_NE(method.output.find("methods that do: points"), std::string::npos) << method.output;
+  EXPECT_NE(method.output.find("methods that do: pss, points, slim"), std::string::npos) << method.output;
   std::ofstream(dir / "i.txt") << "iso 0.5\n";
   Result iso = shell(view + "--script " + (dir / "i.txt").string());
   EXPECT_EQ(iso.code, 1) << iso.output;
