@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
@@ -10,6 +11,11 @@
 #include <tbb/parallel_for.h>
 
 #include "core/kernel_cpp.h"
+
+namespace isopoint {
+/// The sorted index stored in a ball entry's w.
+int ballSlot(const glm::vec4& entry);
+}  // namespace isopoint
 
 namespace isopoint::kernel {
 namespace {
@@ -25,7 +31,11 @@ struct PointSurface {
   vec3 gridPoint(int slot) const { return vec3(grid->points[std::size_t(slot)]); }
   int gridCellStart(int cell) const { return grid->cellStart[std::size_t(cell)]; }
   int ballCellStart(int cell) const { return grid->ballStart[std::size_t(cell)]; }
-  int ballEntry(int k) const { return grid->balls[std::size_t(k)]; }
+  int ballEntry(int k, vec3& centre) const {
+    const glm::vec4& e = grid->balls[std::size_t(k)];
+    centre = vec3(e);
+    return isopoint::ballSlot(e);
+  }
   bool pointPolynomialAt(int slot, LocalPolynomial& p) const {
     const glm::vec4* f = &(*fits)[std::size_t(slot) * 3];
     p.n = vec3(f[1]);
@@ -64,8 +74,14 @@ kernel::PointSurface surfaceOf(const PointPssModel& m) {
 }  // namespace
 
 std::size_t PointGrid::bytes() const {
-  return points.size() * sizeof(glm::vec4) + original.size() * sizeof(std::uint32_t) +
-         (cellStart.size() + ballStart.size() + balls.size()) * sizeof(std::int32_t);
+  return (points.size() + balls.size()) * sizeof(glm::vec4) + original.size() * sizeof(std::uint32_t) +
+         (cellStart.size() + ballStart.size()) * sizeof(std::int32_t);
+}
+
+int ballSlot(const glm::vec4& entry) {
+  std::int32_t slot;
+  std::memcpy(&slot, &entry.w, sizeof slot);
+  return slot;
 }
 
 PointPssParams pointPssParams(const PointCloud& cloud, double hSpacings, int iterations) {
@@ -137,7 +153,12 @@ PointGrid buildPointGrid(const PointCloud& cloud, double cell, double ballRadius
   g.balls.resize(std::size_t(g.ballStart[cells]));
   std::vector<std::int32_t> next(g.ballStart.begin(), g.ballStart.end() - 1);
   for (std::size_t s = 0; s < g.points.size(); ++s)
-    forBallCells(s, [&](std::size_t c) { g.balls[std::size_t(next[c]++)] = std::int32_t(s); });
+    forBallCells(s, [&](std::size_t c) {
+      glm::vec4 e = g.points[s];
+      const std::int32_t slot = std::int32_t(s);
+      std::memcpy(&e.w, &slot, sizeof slot);
+      g.balls[std::size_t(next[c]++)] = e;
+    });
   return g;
 }
 

@@ -38,11 +38,16 @@ struct PointGrid {
   std::vector<std::uint32_t> original;   ///< the input index of each sorted point
   std::vector<std::int32_t> cellStart;   ///< per cell (x fastest) its first point, then the end
   std::vector<std::int32_t> ballStart;   ///< per cell its first entry in balls, then the end
-  std::vector<std::int32_t> balls;       ///< sorted point indices
+  /// Per entry the point (xyz) and its sorted index (w, the int32's bits): a cell's entries are
+  /// read in sequence, where loading each point by its index missed the cache on every entry.
+  std::vector<glm::vec4> balls;
 
   [[nodiscard]] std::size_t cellCount() const { return std::size_t(dims.x) * dims.y * dims.z; }
   [[nodiscard]] std::size_t bytes() const;
 };
+
+/// The sorted point index a ball entry carries in its w (the int32's bits).
+[[nodiscard]] int ballSlot(const glm::vec4& entry);
 
 /// The most cells a grid takes (the cell grows past its nominal size beyond that).
 inline constexpr std::size_t kMaxPointGridCells = std::size_t(1) << 22;

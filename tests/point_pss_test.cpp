@@ -94,7 +94,12 @@ TEST(PointPss, TheGridListsEveryPointInItsCellAndEveryBallWhereItReaches) {
           misplaced += glm::vec3(g.points[std::size_t(s)]) != cloud.positions[g.original[std::size_t(s)]];
         }
         std::vector<bool> listed(g.points.size(), false);
-        for (int k = g.ballStart[c]; k < g.ballStart[c + 1]; ++k) listed[std::size_t(g.balls[std::size_t(k)])] = true;
+        for (int k = g.ballStart[c]; k < g.ballStart[c + 1]; ++k) {
+          const glm::vec4& e = g.balls[std::size_t(k)];
+          const int slot = ballSlot(e);
+          listed[std::size_t(slot)] = true;
+          misplaced += glm::vec3(e) != glm::vec3(g.points[std::size_t(slot)]);  // the entry carries its point
+        }
         for (std::size_t s = 0; s < g.points.size(); ++s) {
           const glm::dvec3 p(g.points[s]);
           const glm::dvec3 nearest = glm::clamp(p, lo, hi);

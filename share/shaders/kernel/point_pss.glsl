@@ -6,8 +6,9 @@
 //   1. Initial approximation (once per cloud): at each point p_i the normal of the weighted
 //      covariance of its neighbours and the height quadric z = A x^2 + B y^2 + C x y + D over
 //      that plane (paper 001 eq. 2 with t = 0).
-//   2. Intersection: the nearest ray parameter where the ray meets a point's quadric inside the
-//      ball of radius b around the point (the paper's view-aligned discs, nearest by depth).
+//   2. Intersection: where the ray meets a point's quadric inside the ball of radius b around the
+//      point (the paper's view-aligned discs, nearest by depth; the nearest ball is found by its
+//      tangent plane here, see pointNearestPlane).
 //   3. Projection, repeated: at the ray's point r the covariance of the neighbours within 2h
 //      (Gaussian weights exp(-d^2/h^2)) gives n by inverse power, the quadric in the frame (r, n)
 //      gives the projection r + D n; within epsilon r is the hit, else the ray's intersection
@@ -20,7 +21,10 @@
 //   vec3 uPgOrigin; real uPgCell; ivec3 uPgDims;      the grid (world mm; cells of side uPgCell)
 //   vec3 gridPoint(int slot)                         the points, sorted by cell
 //   int gridCellStart(int cell)                      the first slot of a cell (cell + 1: its end)
-//   int ballCellStart(int cell), ballEntry(int k)    the slots whose balls of radius b touch a cell
+//   int ballCellStart(int cell)                      a cell's first entry in the ball lists (cell + 1: its end)
+//   int ballEntry(int k, OUT(vec3) centre)           an entry: the slot of a point whose ball of radius b
+//                                                    touches the cell, and the point (stored with it:
+//                                                    a cell's entries are read in sequence, not by slot)
 //   bool pointPolynomialAt(int slot, OUT(LocalPolynomial) p)  step 1's fit, false where none
 
 UNIFORM real uPointH;           // smoothing length h (mm)
@@ -44,12 +48,23 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
   planeFitInit(plane);
   QuadricFit quadric;
   quadricFitInit(quadric, x, guess, uPointH);  // set again once the normal is known
+  // The first walk keeps what it found (up to POINT_STORED neighbours) for the quadric; only a
+  // neighbourhood larger than that is walked again.
+  vec4 stored[POINT_STORED];
+  int kept = 0;
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
       if (plane.count < POINT_MIN_NEIGHBOURS || planeFitFinalize(plane) != FIT_OK) return FIT_TOO_FEW;
       vec3 mean = plane.S1 / plane.W;
       vec3 n = smallestEigenvector(planeFitCovarianceAbout(plane, mean), guess);
       quadricFitInit(quadric, x, n, uPointH);
+      if (plane.count <= POINT_STORED) {
+        for (int i = 0; i < kept; ++i) {
+          if (--budget <= 0) return STATUS_BUDGET;
+          quadricFitAdd(quadric, vec3(stored[i]), stored[i].w);
+        }
+        break;
+      }
     }
     for (int z = lo.z; z <= hi.z; ++z)
       for (int y = lo.y; y <= hi.y; ++y)
@@ -62,8 +77,15 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
             real d2 = dot(d, d);
             if (d2 > r2) continue;
             real w = exp(-d2 * invH2);
-            if (pass == 0) planeFitAdd(plane, d, w);
-            else quadricFitAdd(quadric, d, w);
+            if (pass == 0) {
+              planeFitAdd(plane, d, w);
+              if (kept < POINT_STORED) {
+                stored[kept] = vec4(d, w);
+                ++kept;
+              }
+            } else {
+              quadricFitAdd(quadric, d, w);
+            }
           }
         }
   }
@@ -89,10 +111,12 @@ bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
   return t0 <= t1;
 }
 
-// Step 2: the nearest t where the ray meets a point's quadric inside its ball, walking the grid's
-// cells front to back (3D DDA); a hit at t lies in the cell the walk is in at t, so the first cell
-// whose exit lies beyond the best hit ends the walk. slotHit < 0 when none.
-bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
+// Step 2, the nearest ball: where the ray first meets a point's tangent plane inside the point's
+// ball, walking the grid's cells front to back (3D DDA). A plane hit at t lies in the cell the
+// walk is in at t, so the first cell whose exit lies beyond the best hit ends the walk. slotHit < 0
+// when none. Planes, not the paper's quadrics: the same work in every lane (a division, where
+// the quadric's root costs a square root and branches; 62 of them a ray on the bunny).
+bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
   tHit = 1e30;
   slotHit = -1;
   real t0, t1;
@@ -117,16 +141,15 @@ bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, IN
     int end = ballCellStart(c + 1);
     for (int k = ballCellStart(c); k < end; ++k) {
       if (--budget <= 0) return false;
-      int slot = ballEntry(k);
-      vec3 centre = gridPoint(slot);
+      vec3 centre;
+      int slot = ballEntry(k, centre);
       real tc = dot(centre - o, d);  // the ray's point nearest the ball's centre
       vec3 rc = o + tc * d;
       if (dot(rc - centre, rc - centre) > b2 || tc - uPointBall > tHit) continue;
       LocalPolynomial p;
       if (!pointPolynomialAt(slot, p)) continue;
-      real s;
-      if (!intersectRayPolynomial(p, rc, d, s)) continue;
-      real t = tc + s;
+      real dn = dot(d, p.n);
+      real t = abs(dn) > POINT_GRAZING ? dot(p.q - o, p.n) / dn : tc;
       vec3 x = o + t * d;
       if (t > 0.0 && t < tHit && dot(x - centre, x - centre) <= b2) {
         tHit = t;
@@ -143,6 +166,25 @@ bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, IN
   }
 }
 
+// Step 2, the first intersection: the ray against the nearest ball's quadric from its plane hit.
+// onQuadric is false where that root is missing or lies beyond POINT_BALL_SLACK balls (past a
+// silhouette the plane reaches further than the surface): the plane hit then only seeds the
+// projection, and is not drawn in its place.
+bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, OUT(bool) onQuadric, INOUT(int) budget) {
+  onQuadric = false;
+  if (!pointNearestPlane(o, d, tHit, slotHit, budget)) return false;
+  LocalPolynomial p;
+  if (!pointPolynomialAt(slotHit, p)) return true;  // never: a ball is chosen only with its quadric
+  vec3 centre = gridPoint(slotHit);
+  real s;
+  if (intersectRayPolynomial(p, o + tHit * d, d, s)) {
+    vec3 x = o + (tHit + s) * d;
+    onQuadric = tHit + s > 0.0 && dot(x - centre, x - centre) <= POINT_BALL_SLACK * POINT_BALL_SLACK * uPointBall * uPointBall;
+    if (onQuadric) tHit += s;
+  }
+  return true;
+}
+
 // Steps 2 and 3 for one ray (d unit): POINT_HIT, POINT_UNSETTLED or POINT_INITIAL with the hit
 // and its unit normal facing the ray, or why there is none (POINT_MISSED, POINT_BUDGET).
 int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
@@ -151,9 +193,10 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   normal = vec3(0.0);
   real t;
   int slot;
-  if (!pointFirstIntersection(o, d, t, slot, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
+  bool onQuadric;
+  if (!pointFirstIntersection(o, d, t, slot, onQuadric, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
   LocalPolynomial first;
-  pointPolynomialAt(slot, first);
+  if (!pointPolynomialAt(slot, first)) return POINT_MISSED;  // never: a ball is chosen only with its quadric
   vec3 centre = gridPoint(slot);
   real b2 = uPointBall * uPointBall;
   vec3 r = o + t * d;
@@ -186,6 +229,7 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
     guess = p.n;
   }
   if (drawInitial) {
+    if (!onQuadric) return POINT_MISSED;  // no quadric holds the first point either: past a silhouette
     hit = r0;
     vec3 o1 = r0 - first.q;
     normal = polynomialNormalAt(first, dot(o1, first.u), dot(o1, first.w));
