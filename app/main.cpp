@@ -84,6 +84,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::Range(0.25, 20.0))->check(kFinite);
   cmd.add_option("--point-iterations", s.pointIterations, "points, --method pss: MLS projections per ray, 1..8 (default 2)")
       ->check(CLI::Range(1, 8));
+  cmd.add_flag("--shadows", s.shadows, "points, --method pss: hard shadows of a directional light (--light; default 40,40)");
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
@@ -281,6 +282,9 @@ int main(int argc, char** argv) {
       glm::dvec2 azEl = parseLight(light);
       s.shading.lightAzimuthDeg = azEl.x;
       s.shading.lightElevationDeg = azEl.y;
+    } else if (s.shadows) {  // the head light casts no shadow a viewer could see
+      s.shading.lightAzimuthDeg = 40.0;
+      s.shading.lightElevationDeg = 40.0;
     }
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
     s.method = method;

@@ -7,6 +7,7 @@
 #include "core/cell_fits.h"
 #include "core/normal_estimation.h"
 #include "core/point_pss.h"
+#include "core/shading.h"
 #include "core/raycast.h"
 #include "core/slim_render.h"
 #include "core/slim_sampler.h"
@@ -35,7 +36,7 @@ std::vector<std::string> pssCounterNames() {
   // The PSS of a point cloud (core/point_pss.h): the points with and without an initial quadric,
   // and on the CPU the rays by outcome (kernel::POINT_*).
   for (const char* n : {"point_fits", "points_unfitted", "rays_converged", "rays_unsettled", "rays_initial", "rays_missed",
-                        "rays_budget"})
+                        "rays_budget", "shadowed"})
     names.emplace_back(n);
   return names;
 }
@@ -103,7 +104,7 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
   e.makeGpu = [which](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
     if (p.kind == SceneKind::Points) {
       const PointPssModel model = timedPointPss(p, s, run);
-      return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model));
+      return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model), s.shadows, s.shading);
     }
     PssParams params = run.pss;
     params.method = which;
@@ -119,8 +120,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     if (p.kind == SceneKind::Points) {
       const PointPssModel model = timedPointPss(p, s, run);
       PointPssStats stats;
-      HitImage hits = renderPointPssCpu(model, camera, stats, progress);
+      const glm::dvec3 light = s.shadows ? glm::dvec3(lightDirection(s.shading, camera)) : glm::dvec3(0.0);
+      HitImage hits = renderPointPssCpu(model, camera, stats, progress, light);
       run.counters = pointBuildCounters(model);
+      if (s.shadows) run.counters.emplace_back("shadowed", stats.shadowed);
       const char* names[] = {"rays_converged", "rays_unsettled", "rays_initial", "rays_missed", "rays_budget"};
       for (int o = 0; o < kernel::POINT_STATUS_COUNT; ++o) run.counters.emplace_back(names[o], stats.outcomes[std::size_t(o)]);
       run.counted = true;

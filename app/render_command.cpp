@@ -146,6 +146,8 @@ std::string methodName(const RenderSettings& s, SceneKind kind) { return s.metho
 
 std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s, RenderRun& run) {
   const MethodEntry& method = resolveMethod(s.method, scene.kind());
+  if (s.shadows && !(scene.kind() == SceneKind::Points && method.name == "pss"))
+    throw UsageError("--shadows: shadow rays are traced by the point PSS only (--method pss on a point cloud)");
   run.method = method.name;
   run.sceneKind = scene.kind();
   if (s.backend == "cpu" && !method.hasCpuTwin())

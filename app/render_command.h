@@ -47,6 +47,7 @@ struct RenderSettings {
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
+  bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).

@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/kernel_cpp.h"
+#include "core/shading.h"
 
 namespace isopoint {
 /// The sorted index stored in a ball entry's w.
@@ -205,7 +206,14 @@ int pointRayOutcome(const PointPssModel& model, const Ray& ray, glm::dvec3& hit,
   return k.pointSurfaceHit(ray.origin, ray.dir, hit, normal);
 }
 
-HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats, const ProgressFn& progress) {
+bool pointInShadow(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& l) {
+  kernel::PointSurface k = surfaceOf(model);
+  return k.pointInShadow(hit, n, l);
+}
+
+HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats, const ProgressFn& progress,
+                           const glm::dvec3& shadowLight) {
+  const bool shadows = glm::dot(shadowLight, shadowLight) > 0.0;
   HitImage img = HitImage::empty(camera.width(), camera.height());
   const kernel::PointSurface k = surfaceOf(model);
   std::mutex merge;
@@ -222,11 +230,14 @@ HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, Poi
         if (outcome == kernel::POINT_MISSED || outcome == kernel::POINT_BUDGET) continue;
         const std::size_t i = std::size_t(y) * img.width + x;
         img.position[i] = glm::vec4(glm::vec3(hit), 1.0f);
-        img.normal[i] = glm::vec4(glm::vec3(n), 0.0f);
+        const bool dark = shadows && local.pointInShadow(hit, n, shadowLight);
+        mine.shadowed += dark;
+        img.normal[i] = glm::vec4(glm::vec3(n), dark ? kShadowFlag : 0.0f);
       }
     }
     std::lock_guard<std::mutex> lock(merge);
     for (std::size_t o = 0; o < mine.outcomes.size(); ++o) stats.outcomes[o] += mine.outcomes[o];
+    stats.shadowed += mine.shadowed;
     rowsDone += rows.size();
     if (progress) progress(double(rowsDone) / double(img.height));
   });

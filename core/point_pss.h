@@ -78,10 +78,16 @@ struct PointPssModel {
 /// The rays of a frame by outcome.
 struct PointPssStats {
   std::array<std::uint64_t, kernel::POINT_STATUS_COUNT> outcomes{};
+  std::uint64_t shadowed = 0;  ///< hits in shadow (with a light)
 };
 
-/// Every pixel's ray (parallel over rows).
+/// Every pixel's ray (parallel over rows). With a light direction (unit, towards a directional
+/// light; zero: none) every hit also traces its shadow ray, and a hit in shadow gets normal.w = -1
+/// (kShadowFlag, what the shading pass reads).
 [[nodiscard]] HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats,
-                                         const ProgressFn& progress = {});
+                                         const ProgressFn& progress = {}, const glm::dvec3& shadowLight = glm::dvec3(0.0));
+
+/// Whether the surface lies between a hit (unit normal n) and a directional light l.
+[[nodiscard]] bool pointInShadow(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& l);
 
 }  // namespace isopoint

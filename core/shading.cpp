@@ -43,8 +43,9 @@ std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera, c
     if (hit && options.colourMap == ColourMap::Method) base = methodTint(base, hits.normal[i].w);
     glm::vec3 p(hits.position[i]), n(hits.normal[i]), eye(camera.eye()), fwd(camera.forward());
     glm::vec3 c = !hit ? kBackground
-                  : l == glm::vec3(0.0f) ? phongHeadLight(p, n, eye, fwd, camera.ortho(), base)
-                                         : phongDirectional(p, n, l, eye, fwd, camera.ortho(), base);
+                  : hits.normal[i].w < -0.5f ? kAmbient * base  // in shadow
+                  : l == glm::vec3(0.0f)     ? phongHeadLight(p, n, eye, fwd, camera.ortho(), base)
+                                             : phongDirectional(p, n, l, eye, fwd, camera.ortho(), base);
     for (int a = 0; a < 3; ++a) rgba[4 * i + a] = std::uint8_t(std::lround(glm::clamp(c[a], 0.0f, 1.0f) * 255.0f));
     rgba[4 * i + 3] = hit ? 255 : 0;
   }

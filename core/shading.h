@@ -32,6 +32,10 @@ enum class ColourMap { None, Curvature, Method };
 
 /// The tint of fallback hits under ColourMap::Method (the GLSL twin shade.frag uses the same).
 inline constexpr glm::vec3 kFallbackColour{0.95f, 0.55f, 0.10f};
+/// A hit's normal.w when it lies in shadow (the point PSS's --shadows): lit by the ambient term only.
+inline constexpr float kShadowFlag = -1.0f;
+/// The ambient share of the base colour (Phong's constant term here and in shade.frag).
+inline constexpr float kAmbient = 0.12f;
 
 /// Shading choices shared by `render` (--light, --colour) and the viewer's panel.
 struct ShadingOptions {

@@ -14,19 +14,22 @@ void upload(const Buffer& buffer, const std::vector<T>& data) {
 
 }  // namespace
 
-PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters)
+PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bool shadows, const ShadingOptions& shading)
     : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER,
                  {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
                   "point_grid.glsl", "kernel/point_pss.glsl", "point_pss.frag"}}},
-               {}, {"uPgOrigin", "uPgCell", "uPgDims", "uPointH", "uPointBall", "uPointIterations"}),
+               {}, {"uPgOrigin", "uPgCell", "uPgDims", "uPointH", "uPointBall", "uPointIterations", "uShadowLight"}),
       vao_(VertexArray::create()),
       points_(Buffer::create()),
       cellStart_(Buffer::create()),
       ballStart_(Buffer::create()),
       balls_(Buffer::create()),
       fits_(Buffer::create()),
-      counters_(std::move(counters)) {
+      counters_(std::move(counters)),
+      shadows_(shadows),
+      shading_(shading) {
+  program_.set("uShadowLight", glm::vec3(0.0f));
   // Float positions on the GPU: the grid's origin and cell as the CPU has them.
   program_.set("uPgOrigin", glm::vec3(model.grid.origin));
   program_.set("uPgCell", float(model.grid.cell));
@@ -40,6 +43,10 @@ PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters)
   upload(balls_, model.grid.balls);
   upload(fits_, model.fits);
   checkGlError("point PSS set-up");
+}
+
+void PointPssMethod::prepareFrame(const Camera& camera) {
+  program_.set("uShadowLight", shadows_ ? lightDirection(shading_, camera) : glm::vec3(0.0f));
 }
 
 void PointPssMethod::draw(const FrameTargets&) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/point_pss.h"
+#include "core/shading.h"
 #include "gpu/objects.h"
 #include "gpu/program.h"
 #include "gpu/scene_method.h"
@@ -14,9 +15,11 @@ class PointPssMethod final : public SceneMethod {
  public:
   /// Uploads the model (which may be dropped afterwards); `counters` are reported as the frame's
   /// counts (the build's).
-  PointPssMethod(const PointPssModel& model, Counters counters);
+  /// With `shadows`, every hit traces a shadow ray towards the directional light of `shading`.
+  PointPssMethod(const PointPssModel& model, Counters counters, bool shadows = false, const ShadingOptions& shading = {});
   [[nodiscard]] const char* name() const override { return "pss"; }
-  void prepareFrame(const Camera&) override {}
+  /// The light's direction follows the camera (it is given relative to the view).
+  void prepareFrame(const Camera& camera) override;
   void draw(const FrameTargets& targets) override;
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
 
@@ -25,6 +28,8 @@ class PointPssMethod final : public SceneMethod {
   VertexArray vao_;
   Buffer points_, cellStart_, ballStart_, balls_, fits_;
   Counters counters_;
+  bool shadows_;
+  ShadingOptions shading_;
 };
 
 }  // namespace isopoint::gpu

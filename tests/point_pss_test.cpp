@@ -12,6 +12,7 @@
 #include "app/method_registry.h"
 #include "app/render_command.h"
 #include "core/point_pss.h"
+#include "core/shading.h"
 #include "core/shapes.h"
 #include "gpu/context.h"
 #include "tests/fixtures.h"
@@ -166,6 +167,67 @@ TEST(PointPss, DegenerateCloudsRenderWhatTheyCanOrSayWhy) {
   const test::CliResult e = test::runIsopoint("render " + empty + " --method pss -o " + dir.path("empty.png"));
   EXPECT_EQ(e.code, 1) << e.output;
   EXPECT_NE(e.output.find("empty.xyz"), std::string::npos) << e.output;
+}
+
+// A ball of points over a plane of points, lit from above at an angle: the plane's hits in
+// shadow are those whose ray towards the light meets the true sphere (analytic), on both backends.
+TEST(PointPss, ShadowsFallWhereTheLightRayMeetsTheSphere) {
+  (void)context();
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i)
+    for (int j = 0; j < 100; ++j) cloud.positions.emplace_back(0.4f * float(i), 0.4f * float(j), 0.0f);
+  const glm::dvec3 centre(20.0, 20.0, 6.0);
+  const double radius = 4.0;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int k = 0; k < 6000; ++k) {
+    const glm::dvec3 v = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
+    cloud.positions.emplace_back(centre + radius * v);
+  }
+  RenderSettings s = pssSettings(160, "cpu");
+  s.shadows = true;
+  s.shading.lightAzimuthDeg = 40.0;
+  s.shading.lightElevationDeg = 40.0;
+  s.camera.elevationDeg = 50.0;
+  RenderRun prep;
+  const auto prepared = prepareScene(Scene::points(cloud), s, prep);
+  const glm::dvec3 l(lightDirection(s.shading, prepared->camera(s.camera, s.width, s.height)));
+  RenderRun cpu = renderScene(Scene::points(cloud), s);
+  s.backend = "gpu";
+  RenderRun gpu = renderScene(Scene::points(cloud), s, &context());
+  std::size_t plane = 0, shadowTruth = 0, wrong = 0, boundary = 0, flagsApart = 0, both = 0;
+  for (std::size_t i = 0; i < cpu.hits.position.size(); ++i) {
+    const glm::vec4 p = cpu.hits.position[i];
+    if (p.w > 0.5f && gpu.hits.position[i].w > 0.5f) {
+      ++both;
+      flagsApart += (cpu.hits.normal[i].w < -0.5f) != (gpu.hits.normal[i].w < -0.5f);
+    }
+    if (!(p.w > 0.5f) || std::abs(p.z) > 0.05f) continue;  // the plane's hits only
+    ++plane;
+    // Distance from the sphere's centre to the ray x + t l, t > 0.
+    const glm::dvec3 x(p), toC = centre - x;
+    const double along = glm::dot(toC, l);
+    const double miss = glm::length(toC - along * l);
+    if (std::abs(miss - radius) < 0.3) {  // the penumbra of the sampled sphere: either is right
+      ++boundary;
+      continue;
+    }
+    const bool truth = along > 0.0 && miss < radius;
+    shadowTruth += truth;
+    wrong += truth != (cpu.hits.normal[i].w < -0.5f);
+  }
+  ASSERT_GT(plane, 5000u);
+  EXPECT_GT(shadowTruth, 300u);
+  EXPECT_LE(double(wrong), 0.005 * double(plane - boundary)) << wrong << " of " << plane - boundary;
+  EXPECT_GE(cpu.counter("shadowed"), shadowTruth);  // and the sphere's own side away from the light
+  EXPECT_LE(double(flagsApart), 0.01 * double(both)) << "GPU and CPU shadow flags";
+}
+
+TEST(PointPss, ShadowsAreRefusedWhereNoShadowRaysAreTraced) {
+  RenderSettings s = pssSettings(32, "cpu");
+  s.shadows = true;
+  s.method = "points";
+  EXPECT_THROW((void)renderScene(Scene::points(makeSyntheticPoints("synthetic-points:sphere,count=500")), s), UsageError);
 }
 
 // Paper 001's knee pipeline on a real CT: the tooth -> extract (the volume PSS's samples, which lie

@@ -65,7 +65,8 @@ void main() {
   vec3 base = uBaseColour;
   if (uColourMap == 1) base = curvatureTint(base, screenCurvature(px) * uCurvatureScale);
   if (uColourMap == 2) base = methodTint(base, normal.w);
-  vec3 c = uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
-                                  : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
+  vec3 c = normal.w < -0.5 ? 0.12 * base  // in shadow (core/shading.h kShadowFlag, kAmbient)
+          : uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
+                                   : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
   outColour = vec4(c, 1.0);
 }

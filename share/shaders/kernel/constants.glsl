@@ -90,6 +90,7 @@ KCONST int POINT_STORED = 128;             // neighbours a fit keeps from its fi
 KCONST real POINT_EPSILON = 1e-3;          // of h: a projection moving the point less has converged
 KCONST real POINT_GRAZING = 1e-4;          // |<d, n>| below it: a ray along a tangent plane meets it at its closest approach
 KCONST real POINT_BALL_SLACK = 2.0;        // of b: how far from the first ball's centre the iterations may go
+KCONST real POINT_SHADOW_OFFSET = 2.0;     // of b: a shadow ray's start off the surface, towards the light
 KCONST int POINT_LOOP_BUDGET = 60000;      // loop iterations per ray (llvmpipe ends shaders at 65535)
 KCONST int POINT_HIT = 0;                  // outcomes of pointSurfaceHit: converged within epsilon
 KCONST int POINT_UNSETTLED = 1;            // drawn at the last iteration's intersection, not yet within epsilon

@@ -243,3 +243,17 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   if (dot(normal, d) > 0.0) normal = -normal;
   return POINT_UNSETTLED;
 }
+
+// A hard shadow (beyond the paper, which cast shadow rays by brute force): whether the ray from a
+// hit towards a directional light l (unit) meets the surface. It starts POINT_SHADOW_OFFSET balls
+// off the surface on the light's side, so the quadrics through the hit itself are not taken for
+// an occluder; a side turned away from the light is in its own shadow (unlit by Phong anyway).
+bool pointInShadow(vec3 hit, vec3 n, vec3 l) {
+  real facing = dot(n, l);
+  if (!(facing > 0.0)) return true;
+  int budget = POINT_LOOP_BUDGET;
+  real t;
+  int slot;
+  bool onQuadric;
+  return pointFirstIntersection(hit + POINT_SHADOW_OFFSET * uPointBall * n, l, t, slot, onQuadric, budget) && onQuadric;
+}
