@@ -3,6 +3,7 @@
 // degenerate clouds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -228,6 +229,43 @@ TEST(PointPss, ShadowsAreRefusedWhereNoShadowRaysAreTraced) {
   s.shadows = true;
   s.method = "points";
   EXPECT_THROW((void)renderScene(Scene::points(makeSyntheticPoints("synthetic-points:sphere,count=500")), s), UsageError);
+}
+
+// The bunny has no analytic truth: the point PSS is checked against a second method on the same
+// points, the SLIM fitted to them (paper 002), pixel by pixel in one camera.
+TEST(PointPss, TheBunnyLiesWhereItsSlimLies) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  const PointCloud cloud = loadPoints(data + "/points/bunny/bun_zipper.ply", {});
+  RenderSettings s = pssSettings(128, "cpu");
+  RenderRun pss = renderScene(Scene::points(cloud), s);
+  s.method = "slim";
+  RenderRun slim = renderScene(Scene::points(cloud), s);
+  const Bounds box = cloud.bounds();
+  const double diagonal = glm::length(box.hi - box.lo);
+  std::size_t either = 0, both = 0;
+  double sum2 = 0;
+  std::vector<double> dists;
+  for (std::size_t i = 0; i < pss.hits.position.size(); ++i) {
+    const bool a = pss.hits.position[i].w > 0.5f, b = slim.hits.position[i].w > 0.5f;
+    either += a || b;
+    if (!(a && b)) continue;
+    ++both;
+    const glm::dvec3 d = glm::dvec3(pss.hits.position[i]) - glm::dvec3(slim.hits.position[i]);
+    sum2 += glm::dot(d, d);
+    dists.push_back(glm::length(d) / diagonal);
+  }
+  ASSERT_GT(both, 2000u);
+  std::sort(dists.begin(), dists.end());
+  const double median = dists[dists.size() / 2];
+  const double within = double(std::upper_bound(dists.begin(), dists.end(), 0.001) - dists.begin()) / double(both);
+  EXPECT_GE(double(both), 0.97 * double(either)) << "the silhouettes agree";
+  EXPECT_LT(median, 0.0005) << "of the bounding diagonal";
+  // Measured 0.937: the two smooth at different scales (h = 2 spacings, SLIM by MDL radii), and a
+  // few pixels see different layers (the holes under the bunny, rims; p99 1.8 % of the diagonal).
+  EXPECT_GE(within, 0.9) << "common pixels within 0.1 % of the diagonal";
+  std::printf("bunny: point PSS and SLIM on %zu common pixels of %zu: median %.5f of the diagonal apart, %.3f within 0.001, RMS %.4f\n",
+              both, either, median, within, std::sqrt(sum2 / double(both)) / diagonal);
 }
 
 // Paper 001's knee pipeline on a real CT: the tooth -> extract (the volume PSS's samples, which lie
