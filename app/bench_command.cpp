@@ -142,6 +142,12 @@ int runBench(const BenchSettings& b) {
     cases.push_back({in, "slim", pointSlim});  // the model's build is the record's timings_ms.build
     cases.push_back({in, "point-pss", pointPss});
   }
+  if (full) {  // the paper's multi-pass version on its own Table 2 input
+    RenderSettings passes = pointPss;
+    passes.pointPasses = true;
+    if (!b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/bunny/bun_zipper.ply"))
+      cases.push_back({b.dataDir + "/points/bunny/bun_zipper.ply", "point-pss-passes", passes});
+  }
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
   JsonWriter json;
@@ -158,6 +164,7 @@ int runBench(const BenchSettings& b) {
   for (const auto& v : vars) seriesNames.push_back(v.first);
   seriesNames.push_back("points");
   seriesNames.push_back("point-pss");
+  seriesNames.push_back("point-pss-passes");
   std::vector<PlotPoint> points;
   int done = 0;
   for (BenchCase& c : cases) {

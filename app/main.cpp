@@ -60,7 +60,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", scheme = "cells";
+std::string lengthUnit = "max", fallback = "on", scheme = "cells", pointPss = "grid";
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
@@ -84,6 +84,8 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::Range(0.25, 20.0))->check(kFinite);
   cmd.add_option("--point-iterations", s.pointIterations, "points, --method pss: MLS projections per ray, 1..8 (default 2)")
       ->check(CLI::Range(1, 8));
+  cmd.add_option("--point-pss", pointPss, "points, --method pss on the GL backend: grid (default: one pass over a uniform grid) | passes (the paper's multi-pass discs)")
+      ->check(CLI::IsMember({"grid", "passes"}));
   cmd.add_flag("--shadows", s.shadows, "points, --method pss: hard shadows of a directional light (--light; default 40,40)");
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
@@ -289,6 +291,7 @@ int main(int argc, char** argv) {
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
     s.method = method;
     s.pss.fallback = fallback == "on";
+    s.pointPasses = pointPss == "passes";
     s.pss.scheme = scheme == "slices" ? PssScheme::Slices : PssScheme::Cells;
     s.pss.lengthUnit = lengthUnit == "max"    ? PssParams::LengthUnit::MaxSpacing
                        : lengthUnit == "mean" ? PssParams::LengthUnit::MeanSpacing

@@ -14,6 +14,7 @@
 #include "core/ray_extract.h"
 #include "gpu/mesh_method.h"
 #include "gpu/point_pss_method.h"
+#include "gpu/point_pss_passes.h"
 #include "gpu/point_splat_method.h"
 #include "gpu/pss_cell_method.h"
 #include "gpu/pss_slice_method.h"
@@ -104,6 +105,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
   e.makeGpu = [which](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
     if (p.kind == SceneKind::Points) {
       const PointPssModel model = timedPointPss(p, s, run);
+      if (s.pointPasses) {
+        if (s.shadows) throw UsageError("--shadows: the grid version traces shadow rays (--point-pss grid), the multi-pass one cannot");
+        return std::make_unique<gpu::PointPssPassesMethod>(model, pointBuildCounters(model));
+      }
       return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model), s.shadows, s.shading);
     }
     PssParams params = run.pss;

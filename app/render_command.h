@@ -48,6 +48,7 @@ struct RenderSettings {
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit
+  bool pointPasses = false;   ///< --point-pss passes: the paper's multi-pass GL version (else the grid's one pass)
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).

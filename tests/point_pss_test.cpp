@@ -137,6 +137,44 @@ TEST(PointPss, GpuAndCpuAgreeOnTheNoisySphere) {
   EXPECT_EQ(gpu.nanPixels, 0u);
 }
 
+// The paper's multi-pass version (discs and float targets, `--point-pss passes`) against the grid
+// version and the CPU reference: the same surface from neighbour sets gathered two ways.
+TEST(PointPss, TheMultiPassVersionAgreesWithTheGridAndTheCpu) {
+  // Within a tenth of the noise: a quarter of the rays are still unsettled after 2 projections
+  // and stop where their start leaves them, and the two start from first intersections found two
+  // ways (the paper's nearest quadric, the grid's nearest tangent plane) and sum in other orders.
+  // Measured: 10 % of the pixels more than 1e-3 mm apart, 2.4 % more than 3e-3, none more than 0.01.
+  const float kApart = 0.01f;
+  (void)context();
+  const PointCloud cloud = makeSyntheticPoints(kNoisySphere);
+  RenderSettings s = pssSettings(128, "gpu");
+  s.pointPasses = true;
+  RenderRun passes = renderScene(Scene::points(cloud), s, &context());
+  s.pointPasses = false;
+  RenderRun grid = renderScene(Scene::points(cloud), s, &context());
+  RenderRun cpu = renderScene(Scene::points(cloud), pssSettings(128, "cpu"));
+  ASSERT_TRUE(passes.error);
+  EXPECT_LT(passes.error->rmsVox, 0.04);
+  EXPECT_GE(passes.error->coverage, 0.995);
+  EXPECT_EQ(passes.nanPixels, 0u);
+  for (const RenderRun* other : {&grid, &cpu}) {
+    std::size_t either = 0, both = 0, apart = 0;
+    for (std::size_t i = 0; i < cpu.hits.position.size(); ++i) {
+      const bool a = passes.hits.position[i].w > 0.5f, b = other->hits.position[i].w > 0.5f;
+      either += a || b;
+      if (!(a && b)) continue;
+      ++both;
+      apart += glm::distance(glm::vec3(passes.hits.position[i]), glm::vec3(other->hits.position[i])) > kApart;
+    }
+    ASSERT_GT(either, 5000u);
+    EXPECT_GE(double(both), 0.99 * double(either)) << (other == &grid ? "grid" : "cpu");
+    EXPECT_LE(double(apart), 0.01 * double(both)) << (other == &grid ? "grid " : "cpu ") << apart << " of " << both;
+  }
+  s.pointPasses = true;
+  s.shadows = true;
+  EXPECT_THROW((void)renderScene(Scene::points(cloud), s, &context()), UsageError);
+}
+
 TEST(PointPss, DegenerateCloudsRenderWhatTheyCanOrSayWhy) {
   test::TempFolder dir("point_pss");
   std::string plane, line;
