@@ -66,28 +66,27 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
         break;
       }
     }
+    // The cells of a row (x fastest) hold consecutive slots: one range a row.
     for (int z = lo.z; z <= hi.z; ++z)
-      for (int y = lo.y; y <= hi.y; ++y)
-        for (int cx = lo.x; cx <= hi.x; ++cx) {
-          int cell = pointCellIndex(ivec3(cx, y, z));
-          int end = gridCellStart(cell + 1);
-          for (int s = gridCellStart(cell); s < end; ++s) {
-            if (--budget <= 0) return STATUS_BUDGET;
-            vec3 d = gridPoint(s) - x;
-            real d2 = dot(d, d);
-            if (d2 > r2) continue;
-            real w = exp(-d2 * invH2);
-            if (pass == 0) {
-              planeFitAdd(plane, d, w);
-              if (kept < POINT_STORED) {
-                stored[kept] = vec4(d, w);
-                ++kept;
-              }
-            } else {
-              quadricFitAdd(quadric, d, w);
+      for (int y = lo.y; y <= hi.y; ++y) {
+        int end = gridCellStart(pointCellIndex(ivec3(hi.x, y, z)) + 1);
+        for (int s = gridCellStart(pointCellIndex(ivec3(lo.x, y, z))); s < end; ++s) {
+          if (--budget <= 0) return STATUS_BUDGET;
+          vec3 d = gridPoint(s) - x;
+          real d2 = dot(d, d);
+          if (d2 > r2) continue;
+          real w = exp(-d2 * invH2);
+          if (pass == 0) {
+            planeFitAdd(plane, d, w);
+            if (kept < POINT_STORED) {
+              stored[kept] = vec4(d, w);
+              ++kept;
             }
+          } else {
+            quadricFitAdd(quadric, d, w);
           }
         }
+      }
   }
   quadricFitFinalize(quadric);  // a singular system keeps its regularised solution
   poly = quadric.poly;
