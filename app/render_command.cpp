@@ -281,7 +281,10 @@ double renderBytesPerVoxel(const RenderSettings& s) {
 
 double renderBytesPerPoint(const RenderSettings& s) {
   const double cloud = 12 + 12 + 4;  // position, normal, value
-  return s.backend == "cpu" ? cloud : cloud + 24;  // + the GPU's copies of positions and normals
+  // The point PSS's model (core/point_pss.h): sorted points, input index, three vec4 of quadric
+  // and about 8 ball entries of 16 bytes; the GPU holds the points, entries and quadrics again.
+  const double pss = s.method == "pss" ? 16 + 4 + 48 + 8 * 16 + (s.backend == "cpu" ? 0 : 16 + 48 + 8 * 16) : 0;
+  return (s.backend == "cpu" ? cloud : cloud + 24) + pss;  // + the GPU's copies of positions and normals
 }
 
 RenderRun runRender(const RenderSettings& s) {

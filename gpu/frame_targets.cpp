@@ -5,14 +5,6 @@
 namespace isopoint::gpu {
 
 namespace {
-Texture makeTarget(GLenum internal, int w, int h) {
-  Texture t = Texture::create(GL_TEXTURE_2D);
-  glTextureStorage2D(t.id(), 1, internal, w, h);
-  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  return t;
-}
-
 template <class T>
 void flipRows(std::vector<T>& data, int width, int height, int perPixel) {
   std::size_t row = std::size_t(width) * perPixel;
@@ -24,12 +16,12 @@ void flipRows(std::vector<T>& data, int width, int height, int perPixel) {
 FrameTargets::FrameTargets(int width, int height)
     : width_(width),
       height_(height),
-      position_(makeTarget(GL_RGBA32F, width, height)),
-      normal_(makeTarget(GL_RGBA32F, width, height)),
-      depth_(makeTarget(GL_DEPTH_COMPONENT32F, width, height)),
-      colour_(makeTarget(GL_RGBA8, width, height)),
-      accumPosition_(makeTarget(GL_RGBA32F, width, height)),
-      accumNormal_(makeTarget(GL_RGBA32F, width, height)),
+      position_(renderTarget2D(GL_RGBA32F, width, height)),
+      normal_(renderTarget2D(GL_RGBA32F, width, height)),
+      depth_(renderTarget2D(GL_DEPTH_COMPONENT32F, width, height)),
+      colour_(renderTarget2D(GL_RGBA8, width, height)),
+      accumPosition_(renderTarget2D(GL_RGBA32F, width, height)),
+      accumNormal_(renderTarget2D(GL_RGBA32F, width, height)),
       extract_(Framebuffer::create()),
       shade_(Framebuffer::create()),
       accumulate_(Framebuffer::create()),

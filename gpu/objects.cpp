@@ -21,6 +21,14 @@ Texture Texture::create(GLenum target) {
   return t;
 }
 
+Texture renderTarget2D(GLenum internalFormat, int width, int height) {
+  Texture t = Texture::create(GL_TEXTURE_2D);
+  glTextureStorage2D(t.id(), 1, internalFormat, width, height);
+  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  return t;
+}
+
 void Texture::reset() {
   if (id_) glDeleteTextures(1, &id_);
   id_ = 0;

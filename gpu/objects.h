@@ -3,6 +3,7 @@
 #pragma once
 
 #include <utility>
+#include <vector>
 
 #include "gpu/gl.h"
 
@@ -86,6 +87,19 @@ class Texture {
   GLuint id_ = 0;
   GLenum target_ = 0;
 };
+
+/// A 2D render target of one level with nearest filtering (what every pass reads by texelFetch).
+[[nodiscard]] Texture renderTarget2D(GLenum internalFormat, int width, int height);
+
+/// Fills an immutable storage buffer with `data`; an empty vector still gets a small zeroed store,
+/// so a shader that indexes it reads zeros rather than an unbound buffer.
+template <class T>
+void storeBuffer(const Buffer& buffer, const std::vector<T>& data) {
+  static const T none[4] = {};
+  const void* p = data.empty() ? static_cast<const void*>(none) : static_cast<const void*>(data.data());
+  const GLsizeiptr bytes = data.empty() ? GLsizeiptr(sizeof none) : GLsizeiptr(data.size() * sizeof(T));
+  glNamedBufferStorage(buffer.id(), bytes, p, 0);
+}
 
 /// Throws std::runtime_error naming `where` if GL has recorded an error.
 void checkGlError(const char* where);

@@ -2,18 +2,6 @@
 
 namespace isopoint::gpu {
 
-namespace {
-
-template <class T>
-void upload(const Buffer& buffer, const std::vector<T>& data) {
-  static const T none[4] = {};
-  const void* p = data.empty() ? static_cast<const void*>(none) : static_cast<const void*>(data.data());
-  const GLsizeiptr bytes = data.empty() ? GLsizeiptr(sizeof none) : GLsizeiptr(data.size() * sizeof(T));
-  glNamedBufferStorage(buffer.id(), bytes, p, 0);
-}
-
-}  // namespace
-
 PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bool shadows, const ShadingOptions& shading)
     : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER,
@@ -37,11 +25,11 @@ PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bo
   program_.set("uPointH", float(model.params.h));
   program_.set("uPointBall", float(model.params.ballRadius));
   program_.set("uPointIterations", model.params.iterations);
-  upload(points_, model.grid.points);
-  upload(cellStart_, model.grid.cellStart);
-  upload(ballStart_, model.grid.ballStart);
-  upload(balls_, model.grid.balls);
-  upload(fits_, model.fits);
+  storeBuffer(points_, model.grid.points);
+  storeBuffer(cellStart_, model.grid.cellStart);
+  storeBuffer(ballStart_, model.grid.ballStart);
+  storeBuffer(balls_, model.grid.balls);
+  storeBuffer(fits_, model.fits);
   checkGlError("point PSS set-up");
 }
 

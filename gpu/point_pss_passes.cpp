@@ -23,14 +23,6 @@ Program passProgram(int pass, bool discs) {
                  {{"PASS", std::to_string(pass)}}, kUniforms);
 }
 
-Texture target(GLenum internal, int w, int h) {
-  Texture t = Texture::create(GL_TEXTURE_2D);
-  glTextureStorage2D(t.id(), 1, internal, w, h);
-  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  return t;
-}
-
 Framebuffer framebuffer(const std::vector<const Texture*>& colours, const Texture* depth) {
   Framebuffer f = Framebuffer::create();
   std::vector<GLenum> bufs;
@@ -73,7 +65,7 @@ struct PointPssPassesMethod::Passes {
     if (w == width && h == height) return;
     tex.clear();
     fb.clear();
-    for (int i = 0; i < COUNT; ++i) tex.push_back(target(i == DEPTH ? GL_DEPTH_COMPONENT32F : GL_RGBA32F, w, h));
+    for (int i = 0; i < COUNT; ++i) tex.push_back(renderTarget2D(i == DEPTH ? GL_DEPTH_COMPONENT32F : GL_RGBA32F, w, h));
     fb.push_back(framebuffer({&tex[R0], &tex[N0], &tex[RA], &tex[GA]}, &tex[DEPTH]));
     fb.push_back(framebuffer({&tex[C0], &tex[C1], &tex[C2]}, nullptr));
     fb.push_back(framebuffer({&tex[NRM]}, nullptr));

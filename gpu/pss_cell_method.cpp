@@ -14,14 +14,6 @@ std::vector<std::string> uniformNames() {
   return u;
 }
 
-template <class T>
-void upload(const Buffer& buffer, const std::vector<T>& data) {
-  // An empty table still binds a buffer (its bricks all read -1).
-  static const T none[4] = {};
-  const void* p = data.empty() ? static_cast<const void*>(none) : static_cast<const void*>(data.data());
-  const GLsizeiptr bytes = data.empty() ? GLsizeiptr(sizeof none) : GLsizeiptr(data.size() * sizeof(T));
-  glNamedBufferStorage(buffer.id(), bytes, p, 0);
-}
 
 }  // namespace
 
@@ -47,9 +39,9 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
   program_.set("uCellTolerance", float(cellTolerance(c)));
   program_.set("uCellMaxShift", float(cellMaxShift(c)));
   program_.set("uFallback", params.fallback ? 1 : 0);
-  upload(brickBase_, table.brickBase);
-  upload(slots_, table.slots);
-  upload(fits_, table.fits);
+  storeBuffer(brickBase_, table.brickBase);
+  storeBuffer(slots_, table.slots);
+  storeBuffer(fits_, table.fits);
   checkGlError("PSS cell method set-up");
 }
 

@@ -96,7 +96,8 @@ endif()
 if(ISOPOINT_SANITIZE)
   add_custom_target(sanitize_targets)
   add_dependencies(sanitize_targets isopoint solvers_test fields_test pss_test occupancy_test volumes_test
-                   isolated_reader_test formats_test hostile_test cli_test points_test slim_file_test slim_test registration_test)
+                   isolated_reader_test formats_test hostile_test cli_test points_test slim_file_test slim_test registration_test
+                   extract_test point_pss_test)
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     add_dependencies(sanitize_targets fuzz_nrrd fuzz_metaimage fuzz_nifti fuzz_raw fuzz_synthetic fuzz_points fuzz_slim fuzz_registration fuzz_vdb fuzz_dicom)
   endif()

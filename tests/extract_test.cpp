@@ -49,27 +49,21 @@ PointCloud extracted(const std::string& input, bool fromMesh = false, double spa
   return extractSurfacePoints(s, notes);
 }
 
-TEST(Extract, SpherePointsLieOnTheTruthWithItsNormals) {
-  const PointCloud cloud = extracted("synthetic:sphere,n=64,radius=20");
-  ASSERT_TRUE(cloud.truth);
-  // One sample per crossing cell: about the sphere's area in voxel faces (4 pi R^2 = 5027 mm^2).
-  EXPECT_GT(cloud.size(), 5000u);
-  const TruthError e = errorAgainstTruth(cloud);
-  EXPECT_LT(e.rms, 0.03) << "voxels RMS";
-  EXPECT_LT(e.meanAngleDeg, 1.0);
-  ASSERT_EQ(cloud.values.size(), cloud.size());
-  double worstValue = 0;
-  for (const float v : cloud.values) worstValue = std::max(worstValue, std::abs(double(v) - 0.5));
-  EXPECT_LT(worstValue, 0.05) << "the trilinear value at a surface point is near the iso-value 0.5";
-}
-
-TEST(Extract, TorusPointsLieOnTheTruthWithItsNormals) {
-  const PointCloud cloud = extracted("synthetic:torus,n=64");
-  ASSERT_TRUE(cloud.truth);
-  EXPECT_GT(cloud.size(), 1000u);
-  const TruthError e = errorAgainstTruth(cloud);
-  EXPECT_LT(e.rms, 0.03) << "voxels RMS";
-  EXPECT_LT(e.meanAngleDeg, 1.0);
+TEST(Extract, SphereAndTorusPointsLieOnTheTruthWithItsNormals) {
+  for (const char* input : {"synthetic:sphere,n=64,radius=20", "synthetic:torus,n=64"}) {
+    const PointCloud cloud = extracted(input);
+    ASSERT_TRUE(cloud.truth) << input;
+    // One sample per crossing cell: the sphere's area in voxel faces is 4 pi R^2 = 5027 mm^2.
+    EXPECT_GT(cloud.size(), 1000u) << input;
+    const TruthError e = errorAgainstTruth(cloud);
+    EXPECT_LT(e.rms, 0.03) << input << ": voxels RMS";
+    EXPECT_LT(e.meanAngleDeg, 1.0) << input;
+    ASSERT_EQ(cloud.values.size(), cloud.size()) << input;
+    double worstValue = 0;
+    for (const float v : cloud.values) worstValue = std::max(worstValue, std::abs(double(v) - 0.5));
+    EXPECT_LT(worstValue, 0.05) << input << ": the trilinear value at a surface point is near the iso-value 0.5";
+  }
+  EXPECT_GT(extracted("synthetic:sphere,n=64,radius=20").size(), 5000u);
 }
 
 TEST(Extract, MeshVerticesLieOnTheTruthFacingOut) {
