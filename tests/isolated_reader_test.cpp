@@ -214,6 +214,32 @@ TEST(IsolatedReader, AStalledWorkerIsKilledAfterItsDeadline) {
   EXPECT_LT(o.seconds, 5.0);
 }
 
+TEST(IsolatedReader, AWorkerStalledInItsHeaderIsStartedOnceMore) {
+  // The first worker blocks before its header (as on a lock copied held by the fork); the second
+  // finds the marker the first left and reads on.
+  TempFolder dir("isolated_restart");
+  const std::string marker = dir.path("stalled");
+  ScriptedReader once;
+  once.onHeader = [marker](WorkerLink&) {
+    if (std::ifstream(marker)) return;
+    std::ofstream(marker) << "1";
+    pause();
+  };
+  IsolationSettings s = settings();
+  s.stallSeconds = 1;
+  const Outcome ok = failureOf(once, s);
+  EXPECT_EQ(ok.message, "");
+  EXPECT_TRUE(bool(std::ifstream(marker)));
+  EXPECT_GE(ok.seconds, 0.9);
+  // One that always blocks there is stopped after its second try.
+  ScriptedReader always;
+  always.onHeader = [](WorkerLink&) { pause(); };
+  const Outcome o = failureOf(always, s);
+  EXPECT_TRUE(has(o.message, "the scripted reader made no progress for 1 s (no data, no CPU time) and was stopped")) << o.message;
+  EXPECT_GE(o.seconds, 1.9);
+  EXPECT_LT(o.seconds, 8.0);
+}
+
 TEST(IsolatedReader, ASpinningWorkerMeetsItsCpuLimit) {
   ScriptedReader script;
   script.onHeader = [](WorkerLink&) {

@@ -40,6 +40,15 @@ std::string seconds(double s) {
   return buf;
 }
 
+/// A worker that stalled before its header: possibly on a lock another thread of the parent held
+/// when it forked (seen once in the sanitizer build, whose allocator does not guard fork, after
+/// OpenVDB's threads wrote a file), so it is worth one new worker. A file that blocks the reader
+/// stalls the second one too.
+class StalledInHeader : public VolumeError {
+ public:
+  using VolumeError::VolumeError;
+};
+
 /// A worker process from fork to reaping: sends requests, receives messages under the stall
 /// deadline, and turns however the worker ended into a VolumeError.
 class WorkerProcess {
@@ -190,8 +199,10 @@ class WorkerProcess {
       }
       if (std::chrono::duration<double>(now - lastProgress_).count() >= settings_.stallSeconds) {
         reap(true);
-        throw VolumeError(subject(), settings_.reader + " made no progress for " + seconds(settings_.stallSeconds) +
-                                         " s (no data, no CPU time) and was stopped; the file is corrupt or is not a regular file");
+        const std::string why = settings_.reader + " made no progress for " + seconds(settings_.stallSeconds) +
+                                " s (no data, no CPU time) and was stopped; the file is corrupt or is not a regular file";
+        if (!samplesAsked_) throw StalledInHeader(subject(), why);
+        throw VolumeError(subject(), why);
       }
     }
   }
@@ -374,7 +385,14 @@ class IsolatedSlices final : public SliceSource {
 OpenedVolume openIsolated(const std::string& input, const IsolationSettings& settings,
                           const std::function<std::unique_ptr<TrustingReader>()>& makeReader) {
   auto worker = std::make_unique<WorkerProcess>(input, settings, makeReader);
-  IsolatedHeader h = worker->header();
+  IsolatedHeader h;
+  try {
+    h = worker->header();
+  } catch (const StalledInHeader&) {
+    // Once more: a second stall is the file's (the worker then blocks on what it reads).
+    worker = std::make_unique<WorkerProcess>(input, settings, makeReader);
+    h = worker->header();
+  }
   OpenedVolume v;
   v.header = std::move(h.header);
   v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims);
