@@ -2,7 +2,7 @@
 # Produces the README's point-PSS table (issue 15): the PSS of point clouds ray traced on the GL
 # backend (3 frames, the median of the last two) and by the CPU reference, at 1-3 projections per
 # ray: the noisy synthetic sphere against its truth, the bunny's zipper vertices at 512^2 (paper
-# 001's Table 2 input), the paper's multi-pass version at 2, SLIM and splats on the same clouds,
+# 001's Table 2 input), the paper's multi-pass version at 1-3, SLIM and splats on the same clouds,
 # and the tooth CT through `extract`.
 # Usage: share/measure_point_pss.sh [build/isopoint] [out/point_pss] [../shared/data]
 set -euo pipefail
@@ -23,7 +23,9 @@ for r in "${inputs[@]}"; do
     "$exe" render "$input" --method pss --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.gpu.$it.json" > /dev/null 2>&1
     "$exe" render "$input" --method pss --point-iterations $it --size 512x512 --backend cpu --report "$out/$key.cpu.$it.json" > /dev/null 2>&1
   done
-  "$exe" render "$input" --method pss --point-pss passes --size 512x512 --frames 3 --report "$out/$key.passes.2.json" > /dev/null 2>&1
+  for it in 1 2 3; do
+    "$exe" render "$input" --method pss --point-pss passes --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.passes.$it.json" > /dev/null 2>&1
+  done
   for m in slim points; do
     "$exe" render "$input" --method $m --size 512x512 --frames 3 --report "$out/$key.$m.json" > /dev/null 2>&1
   done
@@ -48,11 +50,12 @@ for key in ["sphere", "bunny", "tooth-points"]:
             ms = r["timings_ms"]["extract"]
             print(f"| {key} | point PSS {tag} | {it} | {r['timings_ms']['build']:.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
                   f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | {rays} | {r['memory']['point_model_bytes_per_point']:.0f} |")
-    r = load(f"{key}.passes.2.json")
-    if r:
+    for it in (1, 2, 3):
+        r = load(f"{key}.passes.{it}.json")
+        if not r: continue
         e = r.get("error") or {}
         ms = r["timings_ms"]["extract"]
-        print(f"| {key} | point PSS GL multi-pass | 2 | {r['timings_ms']['build']:.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
+        print(f"| {key} | point PSS GL multi-pass | {it} | {r['timings_ms']['build']:.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
               f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | | {r['memory']['point_model_bytes_per_point']:.0f} |")
     for m in ("slim", "points"):
         r = load(f"{key}.{m}.json")
