@@ -39,29 +39,23 @@ def load(name):
     return json.load(open(p)) if os.path.exists(p) else None
 print("| input | method | iterations | build (ms) | frame (ms) | fps | hit pixels | rms (vox) | coverage | converged / unsettled / initial (CPU rays) | model bytes per point |")
 print("|---|---|--:|--:|--:|--:|--:|--:|--:|---|--:|")
+def row(key, label, it, r, rays=""):
+    e = r.get("error") or {}
+    ms = r["timings_ms"]["extract"]
+    per_point = r["memory"]["point_model_bytes_per_point"]
+    print(f"| {key} | {label} | {it} | {r['timings_ms'].get('build', 0):.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
+          f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | {rays} | {f'{per_point:.0f}' if per_point else ''} |")
 for key in ["sphere", "bunny", "tooth-points"]:
     for it in (1, 2, 3):
         g, c = load(f"{key}.gpu.{it}.json"), load(f"{key}.cpu.{it}.json")
         if not g: continue
-        for tag, r in (("GL", g), ("CPU", c)):
-            e = r.get("error") or {}
-            f = c["fragments"]
-            rays = f"{f['rays_converged']} / {f['rays_unsettled']} / {f['rays_initial']}" if tag == "CPU" else ""
-            ms = r["timings_ms"]["extract"]
-            print(f"| {key} | point PSS {tag} | {it} | {r['timings_ms']['build']:.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
-                  f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | {rays} | {r['memory']['point_model_bytes_per_point']:.0f} |")
+        f = c["fragments"]
+        row(key, "point PSS GL", it, g)
+        row(key, "point PSS CPU", it, c, f"{f['rays_converged']} / {f['rays_unsettled']} / {f['rays_initial']}")
     for it in (1, 2, 3):
         r = load(f"{key}.passes.{it}.json")
-        if not r: continue
-        e = r.get("error") or {}
-        ms = r["timings_ms"]["extract"]
-        print(f"| {key} | point PSS GL multi-pass | {it} | {r['timings_ms']['build']:.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
-              f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | | {r['memory']['point_model_bytes_per_point']:.0f} |")
+        if r: row(key, "point PSS GL multi-pass", it, r)
     for m in ("slim", "points"):
         r = load(f"{key}.{m}.json")
-        if not r: continue
-        e = r.get("error") or {}
-        ms = r["timings_ms"]["extract"]
-        print(f"| {key} | {m} GL | | {r['timings_ms'].get('build', 0):.0f} | {ms:.0f} | {1000/ms:.1f} | {r['hit_pixels']} | "
-              f"{e.get('rms_vox', float('nan')):.4f} | {e.get('coverage', float('nan')):.4f} | | |")
+        if r: row(key, f"{m} GL", "", r)
 PY

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -62,6 +63,8 @@ TEST(Extract, SphereAndTorusPointsLieOnTheTruthWithItsNormals) {
     double worstValue = 0;
     for (const float v : cloud.values) worstValue = std::max(worstValue, std::abs(double(v) - 0.5));
     EXPECT_LT(worstValue, 0.05) << input << ": the trilinear value at a surface point is near the iso-value 0.5";
+    std::printf("%s: %zu PSS samples, %.4f voxel RMS from the truth, normals %.2f deg off\n", input, cloud.size(), e.rms,
+                e.meanAngleDeg);  // the README's figures
   }
   EXPECT_GT(extracted("synthetic:sphere,n=64,radius=20").size(), 5000u);
 }
@@ -74,6 +77,25 @@ TEST(Extract, MeshVerticesLieOnTheTruthFacingOut) {
   // Marching-cubes vertices lie on the trilinear iso-surface, within a tenth of a voxel of the truth.
   EXPECT_LT(e.rms, 0.1);
   EXPECT_LT(e.meanAngleDeg, 2.0);
+  std::printf("marching-cubes vertices: %zu, %.4f voxel RMS from the truth, normals %.2f deg off\n", cloud.size(), e.rms,
+              e.meanAngleDeg);
+}
+
+// The gradient surface of the synthetic sphere: |grad f| peaks where the profile crosses 0.5, on
+// the true sphere, so the samples of --gradient lie on it too.
+TEST(Extract, GradientSurfacePointsLieOnTheSphere) {
+  ExtractSettings s;
+  s.render.input = "synthetic:sphere,n=64,radius=20";
+  s.render.gradientThreshold = 0.5;
+  std::ostringstream notes;
+  const PointCloud cloud = extractSurfacePoints(s, notes);
+  ASSERT_TRUE(cloud.truth);
+  EXPECT_GT(cloud.size(), 5000u);
+  const TruthError e = errorAgainstTruth(cloud);
+  EXPECT_LT(e.rms, 0.1) << "voxels RMS";
+  EXPECT_LT(e.meanAngleDeg, 2.0) << "normals turned outward, down the gradient";
+  std::printf("gradient surface: %zu samples, %.4f voxel RMS from the truth, normals %.2f deg off\n", cloud.size(), e.rms,
+              e.meanAngleDeg);
 }
 
 TEST(Extract, ThinnedPointsKeepTheirDistanceAndCoverTheDropped) {
