@@ -64,7 +64,8 @@ add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
   core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
   core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp
-  core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp core/point_pss.cpp)
+  core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp core/point_pss.cpp
+  core/patches.cpp core/teapot.cpp core/patch_sampling.cpp core/spline_select.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)
 target_compile_options(isopoint_core PRIVATE ${ISOPOINT_WARNINGS})
@@ -74,7 +75,8 @@ add_library(isopoint_volumes
   volumes/load.cpp volumes/source.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp
   volumes/dicom.cpp volumes/isolated_reader.cpp volumes/reader_worker.cpp volumes/worker_protocol.cpp
   volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp volumes/scenes.cpp volumes/input_file.cpp
-  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp volumes/registration.cpp)
+  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp volumes/registration.cpp
+  volumes/patch_files.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)
 if(ISOPOINT_SANITIZE)
@@ -87,7 +89,8 @@ endif()
 add_library(isopoint_gpu
   gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
   gpu/pss_slice_method.cpp gpu/pss_cell_method.cpp gpu/point_pss_method.cpp gpu/point_pss_passes.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp
-  gpu/camera_block.cpp gpu/frame_passes.cpp gpu/point_splat_method.cpp gpu/slim_method.cpp gpu/kernel_probe.cpp gpu/lattice_probe.cpp gpu/pss_program.cpp gpu/ray_march.cpp)
+  gpu/camera_block.cpp gpu/frame_passes.cpp gpu/point_splat_method.cpp gpu/slim_method.cpp gpu/kernel_probe.cpp gpu/lattice_probe.cpp gpu/pss_program.cpp gpu/ray_march.cpp
+  gpu/spline_method.cpp)
 target_link_libraries(isopoint_gpu PUBLIC isopoint_core isopoint_glad PRIVATE PkgConfig::OSMESA ${CMAKE_DL_LIBS})
 if(EGL_FOUND)
   target_link_libraries(isopoint_gpu PRIVATE PkgConfig::EGL)

@@ -148,6 +148,21 @@ int runBench(const BenchSettings& b) {
     if (!b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/points/bunny/bun_zipper.ply"))
       cases.push_back({b.dataDir + "/points/bunny/bun_zipper.ply", "point-pss-passes", passes});
   }
+  // Patch sets (paper 000): the teapot's budget-sampled points against its tessellation; the full
+  // suite adds the teapot cut into 8 192 patches (the selection's scaling) and the BPT teaset.
+  {
+    RenderSettings spline, tessellate;
+    spline.method = "spline";
+    tessellate.method = "tessellate";
+    std::vector<std::string> patchInputs = {kPatchDemoInput};
+    if (full) patchInputs.push_back(std::string(kPatchDemoInput) + ",split=16");
+    if (full && !b.dataDir.empty() && std::filesystem::exists(b.dataDir + "/bezier/bpt/teacup.bpt"))
+      for (const char* f : {"teacup.bpt", "teaspoon.bpt"}) patchInputs.push_back(b.dataDir + "/bezier/bpt/" + f);
+    for (const std::string& in : patchInputs) {
+      cases.push_back({in, "spline", spline});
+      cases.push_back({in, "tessellate", tessellate});
+    }
+  }
 
   std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
   JsonWriter json;

@@ -33,7 +33,8 @@ const CLI::Validator kFinite(
 
 constexpr const char* kInputHelp =
     "volume: file (.nrrd .nhdr .nii .nii.gz .hdr .mha .mhd .vdb, raw), a DICOM series folder, or synthetic:NAME[,k=v...]; "
-    "default: the demo phantom";
+    "point cloud: .ply .xyz .pwn .off or synthetic-points:SHAPE[,k=v...]; Bezier patches: .bpt, .rib, Newell's indexed "
+    "format or synthetic-patches:teapot[,split=K]; a .slim model; default: the demo phantom (the teapot for --method spline|tessellate)";
 
 // The options that say how to read an input and how much of it to keep (every command that reads one).
 struct LoadText {
@@ -60,7 +61,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", scheme = "cells", pointPss = "grid";
+std::string lengthUnit = "max", fallback = "on", scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
@@ -89,6 +90,18 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_flag("--shadows", s.shadows, "points, --method pss: hard shadows of a directional light (--light; default 40,40)");
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
+  cmd.add_option("--budget", s.budget, "spline: points per frame (default 90000)")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 31));
+  cmd.add_option("--d0", s.d0, "spline: pre-sampling stops when every covering sphere is below this radius (default: 0.075 % of the diagonal)")
+      ->check(CLI::PositiveNumber)->check(kFinite);
+  cmd.add_option("--point-size-offset", s.pointSizeOffset, "spline: draw the points at d + K pixels (K = -1 shows the holes of Fig. 9)")
+      ->check(CLI::Range(-8, 8));
+  cmd.add_option("--spline-sampling", splineSampling, "spline: budget (default: paper 000's ordered samples) | uniform (the baseline: equal (u, v) grids per patch)")
+      ->check(CLI::IsMember({"budget", "uniform"}));
+  cmd.add_option("--presample-metric", presampleMetric, "spline: the pre-sampling's Delaunay criterion: local (default: the surface's first fundamental form at each insertion) | surface (one affine map per patch) | domain (the paper's (u, v))")
+      ->check(CLI::IsMember({"local", "surface", "domain"}));
+  cmd.add_option("--point-shape", pointShape, "spline: square (default: the paper's GL points) | round (discs of diameter d)")
+      ->check(CLI::IsMember({"square", "round"}));
+  cmd.add_option("--tessellate-steps", s.tessellateSteps, "tessellate: grid steps per patch and direction (default 32)")->check(CLI::Range(1, 512));
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
@@ -290,8 +303,14 @@ int main(int argc, char** argv) {
     }
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
     s.method = method;
+    // The spline mode's embedded default is the teapot, as the phantom is the volume methods'.
+    const CLI::App* command = viewCmd->parsed() ? viewCmd : render;
+    if (command->count("input") == 0 && (method == "spline" || method == "tessellate")) s.input = kPatchDemoInput;
     s.pss.fallback = fallback == "on";
     s.pointPasses = pointPss == "passes";
+    s.uniformSampling = splineSampling == "uniform";
+    s.roundPoints = pointShape == "round";
+    s.presampleMetric = presampleMetric == "domain" ? SampleMetric::Domain : presampleMetric == "surface" ? SampleMetric::Surface : SampleMetric::Local;
     s.pss.scheme = scheme == "slices" ? PssScheme::Slices : PssScheme::Cells;
     s.pss.lengthUnit = lengthUnit == "max"    ? PssParams::LengthUnit::MaxSpacing
                        : lengthUnit == "mean" ? PssParams::LengthUnit::MeanSpacing

@@ -6,6 +6,7 @@
 #include "app/render_command.h"
 #include "core/cell_fits.h"
 #include "core/normal_estimation.h"
+#include "core/patch_sampling.h"
 #include "core/point_pss.h"
 #include "core/shading.h"
 #include "core/raycast.h"
@@ -20,6 +21,7 @@
 #include "gpu/pss_slice_method.h"
 #include "gpu/raycast_method.h"
 #include "gpu/slim_method.h"
+#include "gpu/spline_method.h"
 #include "volumes/mesh.h"
 
 namespace isopoint {
@@ -276,6 +278,47 @@ std::vector<MethodEntry> makeRegistry() {
     };
     r.push_back(std::move(e));
   }
+  {
+    MethodEntry e;
+    e.name = "spline";
+    e.summary = "budget sampling of Bezier patches (paper 000): pre-sampled once, a prefix per patch drawn as GL points within --budget";
+    e.kinds = {SceneKind::Patches};
+    e.counters = {"patches", "samples", "points_drawn", "point_size_min", "point_size_max"};
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+      SplineStats st;
+      if (s.uniformSampling) {  // the baseline makes its grids each frame: nothing to pre-sample
+        run.spline = st;
+        return std::make_unique<gpu::SplineMethod>(p.patches, std::vector<PatchSamples>{}, s.budget, s.pointSizeOffset,
+                                                   gpu::SplineMethod::Sampling::Uniform, s.roundPoints);
+      }
+      auto t0 = std::chrono::steady_clock::now();
+      PresampleOptions options;
+      options.d0 = s.d0 > 0 ? s.d0 : defaultD0(*p.patches, s.presampleMetric);
+      options.metric = s.presampleMetric;
+      std::vector<PatchSamples> samples = presamplePatches(*p.patches, options);
+      run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      st.d0 = options.d0;
+      for (const PatchSamples& ps : samples) st.patchesShortOfD0 += !ps.reachedD0;
+      run.spline = st;
+      return std::make_unique<gpu::SplineMethod>(p.patches, std::move(samples), s.budget, s.pointSizeOffset,
+                                                 gpu::SplineMethod::Sampling::Budget, s.roundPoints);
+    };
+    r.push_back(std::move(e));
+  }
+  {
+    MethodEntry e;
+    e.name = "tessellate";
+    e.summary = "baseline and reference of the spline mode: every patch evaluated on a dense (u, v) grid, drawn as triangles";
+    e.kinds = {SceneKind::Patches};
+    e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
+      auto t0 = std::chrono::steady_clock::now();
+      const PatchTessellation t = tessellatePatches(*p.patches, s.tessellateSteps);
+      run.timingsMs["mesh"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      run.meshTriangles = t.mesh.triangles.size();
+      return std::make_unique<gpu::MeshMethod>(t.mesh, t.normals, "tessellate");
+    };
+    r.push_back(std::move(e));
+  }
   return r;
 }
 
@@ -295,8 +338,14 @@ const MethodEntry* findMethod(const std::string& name) {
 }
 
 const std::string& defaultMethod(SceneKind kind) {
-  static const std::string volume = "pss", points = "points", slim = "slim";
-  return kind == SceneKind::Volume ? volume : kind == SceneKind::Points ? points : slim;
+  static const std::string volume = "pss", points = "points", slim = "slim", patches = "spline";
+  switch (kind) {
+    case SceneKind::Volume: return volume;
+    case SceneKind::Points: return points;
+    case SceneKind::Slim: return slim;
+    case SceneKind::Patches: return patches;
+  }
+  return volume;
 }
 
 std::vector<std::string> methodsFor(SceneKind kind) {

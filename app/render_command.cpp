@@ -11,7 +11,9 @@
 #include "core/noise.h"
 #include "core/occupancy.h"
 #include "core/shading.h"
+#include "gpu/mesh_method.h"
 #include "gpu/renderer.h"
+#include "gpu/spline_method.h"
 #include "volumes/scenes.h"
 
 namespace isopoint {
@@ -159,6 +161,9 @@ std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s
   if (scene.kind() == SceneKind::Volume) {
     out->truth = scene.grid().truth;
     out->volume = prepareVolume(std::move(scene.grid()), s, method, run);
+  } else if (scene.kind() == SceneKind::Patches) {
+    run.patches = scene.patchSet().patches.size();
+    out->patches = std::make_shared<const PatchSet>(std::move(scene.patchSet()));
   } else if (scene.kind() == SceneKind::Slim) {
     out->pointSpacing = scene.defaults().pointSpacing;
     out->slim = std::make_shared<const SlimModel>(std::move(scene.model()));
@@ -178,6 +183,37 @@ std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s
 std::unique_ptr<gpu::SceneMethod> makeSceneMethod(const PreparedScene& prepared, const RenderSettings& s, RenderRun& run) {
   return resolveMethod(s.method, prepared.kind).makeGpu(prepared, s, run);
 }
+
+namespace {
+
+// The frame's choice, and its points against the dense tessellation drawn with the same renderer
+// and camera: holes, and the distance of each drawn pixel to the surface in pixels.
+SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p, const RenderSettings& s, gpu::Renderer& renderer,
+                        const Camera& camera, const HitImage& hits, const RenderRun& run) {
+  const SplineFrame& f = method.frame();
+  SplineStats st = run.spline.value_or(SplineStats{});
+  st.patches = f.patchSizes.size();
+  st.samples = method.sampleCount();
+  st.pointsDrawn = f.total;
+  st.budget = s.budget;
+  st.pointSizeMin = f.minSize + s.pointSizeOffset;
+  st.pointSizeMax = f.maxSize + s.pointSizeOffset;
+  st.budgetMet = f.budgetMet;
+  st.selectMs = method.selectMs();
+  st.boundMeanPx = f.boundMeanPx;
+  st.boundMaxPx = f.boundMaxPx;
+  const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, 48));
+  gpu::MeshMethod reference(t.mesh, t.normals, "tessellate");
+  const gpu::FrameResult ref = renderer.render(reference, camera);
+  const ReferenceError e = compareWithReference(hits, ref.hits, camera, (st.pointSizeMax + 1) / 2);
+  st.screenErrorMeanPx = e.meanPx;
+  st.screenErrorMaxPx = e.maxPx;
+  st.referenceCoverage = e.coverage;
+  st.referenceHoles = e.holes;
+  return st;
+}
+
+}  // namespace
 
 RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* sharedContext) {
   if (s.backend != "gpu" && s.backend != "cpu")
@@ -227,6 +263,8 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
     run.timingsMs["prepare"] = median(prepare);
     run.timingsMs["extract"] = median(extract);
     run.timingsMs["shade"] = median(shade);
+    if (const auto* spline = dynamic_cast<const gpu::SplineMethod*>(method.get()))
+      run.spline = splineStats(*spline, *prepared, s, renderer, camera, frame.hits, run);
     run.hits = std::move(frame.hits);
     run.rgba = std::move(frame.rgba);
     run.timingsMs["total"] = msSince(tTotal);

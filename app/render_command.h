@@ -13,6 +13,7 @@
 #include "core/fields.h"
 #include "core/metrics.h"
 #include "core/occupancy.h"
+#include "core/patch_sampling.h"
 #include "core/pss.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
@@ -28,6 +29,8 @@ namespace isopoint {
 
 /// The embedded demo input.
 inline constexpr const char* kDemoInput = "synthetic:phantom";
+/// The spline mode's embedded default (`render --method spline` with no input): the Utah teapot.
+inline constexpr const char* kPatchDemoInput = "synthetic-patches:teapot";
 
 /// Everything `isopoint render` is told.
 struct RenderSettings {
@@ -49,6 +52,13 @@ struct RenderSettings {
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit
   bool pointPasses = false;   ///< --point-pss passes: the paper's multi-pass GL version (else the grid's one pass)
+  std::uint64_t budget = 90000;  ///< --budget: spline points per frame (paper 000's C)
+  double d0 = 0;              ///< --d0: the pre-sampling's largest covering radius (0: defaultD0 of the set)
+  int pointSizeOffset = 0;    ///< --point-size-offset: spline points drawn at d + K (the hole test's d - 1)
+  SampleMetric presampleMetric = SampleMetric::Local;  ///< --presample-metric: the pre-sampling's Delaunay criterion
+  bool roundPoints = false;     ///< --point-shape round: spline points as discs of diameter d (default square, the paper's)
+  bool uniformSampling = false;  ///< --spline-sampling uniform: the baseline of equal (u, v) grids per patch
+  int tessellateSteps = 32;   ///< --tessellate-steps: the tessellation's grid per patch and direction
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
@@ -63,6 +73,19 @@ struct RenderSettings {
   bool countFragments = true;
   int frames = 1;            ///< GPU: >1 renders a warm-up frame, then reports medians of frames - 1
   bool progress = false;     ///< progress on stderr after one second (the CLI sets it when stderr is a terminal)
+};
+
+/// What the spline method chose and how close it came (the report's "spline" block).
+struct SplineStats {
+  std::uint64_t patches = 0, samples = 0, pointsDrawn = 0, budget = 0;
+  int pointSizeMin = 0, pointSizeMax = 0;
+  bool budgetMet = true;                 ///< false: even the largest point size needed more (prefixes cut)
+  std::uint64_t patchesShortOfD0 = 0;    ///< patches whose pre-sampling ran out of domain grid before d0
+  double d0 = 0, selectMs = 0;
+  double boundMeanPx = 0, boundMaxPx = 0;  ///< the drawn prefixes' covering radii in pixels
+  /// Measured against the dense tessellation drawn with the same camera (core/metrics.h).
+  double screenErrorMeanPx = 0, screenErrorMaxPx = 0, referenceCoverage = 0;
+  std::uint64_t referenceHoles = 0;
 };
 
 /// What one render produced and measured.
@@ -97,6 +120,8 @@ struct RenderRun {
   std::string renderer;                     ///< GL_RENDERER or "cpu"
   std::vector<std::string> notes;           ///< messages for the user (e.g. iso outside the range)
   std::optional<Camera> camera;
+  std::optional<SplineStats> spline;        ///< --method spline
+  std::size_t patches = 0;                  ///< patch sets
   /// A counter by name, 0 when the method has none of that name.
   [[nodiscard]] std::uint64_t counter(const std::string& name) const;
 };
@@ -123,6 +148,7 @@ struct PreparedScene {
   std::unique_ptr<PreparedVolume> volume;     ///< volume scenes
   std::shared_ptr<const PointCloud> cloud;    ///< point scenes
   std::shared_ptr<const SlimModel> slim;      ///< SLIM scenes (a .slim file)
+  std::shared_ptr<const PatchSet> patches;    ///< patch-set scenes
   double pointSpacing = 0;                    ///< point scenes: mean nearest-neighbour distance (mm)
   Bounds bounds;                              ///< what the camera frames
   std::shared_ptr<const Shape> truth;         ///< analytic truth, or null

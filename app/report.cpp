@@ -26,6 +26,8 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.beginArray("spacing");
     for (int a = 0; a < 3; ++a) j.value("", run.spacing[a]);
     j.endArray();
+  } else if (run.sceneKind == SceneKind::Patches) {
+    j.value("patches", std::uint64_t(run.patches));
   } else {
     j.value("points", std::uint64_t(run.points)).value("normals", run.normals).value("point_spacing", run.pointSpacing);
     j.value("point_radius", s.pointRadius * run.pointSpacing);
@@ -73,7 +75,20 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   if (entry && entry->pssParameters)
     j.value("projected_per_hit_pixel", run.hitPixels ? double(run.counter("projected")) / double(run.hitPixels) : 0.0);
   j.value("slices", run.slices);
-  if (run.method == "mesh") j.value("mesh_triangles", std::uint64_t(run.meshTriangles));
+  if (run.method == "mesh" || run.method == "tessellate") j.value("mesh_triangles", std::uint64_t(run.meshTriangles));
+  if (run.spline) {
+    const SplineStats& sp = *run.spline;
+    j.beginObject("spline");
+    j.value("patches", sp.patches).value("samples", sp.samples).value("budget", sp.budget).value("points_drawn", sp.pointsDrawn);
+    j.value("budget_met", sp.budgetMet);
+    j.value("point_size_min", sp.pointSizeMin).value("point_size_max", sp.pointSizeMax);
+    j.value("d0", sp.d0).value("patches_short_of_d0", sp.patchesShortOfD0);
+    j.value("select_ms", sp.selectMs);
+    j.value("bound_mean_px", sp.boundMeanPx).value("bound_max_px", sp.boundMaxPx);
+    j.value("screen_error_mean_px", sp.screenErrorMeanPx).value("screen_error_max_px", sp.screenErrorMaxPx);
+    j.value("reference_coverage", sp.referenceCoverage).value("reference_holes", sp.referenceHoles);
+    j.endObject();
+  }
   j.beginObject("bricks");
   j.value("total", std::uint64_t(run.bricks)).value("occupied", std::uint64_t(run.occupiedBricks));
   j.endObject();

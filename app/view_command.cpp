@@ -338,6 +338,7 @@ class Viewer final : private ScriptTarget {
     s.bricks = info_.bricks;
     s.occupiedBricks = info_.occupiedBricks;
     s.points = info_.points;
+    s.budget = current_.budget;
     return s;
   }
 

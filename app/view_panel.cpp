@@ -112,6 +112,10 @@ void ViewPanel::drawControls(const RenderSettings& settings, const ViewStatus& s
     int prec = int(edited.precision);
     const char* precisions[] = {"u8", "f16", "f32"};
     if (ImGui::Combo("precision", &prec, precisions, 3)) edited.precision = gpu::TexturePrecision(prec), changed = true;
+  } else if (scene_.kind == SceneKind::Patches) {
+    int budget = int(std::min<std::uint64_t>(edited.budget, 1u << 24));
+    if (ImGui::SliderInt("point budget", &budget, 1000, 2000000, "%d points", ImGuiSliderFlags_Logarithmic))
+      edited.budget = std::uint64_t(std::max(budget, 1)), changed = true;
   } else {
     float radius = float(edited.pointRadius);
     if (ImGui::SliderFloat("point radius", &radius, 0.1f, 20.0f, "%.2f spacings", ImGuiSliderFlags_Logarithmic))
@@ -187,6 +191,9 @@ void ViewPanel::drawHud(const ViewStatus& status, const ProgressiveRefiner& refi
   if (scene_.kind == SceneKind::Volume)
     ImGui::Text("scene %.0f ms, shader compile %.0f ms; bricks %zu of %zu occupied", status.sceneMs, st.compileMs,
                 status.occupiedBricks, status.bricks);
+  else if (scene_.kind == SceneKind::Patches)
+    ImGui::Text("scene %.0f ms, shader compile %.0f ms; budget %llu points a frame, %.0f fps while moving", status.sceneMs,
+                st.compileMs, static_cast<unsigned long long>(status.budget), st.interactiveMs > 0 ? 1000.0 / st.interactiveMs : 0.0);
   else
     ImGui::Text("scene %.0f ms, shader compile %.0f ms; %zu points", status.sceneMs, st.compileMs, status.points);
   const gpu::Counters& counters = refiner.counters();

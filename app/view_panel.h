@@ -36,6 +36,7 @@ struct ViewStatus {
   double sceneMs = 0;      ///< the last scene preparation
   std::size_t bricks = 0, occupiedBricks = 0;  ///< volumes
   std::size_t points = 0;                      ///< point scenes
+  std::uint64_t budget = 0;                    ///< patch sets: points a frame (--budget)
 };
 
 /// What the user asked for in one frame, by a control or a key.

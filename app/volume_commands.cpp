@@ -9,6 +9,7 @@
 #include "app/slim_command.h"
 #include "core/atomic_file.h"
 #include "volumes/formats.h"
+#include "volumes/patch_files.h"
 #include "volumes/points.h"
 #include "volumes/slim_file.h"
 
@@ -88,8 +89,23 @@ int runPointInfo(const InfoSettings& s, std::ostream& out) {
 
 }  // namespace
 
+static int runPatchInfo(const InfoSettings& s, std::ostream& out) {
+  PatchFileInfo info;
+  const PatchSet set = loadPatches(s.input, s.load.maxMemory, &info);
+  out << "input        " << s.input << "\n";
+  out << "format       " << info.format << "\n";
+  out << "patches      " << set.patches.size() << " (degree up to " << info.maxDegreeU << " x " << info.maxDegreeV << ", "
+      << set.controlPointCount() << " control points)\n";
+  const Bounds b = Scene::patches(set).bounds();
+  out << "bounds       " << vec3(b.lo) << " to " << vec3(b.hi) << "\n";
+  out << "orientation  " << (info.turnedOutward ? "turned over so that the normals face out" : "normals face out as given") << "\n";
+  for (const std::string& n : info.notes) out << "note         " << n << "\n";
+  return 0;
+}
+
 int runInfo(const InfoSettings& s, std::ostream& out) {
   if (isPointInput(s.input)) return runPointInfo(s, out);
+  if (isPatchInput(s.input)) return runPatchInfo(s, out);
   if (isSlimInput(s.input)) return runSlimInfo(s.input, s.load.maxMemory, out);
   OpenedVolume v = openVolume(s.input, s.load);
   const VolumeHeader& h = v.header;

@@ -55,4 +55,12 @@ glm::dmat4 Camera::projection() const {
   return glm::perspective(2.0 * std::atan(tanHalf_), aspect, near_, far_);
 }
 
+double pixelScale(const Camera& camera, const glm::dvec3& p) {
+  if (camera.ortho()) return 2.0 * camera.orthoHalfHeight() / camera.height();
+  const double focal = 0.5 * camera.height() / camera.tanHalfFov();
+  const double depth = std::max(camera.depth(p), camera.nearPlane());
+  const double distance = std::max(glm::length(p - camera.eye()), depth);
+  return depth * depth / (focal * distance);
+}
+
 }  // namespace isopoint

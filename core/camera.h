@@ -53,4 +53,9 @@ class Camera {
   int width_, height_;
 };
 
+/// The object length whose projection is one pixel at p, minimised over directions (paper 000
+/// eq. 1: g = (f + z)^2 / (f L), with f the focal length in pixels, f + z the depth along the view
+/// direction and L the distance from the eye); constant for an orthographic camera.
+[[nodiscard]] double pixelScale(const Camera& camera, const glm::dvec3& p);
+
 }  // namespace isopoint

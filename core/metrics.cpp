@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -74,6 +76,37 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Bound
     e.falseHitRate = double(e.falseHits) / hits.size();
   }
   e.coverage = e.truthPixels ? double(covered) / e.truthPixels : 1.0;
+  return e;
+}
+
+ReferenceError compareWithReference(const HitImage& image, const HitImage& reference, const Camera& camera, int windowPx) {
+  if (image.width != reference.width || image.height != reference.height)
+    throw std::invalid_argument("an image and its reference must have the same size");
+  ReferenceError e;
+  double sum = 0.0;
+  std::size_t hits = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const bool inReference = reference.hit(x, y), inImage = image.hit(x, y);
+      e.referencePixels += inReference;
+      e.holes += inReference && !inImage;
+      if (!inImage) continue;
+      const glm::dvec3 p(image.position[std::size_t(y) * image.width + x]);
+      double best = std::numeric_limits<double>::max();
+      for (int dy = -windowPx; dy <= windowPx; ++dy)
+        for (int dx = -windowPx; dx <= windowPx; ++dx) {
+          const int rx = x + dx, ry = y + dy;
+          if (rx < 0 || ry < 0 || rx >= image.width || ry >= image.height || !reference.hit(rx, ry)) continue;
+          const glm::dvec3 q(reference.position[std::size_t(ry) * image.width + rx]);
+          best = std::min(best, glm::length(p - q) / pixelScale(camera, q));
+        }
+      const double px = best == std::numeric_limits<double>::max() ? windowPx + 1.0 : best;
+      sum += px;
+      e.maxPx = std::max(e.maxPx, px);
+      ++hits;
+    }
+  e.meanPx = hits ? sum / double(hits) : 0.0;
+  e.coverage = e.referencePixels ? 1.0 - double(e.holes) / double(e.referencePixels) : 1.0;
   return e;
 }
 

@@ -29,6 +29,21 @@ struct ImageError {
 /// The same for a volume: its voxel centres' box, its smallest spacing.
 [[nodiscard]] ImageError measureError(const HitImage& image, const Camera& camera, const Grid& grid, const Shape& truth);
 
+/// An image against a reference image of the same camera and size (the spline mode's points against
+/// its dense tessellation).
+struct ReferenceError {
+  std::size_t referencePixels = 0;  ///< pixels the reference hits
+  std::size_t holes = 0;            ///< of those, the ones the image leaves empty
+  double coverage = 0;              ///< 1 - holes / referencePixels
+  double meanPx = 0, maxPx = 0;     ///< over the image's hits: distance to the reference surface in pixels (at its scale)
+};
+/// For every hit of `image`, the distance from its point to the nearest reference point within
+/// `windowPx` pixels (a splat drawn over a silhouette is measured against the surface it stands
+/// for, not the background behind it), divided by the pixel scale there (core/camera.h pixelScale).
+/// A hit with no reference point in its window counts as windowPx + 1 pixels.
+[[nodiscard]] ReferenceError compareWithReference(const HitImage& image, const HitImage& reference, const Camera& camera,
+                                                  int windowPx);
+
 /// Count of pixels with a non-finite value in any channel of the hit image.
 [[nodiscard]] std::size_t countNonFinite(const HitImage& image);
 

@@ -9,17 +9,24 @@
 
 namespace isopoint {
 
-static_assert(std::variant_size_v<std::variant<Grid, PointCloud, SlimModel>> == 3 && int(SceneKind::Volume) == 0 &&
-                  int(SceneKind::Points) == 1 && int(SceneKind::Slim) == 2,
+static_assert(std::variant_size_v<std::variant<Grid, PointCloud, SlimModel, PatchSet>> == 4 && int(SceneKind::Volume) == 0 &&
+                  int(SceneKind::Points) == 1 && int(SceneKind::Slim) == 2 && int(SceneKind::Patches) == 3,
               "SceneKind values are the variant's indices");
 
 const char* sceneKindName(SceneKind kind) {
-  return kind == SceneKind::Volume ? "volume" : kind == SceneKind::Points ? "points" : "slim";
+  switch (kind) {
+    case SceneKind::Volume: return "volume";
+    case SceneKind::Points: return "points";
+    case SceneKind::Slim: return "slim";
+    case SceneKind::Patches: return "patches";
+  }
+  return "?";
 }
 
 Scene Scene::volume(Grid grid) { return Scene(std::move(grid)); }
 Scene Scene::points(PointCloud cloud) { return Scene(std::move(cloud)); }
 Scene Scene::slim(SlimModel model) { return Scene(std::move(model)); }
+Scene Scene::patches(PatchSet set) { return Scene(std::move(set)); }
 
 const Grid& Scene::grid() const {
   if (const Grid* g = std::get_if<Grid>(&content_)) return *g;
@@ -39,7 +46,25 @@ const SlimModel& Scene::model() const {
 }
 SlimModel& Scene::model() { return const_cast<SlimModel&>(std::as_const(*this).model()); }
 
+const PatchSet& Scene::patchSet() const {
+  if (const PatchSet* p = std::get_if<PatchSet>(&content_)) return *p;
+  throw std::logic_error(std::string("a ") + sceneKindName(kind()) + " scene has no patches");
+}
+PatchSet& Scene::patchSet() { return const_cast<PatchSet&>(std::as_const(*this).patchSet()); }
+
+namespace {
+// The surface's box from a 17 x 17 grid per patch (the control points' box can be far larger).
+Bounds surfaceBounds(const PatchSet& set) {
+  Bounds b;
+  for (const BezierPatch& p : set.patches)
+    for (int a = 0; a <= 16; ++a)
+      for (int c = 0; c <= 16; ++c) b.add(evaluatePatch(p, a / 16.0, c / 16.0));
+  return b;
+}
+}  // namespace
+
 Bounds Scene::bounds() const {
+  if (kind() == SceneKind::Patches) return surfaceBounds(patchSet());
   if (kind() == SceneKind::Volume) {
     Bounds b;
     b.add(grid().boxMin());
@@ -50,13 +75,14 @@ Bounds Scene::bounds() const {
 }
 
 const Shape* Scene::truth() const {
-  if (kind() == SceneKind::Slim) return nullptr;
+  if (kind() == SceneKind::Slim || kind() == SceneKind::Patches) return nullptr;
   return kind() == SceneKind::Volume ? grid().truth.get() : cloud().truth.get();
 }
 
 double Scene::memoryBytes() const {
   if (kind() == SceneKind::Volume) return double(grid().values.size()) * sizeof(float);
   if (kind() == SceneKind::Slim) return double(model().size()) * sizeof(Surfel);
+  if (kind() == SceneKind::Patches) return patchSet().memoryBytes();
   return double(cloud().size()) * cloud().bytesPerPoint();
 }
 
@@ -68,7 +94,7 @@ SceneDefaults Scene::defaults() const {
     d.iso = grid().suggestedIso ? *grid().suggestedIso : otsuThreshold(grid());
   } else if (kind() == SceneKind::Points) {
     d.pointSpacing = meanPointSpacing(cloud());
-  } else {
+  } else if (kind() == SceneKind::Slim) {
     double sum = 0;
     for (const Surfel& s : model().surfels) sum += s.leaf ? s.radius : 0.0;
     d.pointSpacing = model().leafCount() ? 0.25 * sum / double(model().leafCount()) : 0.0;

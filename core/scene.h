@@ -1,5 +1,4 @@
-// What an input becomes: a volume, a point cloud or a SLIM model (the spline patch sets of issue
-// 16 join as a further kind). Every kind answers the same questions: its bounds (the
+// What an input becomes: a volume, a point cloud, a SLIM model or a set of Bezier patches. Every kind answers the same questions: its bounds (the
 // camera frames any scene), its analytic truth if any (the error metrics), the memory it holds,
 // and its default surface parameters.
 #pragma once
@@ -8,14 +7,15 @@
 #include <variant>
 
 #include "core/grid.h"
+#include "core/patches.h"
 #include "core/point_cloud.h"
 #include "core/slim.h"
 
 namespace isopoint {
 
-enum class SceneKind { Volume, Points, Slim };
+enum class SceneKind { Volume, Points, Slim, Patches };
 
-/// "volume" | "points" | "slim"
+/// "volume" | "points" | "slim" | "patches"
 [[nodiscard]] const char* sceneKindName(SceneKind kind);
 
 /// The parameters a scene suggests when the user gives none.
@@ -29,6 +29,7 @@ class Scene {
   [[nodiscard]] static Scene volume(Grid grid);
   [[nodiscard]] static Scene points(PointCloud cloud);
   [[nodiscard]] static Scene slim(SlimModel model);
+  [[nodiscard]] static Scene patches(PatchSet set);
   [[nodiscard]] SceneKind kind() const { return SceneKind(content_.index()); }
   /// The grid of a volume scene; throws std::logic_error for other kinds.
   [[nodiscard]] const Grid& grid() const;
@@ -39,8 +40,11 @@ class Scene {
   /// The model of a SLIM scene; throws std::logic_error for other kinds.
   [[nodiscard]] const SlimModel& model() const;
   [[nodiscard]] SlimModel& model();
-  /// World box the camera frames: the voxel centres' box, the points' bounding box, or the box of
-  /// a SLIM model's leaf balls.
+  /// The patches of a patch-set scene; throws std::logic_error for other kinds.
+  [[nodiscard]] const PatchSet& patchSet() const;
+  [[nodiscard]] PatchSet& patchSet();
+  /// World box the camera frames: the voxel centres' box, the points' bounding box, the box of
+  /// a SLIM model's leaf balls, or the box of the patches' surface.
   [[nodiscard]] Bounds bounds() const;
   /// The analytic surface the scene was sampled from (synthetic inputs), or null.
   [[nodiscard]] const Shape* truth() const;
@@ -52,8 +56,8 @@ class Scene {
   [[nodiscard]] SceneDefaults defaults() const;
 
  private:
-  explicit Scene(std::variant<Grid, PointCloud, SlimModel> content) : content_(std::move(content)) {}
-  std::variant<Grid, PointCloud, SlimModel> content_;
+  explicit Scene(std::variant<Grid, PointCloud, SlimModel, PatchSet> content) : content_(std::move(content)) {}
+  std::variant<Grid, PointCloud, SlimModel, PatchSet> content_;
 };
 
 }  // namespace isopoint

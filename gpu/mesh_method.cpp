@@ -1,23 +1,47 @@
 #include "gpu/mesh_method.h"
 
+#include <stdexcept>
+
 namespace isopoint::gpu {
 
-MeshMethod::MeshMethod(const PssVolume& volume, const TriangleMesh& mesh)
-    : program_({{GL_VERTEX_SHADER, {"camera.glsl", "mesh.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "mesh.frag"}}}, {}, {}),
-      vao_(VertexArray::create()),
-      vertices_(Buffer::create()),
-      indices_(Buffer::create()),
-      indexCount_(GLsizei(mesh.triangles.size() * 3)) {
+namespace {
+
+// Per-vertex normals from the trilinear gradient of the volume at each vertex.
+std::vector<glm::vec3> gradientNormals(const PssVolume& volume, const TriangleMesh& mesh) {
   const Grid& g = volume.grid;
-  std::vector<glm::vec3> interleaved;
-  interleaved.reserve(mesh.positions.size() * 2);
+  std::vector<glm::vec3> normals;
+  normals.reserve(mesh.positions.size());
   for (const glm::vec3& p : mesh.positions) {
     glm::dvec3 idx = g.toIndex(glm::dvec3(p));
     glm::dvec3 n;
     for (int a = 0; a < 3; ++a)
       n[a] = trilinearAt(g.dims, idx, [&](int i, int j, int k) { return double(volume.gradient.at(g, i, j, k)[a]); });
-    interleaved.push_back(p);
-    interleaved.emplace_back(n);
+    normals.emplace_back(n);
+  }
+  return normals;
+}
+
+}  // namespace
+
+MeshMethod::MeshMethod(const PssVolume& volume, const TriangleMesh& mesh) : MeshMethod(mesh, gradientNormals(volume, mesh)) {}
+
+MeshMethod::MeshMethod(const TriangleMesh& mesh, const std::vector<glm::vec3>& normals, const char* name)
+    : program_({{GL_VERTEX_SHADER, {"camera.glsl", "mesh.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "mesh.frag"}}}, {}, {}),
+      vao_(VertexArray::create()),
+      vertices_(Buffer::create()),
+      indices_(Buffer::create()),
+      indexCount_(GLsizei(mesh.triangles.size() * 3)),
+      name_(name) {
+  upload(mesh, normals);
+}
+
+void MeshMethod::upload(const TriangleMesh& mesh, const std::vector<glm::vec3>& normals) {
+  if (normals.size() != mesh.positions.size()) throw std::invalid_argument("a mesh needs one normal per vertex");
+  std::vector<glm::vec3> interleaved;
+  interleaved.reserve(mesh.positions.size() * 2);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    interleaved.push_back(mesh.positions[i]);
+    interleaved.push_back(normals[i]);
   }
   glNamedBufferData(vertices_.id(), GLsizeiptr(interleaved.size() * sizeof(glm::vec3)), interleaved.data(), GL_STATIC_DRAW);
   glNamedBufferData(indices_.id(), GLsizeiptr(mesh.triangles.size() * sizeof(glm::uvec3)), mesh.triangles.data(), GL_STATIC_DRAW);

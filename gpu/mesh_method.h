@@ -13,7 +13,9 @@ class MeshMethod final : public SceneMethod {
  public:
   /// Uploads the mesh with per-vertex normals taken from the trilinear gradient of `volume`.
   MeshMethod(const PssVolume& volume, const TriangleMesh& mesh);
-  [[nodiscard]] const char* name() const override { return "mesh"; }
+  /// Uploads the mesh with the given per-vertex normals (one per position).
+  MeshMethod(const TriangleMesh& mesh, const std::vector<glm::vec3>& normals, const char* name = "mesh");
+  [[nodiscard]] const char* name() const override { return name_; }
   void prepareFrame(const Camera&) override {}
   void draw(const FrameTargets& targets) override;
 
@@ -22,6 +24,8 @@ class MeshMethod final : public SceneMethod {
   VertexArray vao_;
   Buffer vertices_, indices_;
   GLsizei indexCount_;
+  const char* name_ = "mesh";
+  void upload(const TriangleMesh& mesh, const std::vector<glm::vec3>& normals);
 };
 
 }  // namespace isopoint::gpu

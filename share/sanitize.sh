@@ -15,6 +15,6 @@ cmake --build build-asan -j2 --target sanitize_targets  # tests/CMakeLists.txt: 
 export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_reader_test|formats_test|hostile_test|cli_test|points_test|slim_file_test|slim_test|registration_test|extract_test|point_pss_test|fuzz"
+labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_reader_test|formats_test|hostile_test|cli_test|points_test|slim_file_test|slim_test|registration_test|extract_test|point_pss_test|patch_files_test|patch_sampling_test|fuzz"
 # The bench test is a throughput run of the code the render tests cover: left to the release run.
 ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E '^Cli\.Bench'

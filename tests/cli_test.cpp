@@ -7,6 +7,9 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <sys/stat.h>
 
@@ -315,4 +318,38 @@ TEST_F(Cli, AnInstalledTreeRendersAfterItIsMovedWithItsOwnShaders) {
   const std::string json = slurp(report);
   EXPECT_NE(json.find("\"shaders\": \"" + (moved / "share" / "isopoint" / "shaders").string() + "\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"hit_pixels\": "), std::string::npos);
+}
+
+TEST_F(Cli, PatchFilesRenderAndBadOnesFailNamingTheFileAndWritingNothing) {
+  // Issue 16: the teapot is the spline mode's default; info reads a patch file; patch counts that
+  // lie, NaN control points, truncated files and an unknown RIB basis exit 1 with the file and the
+  // reason, and nothing is written.
+  Result r = run("render --method spline --size 96x96 -o " + path("teapot.png") + " --report " + path("teapot.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string report = slurp(path("teapot.json"));
+  EXPECT_NE(report.find("\"input\": \"synthetic-patches:teapot\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"patches\": 32"), std::string::npos) << report;
+  const std::string bpt = write("one.bpt", "1\n1 1\n0 0 0\n0 1 0\n1 0 0\n1 1 0\n");
+  r = run("info " + bpt);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("patches      1 (degree up to 1 x 1, 4 control points)"), std::string::npos) << r.output;
+  r = run("render " + bpt + " --method raycast -o " + path("x.png"));
+  EXPECT_EQ(r.code, 2) << r.output;  // a volume method on patches: a usage error naming the ones that work
+  EXPECT_NE(r.output.find("spline, tessellate"), std::string::npos) << r.output;
+  fs::remove(path("teapot.png")), fs::remove(path("teapot.json"));
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"lies.bpt", "1000000\n3 3\n0 0 0\n"},
+      {"nan.bpt", "1\n1 1\n0 0 0\n0 1 0\n1 0 nan\n1 1 0\n"},
+      {"short.bpt", "1\n1 1\n0 0 0\n0 1 0\n1 0"},
+      {"basis.rib", "Basis \"bspline\" 1 \"bspline\" 1\nPatch \"bilinear\" \"P\" [0 0 0 1 0 0 0 1 0 1 1 0]\n"}};
+  for (const auto& [name, bytes] : bad) {
+    SCOPED_TRACE(name);
+    const std::string file = write(name, bytes);
+    r = run("render " + file + " -o " + path("out.png") + " --report " + path("out.json"));
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("out.png")));
+    EXPECT_FALSE(fs::exists(path("out.json")));
+  }
+  EXPECT_EQ(fileCount(), 1u + bad.size());  // the one good file and the bad ones, nothing else
 }

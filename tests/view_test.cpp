@@ -494,6 +494,20 @@ TEST(Viewer, DrawsThePssOfAPointCloudAsRenderDoes) {
   fs::remove_all(dir);
 }
 
+TEST(Viewer, DrawsTheTeapotsBudgetSampledPointsAsRenderDoes) {
+  // The spline mode (issue 16) in the viewer: the teapot within the same point budget as render's.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_spline";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ViewAndRender run = viewAndRender(dir, "synthetic-patches:teapot", {"azimuth=30,elevation=20,distance=3"}, "160x120",
+                                    " --method spline --budget 20000");
+  ASSERT_EQ(run.images.size(), 1u);
+  EXPECT_GE(agreement(run.images[0].first, run.images[0].second, 2), 0.995);
+  EXPECT_NE(run.report.find("\"method\": \"spline\""), std::string::npos) << run.report;
+  fs::remove_all(dir);
+}
+
 TEST(Viewer, OpensASlimModelAndMatchesRender) {
   // A .slim is a scene of its own: the viewer draws it with the GL stages as render does.
   if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
