@@ -101,7 +101,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::IsMember({"local", "surface", "domain"}));
   cmd.add_option("--point-shape", pointShape, "spline: square (default: the paper's GL points) | round (discs of diameter d)")
       ->check(CLI::IsMember({"square", "round"}));
-  cmd.add_option("--tessellate-steps", s.tessellateSteps, "tessellate: grid steps per patch and direction (default 32)")->check(CLI::Range(1, 512));
+  cmd.add_option("--tessellate-steps", s.tessellateSteps, "tessellate: grid steps per patch and direction (default 32, fewer beyond 500 patches: about a million triangles)")->check(CLI::Range(1, 512));
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));

@@ -312,7 +312,8 @@ std::vector<MethodEntry> makeRegistry() {
     e.kinds = {SceneKind::Patches};
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       auto t0 = std::chrono::steady_clock::now();
-      const PatchTessellation t = tessellatePatches(*p.patches, s.tessellateSteps);
+      const int steps = s.tessellateSteps > 0 ? s.tessellateSteps : tessellationSteps(p.patches->patches.size());
+      const PatchTessellation t = tessellatePatches(*p.patches, steps);
       run.timingsMs["mesh"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       run.meshTriangles = t.mesh.triangles.size();
       return std::make_unique<gpu::MeshMethod>(t.mesh, t.normals, "tessellate");

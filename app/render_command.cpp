@@ -144,6 +144,10 @@ ShadingOptions shadingFor(const RenderSettings& s, const PreparedScene& scene) {
   return o;
 }
 
+int tessellationSteps(std::size_t patches) {
+  return std::clamp(int(std::sqrt(5e5 / double(std::max<std::size_t>(patches, 1)))), 2, 32);
+}
+
 std::string methodName(const RenderSettings& s, SceneKind kind) { return s.method.empty() ? defaultMethod(kind) : s.method; }
 
 std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s, RenderRun& run) {
@@ -202,7 +206,9 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   st.selectMs = method.selectMs();
   st.boundMeanPx = f.boundMeanPx;
   st.boundMaxPx = f.boundMaxPx;
-  const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, 48));
+  // the reference: finer than the default tessellation, within about two million triangles
+  const int steps = std::clamp(int(std::sqrt(1e6 / double(p.patches->patches.size()))), 4, 48);
+  const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, steps));
   gpu::MeshMethod reference(t.mesh, t.normals, "tessellate");
   const gpu::FrameResult ref = renderer.render(reference, camera);
   const ReferenceError e = compareWithReference(hits, ref.hits, camera, (st.pointSizeMax + 1) / 2);

@@ -58,7 +58,7 @@ struct RenderSettings {
   SampleMetric presampleMetric = SampleMetric::Local;  ///< --presample-metric: the pre-sampling's Delaunay criterion
   bool roundPoints = false;     ///< --point-shape round: spline points as discs of diameter d (default square, the paper's)
   bool uniformSampling = false;  ///< --spline-sampling uniform: the baseline of equal (u, v) grids per patch
-  int tessellateSteps = 32;   ///< --tessellate-steps: the tessellation's grid per patch and direction
+  int tessellateSteps = 0;    ///< --tessellate-steps: the tessellation's grid per patch and direction (0: tessellationSteps)
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
@@ -189,6 +189,10 @@ RenderRun runRender(const RenderSettings& settings);
 
 /// The settings' shading with the curvature scale of the scene (4 of its length units).
 [[nodiscard]] ShadingOptions shadingFor(const RenderSettings& settings, const PreparedScene& scene);
+
+/// The tessellation's steps per patch and direction when none are asked for: 32, fewer for sets of
+/// many patches so that the mesh stays near a million triangles.
+[[nodiscard]] int tessellationSteps(std::size_t patches);
 
 /// The registry name the settings render a scene kind with.
 [[nodiscard]] std::string methodName(const RenderSettings& settings, SceneKind kind = SceneKind::Volume);
