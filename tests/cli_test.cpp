@@ -213,12 +213,14 @@ TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
     ++rows;
     variants.insert(cells[1]);
     for (int i : {5, 6, 7}) EXPECT_TRUE(std::isfinite(std::stod(cells[i]))) << line;
-    bool truth = cells[0].find("phantom") == std::string::npos;
+    // the phantom and the patch sets have no analytic truth
+    bool truth = cells[0].find("phantom") == std::string::npos && cells[0].find("patches") == std::string::npos;
     for (int i : {8, 9, 10, 11, 12, 13}) EXPECT_EQ(std::isfinite(std::stod(cells[i])), truth) << line;
   }
   EXPECT_GE(rows, 20);
   EXPECT_EQ(variants,
-            (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "pss-slices", "raycast", "raycast-smooth", "mesh", "slim", "points", "point-pss"}));
+            (std::set<std::string>{"pss", "predictor", "pss-box", "pss-paper", "pss-slices", "raycast", "raycast-smooth", "mesh", "slim",
+                                   "points", "point-pss", "spline", "tessellate"}));
   std::string json = slurp(path("bench/bench.json"));
   EXPECT_NE(json.find("\"gl_renderer\""), std::string::npos);
   EXPECT_NE(json.find("\"machine\""), std::string::npos);
