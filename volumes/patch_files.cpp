@@ -833,51 +833,10 @@ PatchSet makeSyntheticPatches(const std::string& spec, PatchBudget& budget) {
 
 // --- files --------------------------------------------------------------------------------------
 
-/// A regular file, opened with O_NONBLOCK after requireRegularFile's check and checked again by
-/// fstat (the path may change meanwhile), so that no FIFO or device can block or feed it forever.
-class PatchFile {
- public:
-  explicit PatchFile(const std::string& path) : path_(path) {
-    (void)requireRegularFile(path);
-    fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-    if (fd_ < 0) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
-    struct stat st {};
-    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
-      ::close(fd_);
-      throw VolumeError(path, "not a regular file (it changed while being opened)");
-    }
-    size_ = std::uint64_t(st.st_size);
-  }
-  ~PatchFile() { ::close(fd_); }
-  PatchFile(const PatchFile&) = delete;
-  PatchFile& operator=(const PatchFile&) = delete;
-
-  [[nodiscard]] std::uint64_t size() const { return size_; }
-  /// The first min(size, limit) bytes (fewer if the file shrank).
-  [[nodiscard]] std::vector<std::uint8_t> read(std::uint64_t limit) const {
-    std::vector<std::uint8_t> bytes(std::size_t(std::min(size_, limit)));
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-      const ssize_t got = ::pread(fd_, bytes.data() + done, bytes.size() - done, off_t(done));
-      if (got < 0 && errno == EINTR) continue;
-      if (got < 0) throw VolumeError(path_, std::string("cannot read file (") + std::strerror(errno) + ")");
-      if (got == 0) break;
-      done += std::size_t(got);
-    }
-    bytes.resize(done);
-    return bytes;
-  }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-  std::uint64_t size_ = 0;
-};
-
-std::string patchFormatOf(const std::string& path, const PatchFile& file) {
+std::string patchFormatOf(const std::string& path, const RegularFile& file) {
   std::string format = formatByExtension(path);
   if (format.empty()) {
-    const std::vector<std::uint8_t> head = file.read(kSniffBytes);
+    const std::vector<std::uint8_t> head = file.readPrefix(kSniffBytes);
     if (looksLikeNewell(head.data(), head.size())) format = "newell";
   }
   if (format.empty())
@@ -922,8 +881,8 @@ void finish(PatchSet& set, const std::string& name, PatchFileInfo& info) {
 bool isPatchInput(const std::string& input) {
   if (isSyntheticPatches(input) || !formatByExtension(input).empty()) return true;
   try {
-    const PatchFile file(input);
-    const std::vector<std::uint8_t> head = file.read(kSniffBytes);
+    const RegularFile file(input);
+    const std::vector<std::uint8_t> head = file.readPrefix(kSniffBytes);
     return looksLikeNewell(head.data(), head.size());
   } catch (const VolumeError&) {
     return false;
@@ -945,12 +904,10 @@ PatchSet loadPatches(const std::string& input, std::uint64_t maxMemory, PatchFil
   }
   std::string format;
   const std::vector<std::uint8_t> bytes = namingInput(input, [&] {
-    const PatchFile file(input);
+    const RegularFile file(input);
     format = patchFormatOf(input, file);
     const PatchBudget fileFits(input, maxMemory, file.size());  // throws unless the file itself fits, before it is read
-    std::vector<std::uint8_t> all = file.read(file.size());
-    if (all.size() != file.size()) throw VolumeError(input, "truncated: the file shrank while it was read");
-    return all;
+    return file.readAll();
   });
   return parsePatches(format, bytes.data(), bytes.size(), input, maxMemory, info);
 }

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <functional>
 
+#include "volumes/input_file.h"
 #include "volumes/load.h"
 #include "volumes/point_formats.h"
 
@@ -47,83 +48,6 @@ std::string formatByMagic(const std::uint8_t* head, std::size_t size) {
   if (ended && (word == "OFF" || word == "COFF" || word == "NOFF" || word == "CNOFF")) return "off";
   return "";
 }
-
-std::string describeFileType(mode_t mode) {
-  if (S_ISDIR(mode)) return "a directory";
-  if (S_ISFIFO(mode)) return "a FIFO";
-  if (S_ISCHR(mode)) return "a character device";
-  if (S_ISBLK(mode)) return "a block device";
-  if (S_ISSOCK(mode)) return "a socket";
-  return "not a plain file";
-}
-
-/// A regular file, opened with O_NONBLOCK: directories, FIFOs, devices and sockets are refused
-/// before opening (by stat) and again after it (by fstat, in case the path changed meanwhile), so
-/// neither open() nor read() can wait for a writer or read forever from /dev/zero.
-class RegularFile {
- public:
-  explicit RegularFile(const std::string& path) : path_(path) {
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0)
-      throw VolumeError(path, errno == ENOENT ? std::string("no such file") : std::string("cannot open file (") + std::strerror(errno) + ")");
-    if (!S_ISREG(st.st_mode))
-      throw VolumeError(path, "not a regular file (" + describeFileType(st.st_mode) + ")");
-    fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-    if (fd_ < 0) throw VolumeError(path, std::string("cannot open file (") + std::strerror(errno) + ")");
-    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
-      ::close(fd_);
-      throw VolumeError(path, "not a regular file (it changed while being opened)");
-    }
-    size_ = std::uint64_t(st.st_size);
-  }
-  ~RegularFile() { ::close(fd_); }
-  RegularFile(const RegularFile&) = delete;
-  RegularFile& operator=(const RegularFile&) = delete;
-
-  [[nodiscard]] std::uint64_t size() const { return size_; }
-  /// The first min(size, limit) bytes.
-  [[nodiscard]] std::vector<std::uint8_t> readPrefix(std::size_t limit) const {
-    std::vector<std::uint8_t> bytes(std::size_t(std::min<std::uint64_t>(size_, limit)));
-    bytes.resize(readAt(0, bytes.data(), bytes.size()));
-    return bytes;
-  }
-  /// The whole file (whose size the caller has checked against the budget).
-  [[nodiscard]] std::vector<std::uint8_t> readAll() const {
-    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size_));
-    if (readAt(0, bytes.data(), bytes.size()) != bytes.size())
-      throw VolumeError(path_, "truncated: the file shrank while it was read");
-    return bytes;
-  }
-  /// Hands the file, as large as it was when opened (one that grows meanwhile is not followed),
-  /// to `consume` in pieces of at most `chunk` bytes.
-  void forEachChunk(std::size_t chunk, const std::function<void(const std::uint8_t*, std::size_t)>& consume) const {
-    std::vector<std::uint8_t> buffer(chunk);
-    for (std::uint64_t offset = 0; offset < size_;) {
-      const std::size_t got = readAt(offset, buffer.data(), std::size_t(std::min<std::uint64_t>(chunk, size_ - offset)));
-      if (got == 0) return;
-      consume(buffer.data(), got);
-      offset += got;
-    }
-  }
-
- private:
-  /// Up to n bytes from `offset`; fewer only at the end of the file.
-  std::size_t readAt(std::uint64_t offset, std::uint8_t* out, std::size_t n) const {
-    std::size_t done = 0;
-    while (done < n) {
-      const ssize_t got = ::pread(fd_, out + done, n - done, off_t(offset + done));
-      if (got < 0 && errno == EINTR) continue;
-      if (got < 0) throw VolumeError(path_, std::string("cannot read file (") + std::strerror(errno) + ")");
-      if (got == 0) break;
-      done += std::size_t(got);
-    }
-    return done;
-  }
-
-  std::string path_;
-  int fd_ = -1;
-  std::uint64_t size_ = 0;
-};
 
 std::string pointFormatOf(const std::string& path, const std::vector<std::uint8_t>& head) {
   std::string format = formatByExtension(path);
