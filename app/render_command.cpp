@@ -204,8 +204,9 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   st.pointSizeMax = f.maxSize + s.pointSizeOffset;
   st.budgetMet = f.budgetMet;
   st.selectMs = method.selectMs();
-  st.boundMeanPx = f.boundMeanPx;
-  st.boundMaxPx = f.boundMaxPx;
+  const SplineBound bound = method.bound();
+  st.boundMeanPx = bound.meanPx;
+  st.boundMaxPx = bound.maxPx;
   // the reference: finer than the default tessellation, within about two million triangles
   const int steps = std::clamp(int(std::sqrt(1e6 / double(p.patches->patches.size()))), 4, 48);
   const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, steps));

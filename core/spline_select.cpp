@@ -42,8 +42,13 @@ SampleRegions sampleRegions(const PatchSet& set, const std::vector<PatchSamples>
     for (std::size_t k = 0; k < ps.samples.size(); ++k) {
       const int a = std::min(side - 1, ps.samples[k].u * side / (kSampleGridMax + 1));
       const int b = std::min(side - 1, ps.samples[k].v * side / (kSampleGridMax + 1));
-      out.regions[base + std::size_t(a * side + b)].samples.push_back(std::uint32_t(k));
+      SampleRegions::Region& r = out.regions[base + std::size_t(a * side + b)];
+      r.samples.push_back(std::uint32_t(k));
+      // the value prefixFor compares, so that both give the same prefix
+      r.before.push_back(k < 4 ? std::numeric_limits<double>::infinity() : ps.prefixRadius(k));
     }
+    const double whole = ps.samples.size() >= 4 ? ps.prefixRadius(ps.samples.size()) : 0.0;
+    for (std::size_t r = base; r < out.regions.size(); ++r) out.regions[r].finalRadius = whole;
     out.first[i + 1] = out.regions.size();
   }
   return out;
@@ -211,15 +216,16 @@ std::size_t BudgetSelector::regionPrefix(std::size_t r, int size) const {
 }
 
 bool BudgetSelector::regionCovers(std::size_t r, int size) const {
-  if (scale_[r] <= 0.0) return true;
-  const PatchSamples& ps = samples_[regions_.regions[r].patch];
-  return ps.prefixRadius(ps.samples.size()) <= 0.5 * scale_[r] * size;
+  return scale_[r] <= 0.0 || regions_.regions[r].finalRadius <= 0.5 * scale_[r] * size;
 }
 
+// The region's samples in the prefix that radius g d / 2 needs: those whose prefix before them
+// is still coarser than it.
 std::uint32_t BudgetSelector::regionCount(std::size_t r, int size) const {
-  const std::vector<std::uint32_t>& list = regions_.regions[r].samples;
-  const std::size_t prefix = regionPrefix(r, size);
-  return std::uint32_t(std::lower_bound(list.begin(), list.end(), std::uint32_t(prefix)) - list.begin());
+  if (scale_[r] <= 0.0) return 0;
+  const std::vector<double>& before = regions_.regions[r].before;
+  const double radius = 0.5 * scale_[r] * size;
+  return std::uint32_t(std::partition_point(before.begin(), before.end(), [radius](double b) { return b > radius; }) - before.begin());
 }
 
 std::uint64_t BudgetSelector::patchCount(std::size_t patch, int size) const {
@@ -245,13 +251,10 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
   }
   // Each region's prefix and count at its patch's size, kept current as the sizes move.
   std::vector<std::uint32_t>& counts = frame_.counts;
-  prefix_.resize(regions_.regions.size());
   auto patchTotal = [&](std::size_t patch, int size) {
     std::uint64_t t = 0;
     for (std::size_t r = regions_.first[patch]; r < regions_.first[patch + 1]; ++r) {
-      prefix_[r] = std::uint32_t(regionPrefix(r, size));
-      const std::vector<std::uint32_t>& list = regions_.regions[r].samples;
-      t += counts[r] = std::uint32_t(std::lower_bound(list.begin(), list.end(), prefix_[r]) - list.begin());
+      t += counts[r] = regionCount(r, size);
       if (!regionCovers(r, size)) t += kCannotCover;
     }
     return t;
@@ -286,8 +289,6 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
   const double keep = frame_.budgetMet ? 1.0 : double(budget) / double(total);
   frame_.total = 0;
   frame_.minSize = kMaxPointSize, frame_.maxSize = 1;
-  double boundSum = 0.0;
-  frame_.boundMaxPx = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const int size = frame_.patchSizes[i] = sizeAt(i, level);
     for (std::size_t r = regions_.first[i]; r < regions_.first[i + 1]; ++r) {
@@ -297,14 +298,23 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
       if (counts[r] == 0) continue;
       frame_.minSize = std::min(frame_.minSize, size);
       frame_.maxSize = std::max(frame_.maxSize, size);
-      const double px = samples_[i].prefixRadius(prefix_[r]) / scale_[r];
-      boundSum += px * counts[r];
-      frame_.boundMaxPx = std::max(frame_.boundMaxPx, px);
     }
   }
   frame_.minSize = std::min(frame_.minSize, frame_.maxSize);
-  frame_.boundMeanPx = frame_.total ? boundSum / double(frame_.total) : 0.0;
   return frame_;
+}
+
+SplineBound BudgetSelector::bound() const {
+  SplineBound b;
+  double sum = 0.0;
+  for (std::size_t r = 0; r < regions_.regions.size(); ++r) {
+    if (frame_.counts[r] == 0) continue;
+    const double px = samples_[regions_.regions[r].patch].prefixRadius(regionPrefix(r, frame_.pointSizes[r])) / scale_[r];
+    sum += px * frame_.counts[r];
+    b.maxPx = std::max(b.maxPx, px);
+  }
+  b.meanPx = frame_.total ? sum / double(frame_.total) : 0.0;
+  return b;
 }
 
 }  // namespace isopoint

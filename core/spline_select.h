@@ -28,6 +28,12 @@ struct SampleRegions {
     glm::dvec3 centre{0.0};              ///< the sphere around the box that each frame's tests use
     double radius = 0;
     std::vector<std::uint32_t> samples;  ///< indices into the patch's samples, ascending
+    /// Per sample in the region, the covering radius of the prefix just before it (infinite for the
+    /// four corners, which every prefix holds): non-increasing, so the samples a radius rho needs
+    /// are the leading ones whose entry exceeds rho - one search in a small array of the region's
+    /// own, where searching the patch's list and then the region's touched twice the memory.
+    std::vector<double> before;
+    double finalRadius = 0;              ///< the patch's whole list's covering radius
   };
   std::vector<Region> regions;        ///< patch after patch
   std::vector<std::size_t> first;     ///< patch i's regions are [first[i], first[i + 1])
@@ -62,7 +68,11 @@ struct SplineFrame {
   int level = 0;                      ///< the round-robin state: sum over patches of (d - 1)
   int minSize = 1, maxSize = 1;       ///< over the ranges drawn
   bool budgetMet = true;              ///< false when even the largest point size needs more than the budget (the prefixes were cut)
-  double boundMeanPx = 0, boundMaxPx = 0;  ///< the drawn prefixes' covering radius in pixels (D_n / g), mean over points and max
+};
+
+/// The drawn prefixes' covering radius in pixels (D_n / g): the mean over the points and the max.
+struct SplineBound {
+  double meanPx = 0, maxPx = 0;
 };
 
 class BudgetSelector {
@@ -78,6 +88,8 @@ class BudgetSelector {
   /// The prefix of its patch's samples region r draws at point size d (its count is the samples of
   /// that prefix that lie in the region).
   [[nodiscard]] std::size_t regionPrefix(std::size_t r, int size) const;
+  /// The last frame's covering radii in pixels (not part of select(): it searches the patches' lists).
+  [[nodiscard]] SplineBound bound() const;
   /// The points this frame's scales need at a round-robin level (what select() walks over), plus
   /// kCannotCover for every region whose whole sample list is too coarse for its size there: when the
   /// budget exceeds what was pre-sampled, the points grow instead (all sizes within one of each other).
@@ -93,7 +105,6 @@ class BudgetSelector {
   const std::vector<PatchSamples>& samples_;
   const SampleRegions& regions_;
   std::vector<double> scale_;  ///< this frame's lower bound of g over each region; 0: culled
-  std::vector<std::uint32_t> prefix_;        ///< this frame's prefix per region
   std::vector<std::uint64_t> patchTotals_;   ///< this frame's count per patch
   SplineFrame frame_;
 };

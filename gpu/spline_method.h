@@ -30,6 +30,8 @@ class SplineMethod final : public SceneMethod {
   /// The last frame's choice (for the uniform baseline: its counts and sizes) and the time the choice took.
   [[nodiscard]] const SplineFrame& frame() const { return frame_; }
   [[nodiscard]] double selectMs() const { return selectMs_; }
+  /// The last frame's covering radii in pixels (zero for the uniform baseline).
+  [[nodiscard]] SplineBound bound() const { return sampling_ == Sampling::Budget ? selector_.bound() : SplineBound{}; }
   [[nodiscard]] std::uint64_t sampleCount() const { return sampleCount_; }
 
  private:
