@@ -91,7 +91,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_option("--budget", s.budget, "spline: points per frame (default 90000)")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 31));
-  cmd.add_option("--d0", s.d0, "spline: pre-sampling stops when every covering sphere is below this radius (default: 0.075 % of the diagonal)")
+  cmd.add_option("--d0", s.d0, "spline: pre-sampling stops when every covering sphere is below this radius (default: 0.21 % of the control box's diagonal, the paper's teapot density)")
       ->check(CLI::PositiveNumber)->check(kFinite);
   cmd.add_option("--point-size-offset", s.pointSizeOffset, "spline: draw the points at d + K pixels (K = -1 shows the holes of Fig. 9)")
       ->check(CLI::Range(-8, 8));

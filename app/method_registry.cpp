@@ -201,6 +201,21 @@ SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, Render
 
 namespace {
 
+// What the spline pre-sampling holds a sample (see the spline entry), and its cap in samples.
+constexpr double kPresampleBytesPerSample = 172.0;
+constexpr double kMaxPresamples = 16e6;
+
+// Refuses a tessellation past the memory budget or the 32-bit indices, before it is made.
+void checkTessellation(const PatchSet& set, int steps, const RenderSettings& s) {
+  const double vertices = double(set.patches.size()) * double(steps + 1) * double(steps + 1);
+  const double bytes = vertices * 2 * 24 + double(set.patches.size()) * 2.0 * steps * steps * 12;  // CPU and GPU copies
+  const double budget = double(s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget());
+  if (vertices >= 4294967296.0 || bytes > budget)
+    throw VolumeError(s.input, "tessellating " + std::to_string(set.patches.size()) + " patches at " + std::to_string(steps) +
+                                   " steps needs " + formatBytes(bytes) + ", more than the memory budget of " + formatBytes(budget) +
+                                   " (--max-memory, --tessellate-steps)");
+}
+
 std::vector<MethodEntry> makeRegistry() {
   std::vector<MethodEntry> r;
   r.push_back(pssEntry("predictor", PssMethod::Predictor, "the weighted-least-squares predictor alone (paper 001, section 5.1)"));
@@ -295,10 +310,21 @@ std::vector<MethodEntry> makeRegistry() {
       PresampleOptions options;
       options.d0 = s.d0 > 0 ? s.d0 : defaultD0(*p.patches, s.presampleMetric);
       options.metric = s.presampleMetric;
+      // Within the memory budget: each sample keeps 6 bytes, its drawn position and normal and the
+      // GPU's copy (54), its region entry (12), and the triangulation holds about 100 while it is
+      // made; and at most 16 M in all, so a small file of stacked patches cannot run for hours.
+      const std::size_t patches = p.patches->patches.size();
+      const double budget = double(s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget());
+      const double affordable = std::min(budget / kPresampleBytesPerSample, double(kMaxPresamples));
+      options.maxSamplesPerPatch = std::size_t(std::clamp(affordable / double(patches), 4.0, double(options.maxSamplesPerPatch)));
       std::vector<PatchSamples> samples = presamplePatches(*p.patches, options);
       run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       st.d0 = options.d0;
       for (const PatchSamples& ps : samples) st.patchesShortOfD0 += !ps.reachedD0;
+      if (st.patchesShortOfD0)
+        run.notes.push_back(s.input + ": " + std::to_string(st.patchesShortOfD0) + " of " + std::to_string(patches) +
+                            " patches stopped before d0 (the 8-bit domain grid, or " + std::to_string(options.maxSamplesPerPatch) +
+                            " samples a patch within the memory budget and the 16 M-sample cap)");
       run.spline = st;
       return std::make_unique<gpu::SplineMethod>(p.patches, std::move(samples), s.budget, s.pointSizeOffset,
                                                  gpu::SplineMethod::Sampling::Budget, s.roundPoints);
@@ -313,6 +339,7 @@ std::vector<MethodEntry> makeRegistry() {
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       auto t0 = std::chrono::steady_clock::now();
       const int steps = s.tessellateSteps > 0 ? s.tessellateSteps : tessellationSteps(p.patches->patches.size());
+      checkTessellation(*p.patches, steps, s);
       const PatchTessellation t = tessellatePatches(*p.patches, steps);
       run.timingsMs["mesh"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       run.meshTriangles = t.mesh.triangles.size();

@@ -208,7 +208,7 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   st.boundMeanPx = bound.meanPx;
   st.boundMaxPx = bound.maxPx;
   // the reference: finer than the default tessellation, within about two million triangles
-  const int steps = std::clamp(int(std::sqrt(1e6 / double(p.patches->patches.size()))), 4, 48);
+  const int steps = std::clamp(int(std::sqrt(1e6 / double(p.patches->patches.size()))), 1, 48);
   const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, steps));
   gpu::MeshMethod reference(t.mesh, t.normals, "tessellate");
   const gpu::FrameResult ref = renderer.render(reference, camera);

@@ -770,7 +770,7 @@ double dequantiseRadius(std::uint16_t value, double scale) { return double(value
 
 double PatchSamples::prefixRadius(std::size_t n) const {
   if (samples.empty()) return 0.0;
-  n = std::clamp<std::size_t>(n, 4, samples.size());
+  n = std::clamp<std::size_t>(n, std::min<std::size_t>(4, samples.size()), samples.size());
   return dequantiseRadius(samples[n - 1].prefixRadius, radiusScale);
 }
 

@@ -21,7 +21,9 @@ SampleRegions sampleRegions(const PatchSet& set, const std::vector<PatchSamples>
     Bounds control;
     for (const glm::dvec3& c : patch.control) control.add(c);
     // A patch a tenth of the model across or more gets its own scale in up to 4 x 4 parts.
-    const int side = std::clamp(int(std::lround(glm::length(control.hi - control.lo) / (0.1 * modelDiagonal))), 1, 4);
+    const int side = modelDiagonal > 0.0
+                         ? std::clamp(int(std::lround(glm::length(control.hi - control.lo) / (0.1 * modelDiagonal))), 1, 4)
+                         : 1;
     const PatchSamples& ps = samples[i];
     // The box from a 9 x 9 grid per region misses the surface between grid points by about the
     // covering radius of as many samples: that is its margin.
@@ -161,6 +163,7 @@ UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64
     inView += visible[i] != 0;
   }
   UniformFrame f;
+  budget = std::min(budget, kMaxUniformPoints);
   f.gridSide = inView ? std::max(2, int(std::floor(std::sqrt(double(budget) / double(inView))))) : 0;
   if (inView && std::uint64_t(f.gridSide) * std::uint64_t(f.gridSide) * inView > budget) f.gridSide = 0;  // under 4 points a patch
   const int k = f.gridSide;
@@ -197,26 +200,25 @@ BudgetSelector::BudgetSelector(const std::vector<PatchSamples>& samples, const S
     : samples_(samples), regions_(regions) {
   const std::size_t patches = regions.first.empty() ? 0 : regions.first.size() - 1;
   scale_.assign(regions.regions.size(), 0.0);
+  nearClipped_.assign(regions.regions.size(), 0);
+  floor_.assign(patches, 1);
   frame_.counts.assign(regions.regions.size(), 0);
   frame_.pointSizes.assign(regions.regions.size(), 1);
   frame_.patchSizes.assign(patches, 1);
 }
 
 // Patch i has size 1 + level / N, plus one when it is among the first level % N in round-robin
-// order: raising the level by one raises exactly one patch's size (section 4.2, Claim 3).
+// order: raising the level by one raises exactly one patch's size (section 4.2, Claim 3) - or
+// none, while that patch's floor holds it higher.
 int BudgetSelector::sizeAt(std::size_t patch, int level) const {
   const int n = int(frame_.patchSizes.size());
-  return 1 + level / n + (int(patch) < level % n ? 1 : 0);
+  return std::max(floor_[patch], 1 + level / n + (int(patch) < level % n ? 1 : 0));
 }
 
 // A point of size d covers a disc of d/2 pixels, so the prefix's covering radius may be g d / 2.
 std::size_t BudgetSelector::regionPrefix(std::size_t r, int size) const {
   if (scale_[r] <= 0.0) return 0;
   return samples_[regions_.regions[r].patch].prefixFor(0.5 * scale_[r] * size);
-}
-
-bool BudgetSelector::regionCovers(std::size_t r, int size) const {
-  return scale_[r] <= 0.0 || regions_.regions[r].finalRadius <= 0.5 * scale_[r] * size;
 }
 
 // The region's samples in the prefix that radius g d / 2 needs: those whose prefix before them
@@ -230,8 +232,7 @@ std::uint32_t BudgetSelector::regionCount(std::size_t r, int size) const {
 
 std::uint64_t BudgetSelector::patchCount(std::size_t patch, int size) const {
   std::uint64_t n = 0;
-  for (std::size_t r = regions_.first[patch]; r < regions_.first[patch + 1]; ++r)
-    n += regionCount(r, size) + (regionCovers(r, size) ? 0 : kCannotCover);
+  for (std::size_t r = regions_.first[patch]; r < regions_.first[patch + 1]; ++r) n += regionCount(r, size);
   return n;
 }
 
@@ -248,15 +249,21 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
   for (std::size_t r = 0; r < regions_.regions.size(); ++r) {
     const SampleRegions::Region& region = regions_.regions[r];
     scale_[r] = view.sees(region.centre, region.radius) ? view.scaleBound(region.centre, region.radius) : 0.0;
+    nearClipped_[r] = camera.depth(region.centre) - region.radius < camera.nearPlane();
+  }
+  // A patch whose whole list is too coarse for a region at small sizes (the view is closer than the
+  // pre-sampling's d0 serves) draws at least the size that list covers there, up to the largest.
+  for (std::size_t i = 0; i < n; ++i) {
+    floor_[i] = 1;
+    for (std::size_t r = regions_.first[i]; r < regions_.first[i + 1]; ++r)
+      if (scale_[r] > 0.0 && !nearClipped_[r])
+        floor_[i] = std::max(floor_[i], int(std::min(double(kMaxPointSize), std::ceil(2.0 * regions_.regions[r].finalRadius / scale_[r]))));
   }
   // Each region's prefix and count at its patch's size, kept current as the sizes move.
   std::vector<std::uint32_t>& counts = frame_.counts;
   auto patchTotal = [&](std::size_t patch, int size) {
     std::uint64_t t = 0;
-    for (std::size_t r = regions_.first[patch]; r < regions_.first[patch + 1]; ++r) {
-      t += counts[r] = regionCount(r, size);
-      if (!regionCovers(r, size)) t += kCannotCover;
-    }
+    for (std::size_t r = regions_.first[patch]; r < regions_.first[patch + 1]; ++r) t += counts[r] = regionCount(r, size);
     return t;
   };
   const int maxLevel = int(n) * (kMaxPointSize - 1);
@@ -285,14 +292,23 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
   total = 0;
   for (std::uint32_t c : counts) total += c;
   frame_.budgetMet = total <= budget;
-  // Even the largest size may need more: then every range is cut in proportion (holes are possible).
+  // Even the largest size may need more (more patches in view than the budget has points for their
+  // corners): then every range is cut in proportion, the remainders carried from range to range so
+  // that the whole budget is drawn (holes are then possible).
   const double keep = frame_.budgetMet ? 1.0 : double(budget) / double(total);
+  double carried = 0.0;
+  std::uint64_t handedOut = 0;
   frame_.total = 0;
   frame_.minSize = kMaxPointSize, frame_.maxSize = 1;
   for (std::size_t i = 0; i < n; ++i) {
     const int size = frame_.patchSizes[i] = sizeAt(i, level);
     for (std::size_t r = regions_.first[i]; r < regions_.first[i + 1]; ++r) {
-      if (keep < 1.0) counts[r] = std::uint32_t(std::floor(counts[r] * keep));
+      if (keep < 1.0) {
+        carried += counts[r] * keep;
+        const auto upTo = std::min<std::uint64_t>(budget, std::uint64_t(std::floor(carried + 1e-9)));
+        counts[r] = std::uint32_t(upTo - handedOut);
+        handedOut = upTo;
+      }
       frame_.pointSizes[r] = size;
       frame_.total += counts[r];
       if (counts[r] == 0) continue;
@@ -308,7 +324,7 @@ SplineBound BudgetSelector::bound() const {
   SplineBound b;
   double sum = 0.0;
   for (std::size_t r = 0; r < regions_.regions.size(); ++r) {
-    if (frame_.counts[r] == 0) continue;
+    if (frame_.counts[r] == 0 || nearClipped_[r]) continue;  // no scale bound in front of the near plane
     const double px = samples_[regions_.regions[r].patch].prefixRadius(regionPrefix(r, frame_.pointSizes[r])) / scale_[r];
     sum += px * frame_.counts[r];
     b.maxPx = std::max(b.maxPx, px);

@@ -57,6 +57,8 @@ struct UniformFrame {
   std::vector<int> pointSizes;  ///< per patch
   int gridSide = 0;             ///< k
 };
+/// The most points the uniform baseline makes a frame, whatever the budget (it builds them on the CPU).
+constexpr std::uint64_t kMaxUniformPoints = std::uint64_t(1) << 22;
 [[nodiscard]] UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64_t budget);
 
 /// What one frame draws.
@@ -90,21 +92,23 @@ class BudgetSelector {
   [[nodiscard]] std::size_t regionPrefix(std::size_t r, int size) const;
   /// The last frame's covering radii in pixels (not part of select(): it searches the patches' lists).
   [[nodiscard]] SplineBound bound() const;
-  /// The points this frame's scales need at a round-robin level (what select() walks over), plus
-  /// kCannotCover for every region whose whole sample list is too coarse for its size there: when the
-  /// budget exceeds what was pre-sampled, the points grow instead (all sizes within one of each other).
+  /// The points this frame's scales need at a round-robin level (what select() walks over).
   [[nodiscard]] std::uint64_t totalAtLevel(int level) const;
-  static constexpr std::uint64_t kCannotCover = std::uint64_t(1) << 48;
+  /// This frame's smallest size for patch i: where its whole sample list is too coarse for the
+  /// view (the budget exceeds what was pre-sampled there), the size that list covers, up to
+  /// kMaxPointSize; 1 elsewhere. Claim 3 (sizes within one) holds among the patches above their floor.
+  [[nodiscard]] int patchFloor(std::size_t i) const { return floor_[i]; }
 
  private:
   [[nodiscard]] int sizeAt(std::size_t patch, int level) const;
   [[nodiscard]] std::uint32_t regionCount(std::size_t r, int size) const;
-  /// Whether region r's whole sample list covers it at point size d.
-  [[nodiscard]] bool regionCovers(std::size_t r, int size) const;
+
   [[nodiscard]] std::uint64_t patchCount(std::size_t patch, int size) const;
   const std::vector<PatchSamples>& samples_;
   const SampleRegions& regions_;
   std::vector<double> scale_;  ///< this frame's lower bound of g over each region; 0: culled
+  std::vector<char> nearClipped_;  ///< this frame: the region's sphere reaches in front of the near plane (no scale bound)
+  std::vector<int> floor_;         ///< this frame's smallest size per patch
   std::vector<std::uint64_t> patchTotals_;   ///< this frame's count per patch
   SplineFrame frame_;
 };

@@ -13,6 +13,7 @@
 #include "core/patch_sampling.h"
 #include "core/spline_select.h"
 #include "test_support.h"
+#include "volumes/load.h"
 #include "volumes/patch_files.h"
 
 using namespace isopoint;
@@ -91,12 +92,19 @@ TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
         for (std::uint32_t k : regions.regions[r].samples) inPrefix += k < prefix;
         EXPECT_EQ(f.counts[r], inPrefix);
       }
-      const auto [lo, hi] = std::minmax_element(f.patchSizes.begin(), f.patchSizes.end());
-      for (std::size_t i = 0; i < f.patchSizes.size() && !previous.empty(); ++i)
-        EXPECT_LE(std::abs(f.patchSizes[i] - previous[i]), 1) << "frame " << frame;
+      // Claim 3 among the sizes the budget sets; a patch held up by its floor (its whole list too
+      // coarse for the view) draws at least that size.
+      int lo = BudgetSelector::kMaxPointSize, hi = 0, walked = 0;
+      for (std::size_t i = 0; i < f.patchSizes.size(); ++i) {
+        EXPECT_GE(f.patchSizes[i], selector.patchFloor(i));
+        if (f.patchSizes[i] == selector.patchFloor(i) && selector.patchFloor(i) > 1) continue;
+        lo = std::min(lo, f.patchSizes[i]), hi = std::max(hi, f.patchSizes[i]), ++walked;
+        if (!previous.empty()) EXPECT_LE(std::abs(f.patchSizes[i] - previous[i]), 1) << "frame " << frame;
+      }
+      if (budget == 20000) EXPECT_EQ(walked, int(f.patchSizes.size())) << "frame " << frame;  // the budget binds everywhere
       EXPECT_EQ(total, f.total);
       EXPECT_LE(total, budget);
-      EXPECT_LE(*hi - *lo, 1);
+      if (walked > 0) EXPECT_LE(hi - lo, 1);
       if (f.level > 0) EXPECT_GT(selector.totalAtLevel(f.level - 1), budget) << "frame " << frame;  // no smaller size fits
       previous = f.patchSizes;
     }
@@ -185,4 +193,44 @@ TEST(SplineMethod, TheUniformBaselineStaysWithinTheBudgetAndLeavesNoHoles) {
   for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
     if (reference.hits.position[i].w > 0.5f) ++referencePixels, covered += uniform.hits.position[i].w > 0.5f;
   EXPECT_GE(double(covered) / double(referencePixels), 0.999) << covered << " of " << referencePixels;
+}
+
+TEST(SplineMethod, ABudgetBelowTheCornersIsDrawnWholeAndACloseCameraLeavesNoHoles) {
+  // Fewer points than the patches' corners: the prefixes are cut, and the cut hands out the whole
+  // budget rather than rounding most regions down to nothing.
+  RenderSettings s = splineSettings(kPatchDemoInput, "spline");
+  s.budget = 100;
+  const RenderRun few = runRender(s);
+  ASSERT_TRUE(few.spline);
+  EXPECT_FALSE(few.spline->budgetMet);
+  EXPECT_EQ(few.spline->pointsDrawn, 100u);
+  // A camera inside the model's bounding sphere, closer than the pre-sampling serves: the patches
+  // next to the camera grow their points (their floor), the others keep small ones, no holes.
+  s.budget = 90000;
+  s.camera.distance = 0.3;
+  const RenderRun close = runRender(s);
+  s.method = "tessellate";
+  const RenderRun reference = runRender(s);
+  ASSERT_TRUE(close.spline);
+  EXPECT_LT(close.spline->pointSizeMin, 4);
+  std::size_t covered = 0, referencePixels = 0;
+  for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
+    if (reference.hits.position[i].w > 0.5f) ++referencePixels, covered += close.hits.position[i].w > 0.5f;
+  EXPECT_GE(double(covered) / double(referencePixels), 0.999) << covered << " of " << referencePixels;
+  EXPECT_EQ(close.nanPixels, 0u);
+}
+
+TEST(PatchFiles, ProjectiveTransformsAndCoordinatesPastTheDoubleRangeAreRefused) {
+  const std::string projective = "ConcatTransform [1 0 0 0.5  0 1 0 0  0 0 1 0  0 0 0 1]\n"
+                                 "Patch \"bilinear\" \"P\" [0 0 0 1 0 0 0 1 0 1 1 0]\n";
+  EXPECT_THROW((void)parsePatches("rib", reinterpret_cast<const std::uint8_t*>(projective.data()), projective.size(), "p.rib", 0),
+               VolumeError);
+  const std::string huge = "1\n1 1\n0 0 0\n3e307 0 0\n0 3e307 0\n1 1 3e307\n";
+  try {
+    (void)parsePatches("bpt", reinterpret_cast<const std::uint8_t*>(huge.data()), huge.size(), "huge.bpt", 0);
+    ADD_FAILURE() << "a patch spanning 3e307 was read";
+  } catch (const VolumeError& e) {
+    EXPECT_NE(std::string(e.what()).find("huge.bpt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1e100"), std::string::npos) << e.what();
+  }
 }

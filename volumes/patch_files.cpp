@@ -30,6 +30,8 @@ const std::string kSyntheticPrefix = "synthetic-patches:";
 constexpr int kMaxSplit = 64;
 /// Bytes read to tell a Newell file (no extension) from anything else.
 constexpr std::size_t kSniffBytes = 4096;
+/// The largest extent of a set read: squared lengths must stay far inside the double range.
+constexpr double kMaxPatchExtent = 1e100;
 
 bool isSyntheticPatches(const std::string& input) { return input.rfind(kSyntheticPrefix, 0) == 0; }
 
@@ -742,6 +744,10 @@ class RibReader {
 
   void patch(const RibStatement& s) {
     int degree = 0;
+    // A projective transform would make the patch rational (other points, another surface): not read.
+    if (transform_[0][3] != 0.0 || transform_[1][3] != 0.0 || transform_[2][3] != 0.0 || transform_[3][3] != 1.0)
+      throw VolumeError(name_, at(s) + ": the patch's transform is projective (its last column is not 0 0 0 1): "
+                               "the patches under it cannot be read");
     const RibArg& p = positions(s, degree);
     const std::string which = "patch " + std::to_string(set_.patches.size() + 1);
     budget_.take(patchBytes(degree, degree), which);
@@ -752,8 +758,7 @@ class RibReader {
     for (int j = 0; j <= degree; ++j)
       for (int i = 0; i <= degree; ++i) {
         const std::size_t k = std::size_t(3 * (j * (degree + 1) + i));
-        const glm::dvec4 q = transform_ * glm::dvec4(p.numbers[k], p.numbers[k + 1], p.numbers[k + 2], 1.0);
-        const glm::dvec3 point = glm::dvec3(q) / q.w;
+        const glm::dvec3 point = glm::dvec3(transform_ * glm::dvec4(p.numbers[k], p.numbers[k + 1], p.numbers[k + 2], 1.0));
         if (!isFinite(point))
           throw VolumeError(name_, at(s) + ": " + which + " has a control point that is not finite (after its transform)");
         out.control[std::size_t(i * (degree + 1) + j)] = point;
@@ -867,6 +872,10 @@ void finish(PatchSet& set, const std::string& name, PatchFileInfo& info) {
   } catch (const std::invalid_argument& e) {
     throw VolumeError(name, e.what());
   }
+  // Coordinates whose squares overflow would make every length, the camera and d0 infinite.
+  const Bounds box = set.bounds();
+  if (!(glm::length(box.hi - box.lo) < kMaxPatchExtent))
+    throw VolumeError(name, "the patches span more than 1e100 units: coordinates that large are not read");
   info.turnedOutward = orientOutward(set);
   info.patches = set.patches.size();
   info.controlPoints = set.controlPointCount();
