@@ -745,7 +745,10 @@ class RibReader {
   void patch(const RibStatement& s) {
     int degree = 0;
     // A projective transform would make the patch rational (other points, another surface): not read.
-    if (transform_[0][3] != 0.0 || transform_[1][3] != 0.0 || transform_[2][3] != 0.0 || transform_[3][3] != 1.0)
+    const glm::dvec4 lastColumn(transform_[0][3], transform_[1][3], transform_[2][3], transform_[3][3]);
+    const bool finiteColumn = std::isfinite(lastColumn.x) && std::isfinite(lastColumn.y) && std::isfinite(lastColumn.z) &&
+                              std::isfinite(lastColumn.w);  // a NaN transform is named by the points it makes
+    if (finiteColumn && lastColumn != glm::dvec4(0.0, 0.0, 0.0, 1.0))
       throw VolumeError(name_, at(s) + ": the patch's transform is projective (its last column is not 0 0 0 1): "
                                "the patches under it cannot be read");
     const RibArg& p = positions(s, degree);
