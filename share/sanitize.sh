@@ -17,4 +17,8 @@ export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressi
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_reader_test|formats_test|hostile_test|cli_test|points_test|slim_file_test|slim_test|registration_test|extract_test|point_pss_test|patch_files_test|patch_sampling_test|fuzz"
 # The bench test is a throughput run of the code the render tests cover: left to the release run.
-ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E '^Cli\.Bench'
+# So are the pre-sampling's teapot-scale property checks (20-30 s each under ASan): the same code
+# runs under the sanitizers in their small cases, in one whole teapot and in fuzz_patches' parses.
+heavy='^Cli\.Bench|^Metrics/PresampleUnderMetric\.(PrefixCoversTheSurface|PrefixForIsTheSmallestPrefix|PrefixRadiiAreNonIncreasingAndEndAtD0|CollapsedEdgesDoNotRunAway)/'
+heavy+='|^Metrics/PresampleUnderMetric\.TeapotHasNoNaNAndNoRepeatedSample/(Domain|Surface)$|^Presample\.(LocalMetricSpreadsTheSamplesOnTheSurface|SurfaceMetricsNeedFewerSamples|TeapotMatchesThePapersDensity)$'
+ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E "$heavy"
