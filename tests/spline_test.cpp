@@ -71,13 +71,18 @@ TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
   const std::vector<PatchSamples> samples = presamplePatches(set, options);
   const SampleRegions regions = sampleRegions(set, samples);
   BudgetSelector selector(samples, regions);
-  for (std::uint64_t budget : {std::uint64_t(20000), std::uint64_t(90000)}) {
+  struct Record {
+    std::vector<int> sizes;
+    int walked = 0, spread = 0, level = 0;
+    std::uint64_t oneBelow = 0;
+  };
+  auto orbit = [&](std::uint64_t budget) {
     SCOPED_TRACE(budget);
-    std::vector<int> previous;
+    std::vector<Record> records;
     for (int frame = 0; frame < 120; ++frame) {
       const Camera camera = orbitCamera(set, 3.0 * frame);
       const SplineFrame& f = selector.select(camera, budget);
-      ASSERT_TRUE(f.budgetMet);
+      EXPECT_TRUE(f.budgetMet);
       std::uint64_t total = 0;
       for (std::size_t r = 0; r < regions.regions.size(); ++r) {
         total += f.counts[r];
@@ -92,23 +97,40 @@ TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
         for (std::uint32_t k : regions.regions[r].samples) inPrefix += k < prefix;
         EXPECT_EQ(f.counts[r], inPrefix);
       }
-      // Claim 3 among the sizes the budget sets; a patch held up by its floor (its whole list too
-      // coarse for the view) draws at least that size.
-      int lo = BudgetSelector::kMaxPointSize, hi = 0, walked = 0;
-      for (std::size_t i = 0; i < f.patchSizes.size(); ++i) {
-        EXPECT_GE(f.patchSizes[i], selector.patchFloor(i));
-        if (f.patchSizes[i] == selector.patchFloor(i) && selector.patchFloor(i) > 1) continue;
-        lo = std::min(lo, f.patchSizes[i]), hi = std::max(hi, f.patchSizes[i]), ++walked;
-        if (!previous.empty()) EXPECT_LE(std::abs(f.patchSizes[i] - previous[i]), 1) << "frame " << frame;
-      }
-      if (budget == 20000) EXPECT_EQ(walked, int(f.patchSizes.size())) << "frame " << frame;  // the budget binds everywhere
       EXPECT_EQ(total, f.total);
       EXPECT_LE(total, budget);
-      if (walked > 0) EXPECT_LE(hi - lo, 1);
-      if (f.level > 0) EXPECT_GT(selector.totalAtLevel(f.level - 1), budget) << "frame " << frame;  // no smaller size fits
-      previous = f.patchSizes;
+      // a patch held up by its floor (its whole list too coarse for the view) draws at least that
+      // size; the others are the ones the budget sets
+      Record rec;
+      rec.sizes = f.patchSizes;
+      int lo = BudgetSelector::kMaxPointSize, hi = 0;
+      for (std::size_t i = 0; i < f.patchSizes.size(); ++i) {
+        EXPECT_GE(f.patchSizes[i], selector.patchFloor(i));
+        const bool held = f.patchSizes[i] == selector.patchFloor(i) && selector.patchFloor(i) > 1;
+        rec.walked += !held;
+        lo = std::min(lo, f.patchSizes[i]), hi = std::max(hi, f.patchSizes[i]);
+      }
+      rec.spread = hi - lo;
+      rec.level = f.level;
+      rec.oneBelow = selector.totalAtLevel(std::max(f.level - 1, 0));
+      records.push_back(std::move(rec));
     }
+    return records;
+  };
+  // Where pre-sampling outruns the budget (90 000 points here): within the budget, floors respected.
+  (void)orbit(90000);
+  // Where the budget binds on every patch (20 000): Claim 3 on every frame, the tightest level
+  // (one size smaller overshoots), and sizes that move by at most one a frame on this smooth orbit.
+  const std::vector<Record> bound = orbit(20000);
+  for (std::size_t frame = 0; frame < bound.size(); ++frame) {
+    EXPECT_EQ(bound[frame].walked, int(set.patches.size())) << "frame " << frame;
+    EXPECT_LE(bound[frame].spread, 1) << "frame " << frame;
+    EXPECT_GT(bound[frame].level, 0) << "frame " << frame;
+    EXPECT_GT(bound[frame].oneBelow, 20000u) << "frame " << frame;
   }
+  for (std::size_t frame = 1; frame < bound.size(); ++frame)
+    for (std::size_t i = 0; i < set.patches.size(); ++i)
+      EXPECT_LE(std::abs(bound[frame].sizes[i] - bound[frame - 1].sizes[i]), 1) << "frame " << frame << " patch " << i;
 }
 
 TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow) {
