@@ -61,7 +61,7 @@ set(ISOPOINT_WARNINGS -Wall -Wextra)
 
 # --- core: math and algorithms, no GL, no files ----------------------------------------------
 add_library(isopoint_core
-  core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp
+  core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp core/patient_space.cpp core/colour_maps.cpp core/value_colouring.cpp core/compositing.cpp core/overlays.cpp
   core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
   core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp
   core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp core/point_pss.cpp
@@ -75,7 +75,7 @@ add_library(isopoint_volumes
   volumes/load.cpp volumes/source.cpp volumes/raw.cpp volumes/nrrd.cpp volumes/nifti.cpp volumes/metaimage.cpp volumes/vdb.cpp
   volumes/dicom.cpp volumes/isolated_reader.cpp volumes/reader_worker.cpp volumes/worker_protocol.cpp
   volumes/synthetic.cpp volumes/gzip.cpp volumes/writers.cpp volumes/scenes.cpp volumes/input_file.cpp
-  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp volumes/registration.cpp
+  volumes/points.cpp volumes/ply.cpp volumes/point_text.cpp volumes/synthetic_points.cpp volumes/slim_file.cpp volumes/registration.cpp volumes/colour_table.cpp
   volumes/patch_files.cpp)
 target_link_libraries(isopoint_volumes PUBLIC isopoint_core PRIVATE OpenVDB::openvdb ZLIB::ZLIB gdcmMSFF)
 target_compile_options(isopoint_volumes PRIVATE ${ISOPOINT_WARNINGS} -Wno-deprecated-declarations)

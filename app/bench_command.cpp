@@ -28,6 +28,10 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   std::vector<std::pair<std::string, RenderSettings>> v;
   RenderSettings base;
   base.countFragments = full;  // the counting pass compiles a second shader: seconds on llvmpipe
+  // The bench's one camera for every input (the orbit at 3 bounding radii), so that its tables
+  // compare across versions; patient-space inputs are not turned to their anterior view.
+  base.camera.view = ViewPreset::Orbit;
+  base.camera.distance = 3.0;
   auto add = [&](const std::string& name, auto&& edit) {
     RenderSettings s = base;
     edit(s);

@@ -31,7 +31,8 @@ bool isSupportedImagePath(const std::string& path) {
 }
 
 
-void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, const HitImage& hits, const Camera& camera) {
+void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, const HitImage& hits, const Camera& camera,
+                const PatientFrame* patient) {
   const std::string ext = lowerExtension(path);
   if (ext != ".png" && ext != ".exr") throw std::runtime_error(path + ": unsupported image type (use .png or .exr)");
   const int w = hits.width, h = hits.height;
@@ -56,9 +57,11 @@ void writeImage(const std::string& path, const std::vector<std::uint8_t>& rgba, 
       p[3] = hit ? 1.0f : 0.0f;
       glm::dvec3 pos(hits.position[i]);
       p[4] = hit ? float(camera.depth(pos)) : 0.0f;
+      glm::dvec3 n(hits.normal[i]);
+      if (patient) pos = patient->point(pos), n = patient->direction(n);
       for (int c = 0; c < 3; ++c) {
-        p[5 + c] = hit ? hits.normal[i][c] : 0.0f;
-        p[8 + c] = hit ? hits.position[i][c] : 0.0f;
+        p[5 + c] = hit ? float(n[c]) : 0.0f;
+        p[8 + c] = hit ? float(pos[c]) : 0.0f;
       }
     }
     OIIO::ImageSpec spec(w, h, nc, OIIO::TypeDesc::FLOAT);

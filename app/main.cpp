@@ -61,15 +61,26 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
+std::string lengthUnit = "max", fallback = "on", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
+std::vector<std::string> surfaceTexts;
+std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
                       std::string& light, std::string& colour, bool viewer = false) {
   cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
   cmd.add_option("--colour", colour,
-                 "colour map: none (default) | curvature (red convex, blue concave) | method (PSS hits and fallback hits in two tints)")
-      ->check(CLI::IsMember({"none", "curvature", "method"}));
+                 "colour map: none (default) | curvature (red convex, blue concave) | method (PSS hits and fallback hits in two tints) | "
+                 "value (the volume's value at the hit through --colour-map) | labels (an integer volume's label through a palette)")
+      ->check(CLI::IsMember({"none", "curvature", "method", "value", "labels"}));
+  cmd.add_option("--colour-volume", s.colour.volume, "--colour value/labels: take the values from this volume, resampled in world (patient) space");
+  cmd.add_option("--colour-map", colourMapText, "--colour value: viridis (default) | magma | gray | coolwarm (diverging)")
+      ->check(CLI::IsMember({"viridis", "magma", "gray", "grey", "coolwarm"}));
+  cmd.add_option("--colour-range", colourRange, "LO,HI: the values at the colour map's ends (default: the 2nd and 98th percentiles of the values at the hits)");
+  cmd.add_option("--label-table", s.colour.labelTable, "--colour labels: a FreeSurfer / 3D Slicer colour table (index name R G B A); default: a 12-hue palette");
+  cmd.add_option("--colour-depth", s.colour.depth, "--colour value/labels: sample this many mm behind the surface along the ray (default 0)")
+      ->check(CLI::Range(0.0, 1e6))->check(kFinite);
+  cmd.add_option("--surface", surfaceTexts, "iso=V[,colour=#rrggbb][,opacity=A]: one of several iso-surfaces composited in depth order (repeatable)");
   cmd.add_option("input", s.input, kInputHelp);
   addLoadOptions(cmd, s.load, load);
   auto* iso = cmd.add_option("--iso", s.iso, "iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
@@ -108,10 +119,20 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
   if (!viewer) cmd.add_option("--gl", gl, "headless GL: osmesa | egl")->check(CLI::IsMember({"osmesa", "egl"}));
   cmd.add_option("--size", size, "image size WxH (default 512x512)");
-  cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii)[,panx=F,pany=F]; default 30,20,3");
+  cmd.add_option("--camera", camera, "azimuth=DEG,elevation=DEG,distance=F (bounding radii)[,panx=F,pany=F]; default 30,20 "
+                 "(0,0 for a named --view, whose axis they orbit about) at the distance that fits the bounding sphere");
+  cmd.add_option("--view", viewName, "anterior | posterior | left | right | superior | inferior (3D Slicer's axis views in "
+                 "patient RAS) | orbit (the --camera angles alone) | auto (default: anterior for volumes with a patient space, else orbit)")
+      ->check(CLI::IsMember({"auto", "orbit", "anterior", "posterior", "left", "right", "superior", "inferior"}));
+  cmd.add_option("--space", spaceName, "volumes: patient (default: the file's direction matrix and origin, RAS mm) | index (the grid's axes with its spacing)")
+      ->check(CLI::IsMember({"patient", "index"}));
+  cmd.add_option("--axes", s.axesCode, "volumes: the patient direction each index axis points to, e.g. LPI (i left, j posterior, k inferior), "
+                 "in place of the file's directions; for inputs that name no patient space (headsq: LPI)");
   cmd.add_option("--fov", s.camera.fovDeg, "vertical field of view in degrees (default 30)")->check(CLI::Range(1.0, 170.0))->check(kFinite);
   cmd.add_flag("--ortho", s.camera.ortho, "orthographic projection");
   if (!viewer) cmd.add_option("-o,--output", s.output, "image: .png (shaded) or .exr (RGBA, Z, N, P)");
+  if (!viewer) cmd.add_flag("--colour-bar", s.colour.bar, "draw the --colour value map and its range into the image");
+  if (!viewer) cmd.add_flag("--orientation-marker", s.orientationMarker, "draw the R (red), A (green), S (blue) axes into the image");
   if (!viewer) cmd.add_option("--report", s.report, "JSON report of timings, fragment counts and error");
   cmd.add_option("--range", range, "LO,HI: the contrast kappa and tau scale with (default: the input's range)");
   cmd.add_option("--h", s.pss.h, "smoothing length h in voxels (default 1)")->check(CLI::PositiveNumber)->check(kFinite);
@@ -291,6 +312,9 @@ int main(int argc, char** argv) {
       s.width = wh.x;
       s.height = wh.y;
     }
+    s.camera.fitDistance = true;  // unless --camera gives a distance
+    s.camera.view = *parseViewPreset(viewName);
+    s.patientSpace = spaceName == "patient";
     if (!camera.empty()) parseCamera(camera, s.camera);
     if (!range.empty()) s.valueRange = parseRange(range);
     if (!light.empty()) {
@@ -301,7 +325,12 @@ int main(int argc, char** argv) {
       s.shading.lightAzimuthDeg = 40.0;
       s.shading.lightElevationDeg = 40.0;
     }
-    s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method : ColourMap::None;
+    s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method
+                          : colour == "value"   ? ColourMap::Value    : colour == "labels" ? ColourMap::Labels : ColourMap::None;
+    s.colour.map = *parseColourMapName(colourMapText);
+    if (!colourRange.empty()) s.colour.range = parseRange(colourRange);
+    for (const std::string& t : surfaceTexts) s.surfaces.push_back(parseSurface(t));
+    if (!s.surfaces.empty() && (s.iso || s.gradientThreshold)) throw UsageError("--surface gives each surface's iso-value: drop --iso / --gradient");
     s.method = method;
     // The spline mode's embedded default is the teapot, as the phantom is the volume methods'.
     const CLI::App* command = viewCmd->parsed() ? viewCmd : render;

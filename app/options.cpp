@@ -91,20 +91,54 @@ VoxelBox parseCrop(const std::string& text) {
   return box;
 }
 
+glm::vec3 parseHexColour(const std::string& text) {
+  std::string hex = !text.empty() && text[0] == '#' ? text.substr(1) : text;
+  if (hex.size() != 6 || hex.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+    throw std::invalid_argument("colour '" + text + "' is not #rrggbb");
+  const unsigned long v = std::stoul(hex, nullptr, 16);
+  return glm::vec3(float((v >> 16) & 0xff), float((v >> 8) & 0xff), float(v & 0xff)) / 255.0f;
+}
+
+SurfaceLayer parseSurface(const std::string& text) {
+  SurfaceLayer layer;
+  bool iso = false;
+  for (const std::string& item : split(text, ',')) {
+    auto eq = item.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument("--surface expects key=value items, got '" + item + "'");
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    if (key == "iso") layer.iso = number(value, "--surface iso"), iso = true;
+    else if (key == "colour" || key == "color") layer.colour = parseHexColour(value);
+    else if (key == "opacity") {
+      layer.opacity = number(value, "--surface opacity");
+      if (!(layer.opacity >= 0 && layer.opacity <= 1)) throw std::invalid_argument("--surface opacity must lie in [0, 1], got '" + value + "'");
+    } else
+      throw std::invalid_argument("--surface: unknown key '" + key + "' (iso, colour, opacity)");
+  }
+  if (!iso) throw std::invalid_argument("--surface needs iso=V, got '" + text + "'");
+  return layer;
+}
+
 void parseCamera(const std::string& text, CameraSpec& camera) {
   for (const std::string& item : split(text, ',')) {
     auto eq = item.find('=');
     if (eq == std::string::npos) throw std::invalid_argument("--camera expects key=value items, got '" + item + "'");
     std::string key = item.substr(0, eq);
+    if (key == "view") {
+      const auto view = parseViewPreset(item.substr(eq + 1));
+      if (!view) throw std::invalid_argument("--camera view: '" + item.substr(eq + 1) + "' is not a view (anterior, posterior, left, right, superior, inferior, orbit, auto)");
+      camera.view = *view;
+      continue;
+    }
     double v = number(item.substr(eq + 1), "--camera " + key);
-    if (key == "azimuth") camera.azimuthDeg = v;
-    else if (key == "elevation") camera.elevationDeg = v;
+    if (key == "azimuth") camera.azimuthDeg = v, camera.azimuthGiven = true;
+    else if (key == "elevation") camera.elevationDeg = v, camera.elevationGiven = true;
     else if (key == "distance") {
       if (!(v > 0)) throw std::invalid_argument("--camera distance must be positive");
       camera.distance = v;
+      camera.fitDistance = false;
     } else if (key == "panx") camera.panX = v;
     else if (key == "pany") camera.panY = v;
-    else throw std::invalid_argument("--camera: unknown key '" + key + "' (azimuth, elevation, distance, panx, pany)");
+    else throw std::invalid_argument("--camera: unknown key '" + key + "' (view, azimuth, elevation, distance, panx, pany)");
   }
 }
 

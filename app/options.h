@@ -6,6 +6,7 @@
 #include <glm/glm.hpp>
 
 #include "core/camera.h"
+#include "core/compositing.h"
 #include "volumes/source.h"
 
 namespace isopoint {
@@ -23,6 +24,12 @@ namespace isopoint {
 /// "x0,y0,z0,x1,y1,z1": a half-open voxel box (x0 < x1 ...); bounds against the grid are checked
 /// when the volume's dims are known.
 [[nodiscard]] VoxelBox parseCrop(const std::string& text);
+
+/// "iso=V[,colour=#rrggbb][,opacity=A]" (--surface; "color" is accepted too).
+[[nodiscard]] SurfaceLayer parseSurface(const std::string& text);
+
+/// "#rrggbb" or "rrggbb" -> linear 0..1 components.
+[[nodiscard]] glm::vec3 parseHexColour(const std::string& text);
 
 /// "azimuth=DEG,elevation=DEG,distance=F" (any subset, any order) applied over `camera`.
 void parseCamera(const std::string& text, CameraSpec& camera);

@@ -7,6 +7,10 @@
 #include <cstdio>
 
 #include "app/image_output.h"
+#include "core/compositing.h"
+#include "core/overlays.h"
+#include "core/value_colouring.h"
+#include "volumes/colour_table.h"
 #include "core/atomic_file.h"
 #include "core/noise.h"
 #include "core/occupancy.h"
@@ -134,8 +138,16 @@ Bounds PreparedScene::truthBox() const {
   return b;
 }
 
+CameraSpec PreparedScene::resolvedSpec(const CameraSpec& spec, int width, int height) const {
+  CameraSpec r = resolveView(spec, patient.has_value());
+  if (r.fitDistance) r.distance = fittingDistance(r, width, height);
+  r.fitDistance = false;
+  return r;
+}
+
 Camera PreparedScene::camera(const CameraSpec& spec, int width, int height) const {
-  return Camera(spec, bounds.lo, bounds.hi, width, height);
+  return Camera(resolvedSpec(spec, width, height), bounds.lo, bounds.hi, width, height,
+                patient ? patient->rotation : glm::dmat3(1.0));
 }
 
 ShadingOptions shadingFor(const RenderSettings& s, const PreparedScene& scene) {
@@ -164,6 +176,31 @@ std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s
   out->lengthUnit = scene.lengthUnit();
   if (scene.kind() == SceneKind::Volume) {
     out->truth = scene.grid().truth;
+    if (!s.axesCode.empty()) {
+      try {
+        scene.grid().directions = directionsFromCode(s.axesCode);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--axes: ") + e.what());
+      }
+      scene.grid().space = "RAS";
+    }
+    if (s.patientSpace && scene.grid().space == "RAS") {
+      try {
+        run.patient = placeInPatientSpace(scene.grid());
+      } catch (const std::invalid_argument& e) {
+        throw VolumeError(s.input, std::string("cannot place the volume in patient space: ") + e.what() + " (--space index draws it in its own axes)");
+      }
+      out->patient = run.patient->frame;
+      if (run.patient->mirrored) {
+        out->truth = nullptr;  // the truth is defined in the file's index axes, which are now reversed in x
+        run.notes.emplace_back("left-handed directions: the x axis is reversed to draw the volume in patient space");
+      }
+      if (run.patient->shearDeg > 0.01) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "the directions are %.2f degrees from orthogonal: drawn with the nearest rotation", run.patient->shearDeg);
+        run.notes.emplace_back(buf);
+      }
+    }
     out->volume = prepareVolume(std::move(scene.grid()), s, method, run);
   } else if (scene.kind() == SceneKind::Patches) {
     run.patches = scene.patchSet().patches.size();
@@ -220,17 +257,78 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   return st;
 }
 
-}  // namespace
+// The volume --colour value / labels samples when it is not the rendered one, and the label table.
+struct ColourSource {
+  std::optional<Grid> grid;
+  std::optional<PatientFrame> frame;
+  std::optional<LabelPalette> palette;
+};
 
-RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* sharedContext) {
-  if (s.backend != "gpu" && s.backend != "cpu")
-    throw UsageError("unknown backend '" + s.backend + "' (expected gpu or cpu)");
+ColourSource loadColourSource(const RenderSettings& s) {
+  ColourSource out;
+  const ColourMap mode = s.shading.colourMap;
+  if (mode != ColourMap::Value && mode != ColourMap::Labels) {
+    if (!s.colour.volume.empty() || !s.colour.labelTable.empty())
+      throw UsageError("--colour-volume and --label-table apply to --colour value or labels");
+    return out;
+  }
+  if (!s.colour.labelTable.empty()) {
+    if (mode != ColourMap::Labels) throw UsageError("--label-table applies to --colour labels");
+    out.palette = loadColourTable(s.colour.labelTable);
+  }
+  if (!s.colour.volume.empty()) {
+    Scene scene = loadScene(s.colour.volume, s.load, 0.0);
+    if (scene.kind() != SceneKind::Volume)
+      throw VolumeError(s.colour.volume, "--colour-volume needs a volume, not a " + std::string(sceneKindName(scene.kind())) + " scene");
+    out.grid = std::move(scene.grid());
+    (void)sanitizeNonFinite(*out.grid);
+    if (s.patientSpace && out.grid->space == "RAS") {
+      try {
+        out.frame = placeInPatientSpace(*out.grid).frame;
+      } catch (const std::invalid_argument& e) {
+        throw VolumeError(s.colour.volume, std::string("cannot place the volume in patient space: ") + e.what());
+      }
+    }
+  }
+  return out;
+}
+
+// Each hit's base colour from the sampled volume, and the frame shaded again with them.
+void applyValueColour(RenderRun& run, const PreparedScene& p, const RenderSettings& s, const Camera& camera, const ColourSource& src) {
+  const ColourMap mode = s.shading.colourMap;
+  if (mode != ColourMap::Value && mode != ColourMap::Labels) return;
+  ValueColouring c;
+  c.mode = mode == ColourMap::Labels ? ValueColouring::Mode::Labels : ValueColouring::Mode::Value;
+  if (src.grid) {
+    c.volume = &*src.grid;
+    c.hitsToWorld = p.patient;
+    c.volumeToWorld = src.frame;
+  } else if (p.volume) {
+    c.volume = &p.volume->grid;
+  } else {
+    throw UsageError(std::string("--colour ") + (mode == ColourMap::Labels ? "labels" : "value") + " on a " + sceneKindName(p.kind) +
+                     " scene needs --colour-volume FILE");
+  }
+  c.map = s.colour.map;
+  if (src.palette) c.palette = &*src.palette;
+  c.depth = s.colour.depth;
+  if (c.mode == ValueColouring::Mode::Value) {
+    c.range = s.colour.range ? *s.colour.range : robustRange(hitValues(run.hits, camera, c));
+    run.colourRange = c.range;
+  }
+  const ShadingOptions o = shadingFor(s, p);
+  const std::vector<glm::vec3> bases = valueBaseColours(run.hits, camera, c, o.baseColour);
+  run.rgba = shadeCpu(run.hits, camera, o, &bases);
+}
+
+RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* sharedContext, const ColourSource& colours) {
   RenderRun run;
   auto tTotal = Clock::now();
   std::unique_ptr<PreparedScene> prepared = prepareScene(std::move(scene), s, run);
   const MethodEntry& entry = resolveMethod(s.method, prepared->kind);
   Camera camera = prepared->camera(s.camera, s.width, s.height);
   run.camera = camera;
+  run.cameraSpec = prepared->resolvedSpec(s.camera, s.width, s.height);
   if (prepared->kind == SceneKind::Volume)
     run.slices = makeSlicePlan(camera, prepared->volume->grid, pssConstants(run.pss, prepared->volume->grid).b).count;
   ProgressPrinter printer(s.progress);
@@ -300,6 +398,68 @@ RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* shared
     run.counters.emplace_back("blended", blended);
   }
   if (prepared->truth) run.error = measureError(run.hits, camera, prepared->truthBox(), prepared->lengthUnit, *prepared->truth);
+  applyValueColour(run, *prepared, s, camera, colours);
+  return run;
+}
+
+// Sums the layers' stage times and counts into the first layer's run.
+void mergeLayer(RenderRun& into, const RenderRun& layer) {
+  for (const auto& [k, v] : layer.timingsMs) into.timingsMs[k] += v;
+  for (const auto& [name, v] : layer.counters) {
+    auto it = std::find_if(into.counters.begin(), into.counters.end(), [&](const auto& c) { return c.first == name; });
+    if (it == into.counters.end()) into.counters.emplace_back(name, v);
+    else it->second += v;
+  }
+  for (const std::string& note : layer.notes)
+    if (std::find(into.notes.begin(), into.notes.end(), note) == into.notes.end()) into.notes.push_back(note);
+  into.nanPixels += layer.nanPixels;
+}
+
+// The exports' extras, over the shaded image.
+void drawOverlays(RenderRun& run, const RenderSettings& s) {
+  if (!run.camera) return;
+  const Canvas canvas{run.rgba, run.hits.width, run.hits.height};
+  if (s.colour.bar && run.colourRange) drawColourBar(canvas, s.colour.map, *run.colourRange);
+  if (s.orientationMarker)
+    drawOrientationMarker(canvas, *run.camera, run.patient ? std::optional<PatientFrame>(run.patient->frame) : std::nullopt);
+}
+
+}  // namespace
+
+RenderRun renderScene(Scene scene, const RenderSettings& s, gpu::Context* sharedContext) {
+  if (s.backend != "gpu" && s.backend != "cpu")
+    throw UsageError("unknown backend '" + s.backend + "' (expected gpu or cpu)");
+  const ColourSource colours = loadColourSource(s);
+  if (s.surfaces.empty()) return renderSurface(std::move(scene), s, sharedContext, colours);
+  if (scene.kind() != SceneKind::Volume)
+    throw UsageError(std::string("--surface draws iso-surfaces of volumes; this is a ") + sceneKindName(scene.kind()) + " scene");
+  if (s.gradientThreshold) throw UsageError("--surface gives iso-values: it cannot be combined with --gradient");
+  std::unique_ptr<gpu::Context> own;
+  if (!sharedContext && s.backend == "gpu") own = gpu::createHeadlessContext(s.gl);
+  gpu::Context* context = sharedContext ? sharedContext : own.get();
+  std::vector<RenderRun> layers;
+  for (std::size_t i = 0; i < s.surfaces.size(); ++i) {
+    RenderSettings one = s;
+    one.surfaces.clear();
+    one.iso = s.surfaces[i].iso;
+    one.shading.baseColour = s.surfaces[i].colour;
+    // Each layer prepares its own fields and occupancy (they depend on the iso-value).
+    layers.push_back(renderSurface(i + 1 < s.surfaces.size() ? scene : std::move(scene), one, context, colours));
+  }
+  std::vector<SurfaceImage> images;
+  for (std::size_t i = 0; i < layers.size(); ++i) images.push_back({&layers[i].hits, &layers[i].rgba, s.surfaces[i].opacity});
+  Composite composite = compositeSurfaces(images, *layers[0].camera, kBackground);
+  RenderRun run = std::move(layers[0]);
+  for (std::size_t i = 0; i < s.surfaces.size(); ++i) {
+    const RenderRun& layer = i == 0 ? run : layers[i];
+    run.surfaces.push_back({s.surfaces[i], layer.hitPixels, layer.timingsMs.count("total") ? layer.timingsMs.at("total") : 0.0,
+                            layer.timingsMs.count("extract") ? layer.timingsMs.at("extract") : 0.0});
+  }
+  for (std::size_t i = 1; i < layers.size(); ++i) mergeLayer(run, layers[i]);
+  run.hits = std::move(composite.front);
+  run.rgba = std::move(composite.rgba);
+  run.hitPixels = run.hits.hitCount();
+  run.error.reset();  // the truth describes one surface, not the composite
   return run;
 }
 
@@ -333,6 +493,7 @@ double renderBytesPerPoint(const RenderSettings& s) {
 }
 
 RenderRun runRender(const RenderSettings& s) {
+  if (s.colour.bar && s.shading.colourMap != ColourMap::Value) throw UsageError("--colour-bar applies to --colour value");
   if (!s.output.empty() && !isSupportedImagePath(s.output))
     throw UsageError(s.output + ": unsupported image type (use .png or .exr)");
   if (!s.method.empty() && !findMethod(s.method)) (void)resolveMethod(s.method, SceneKind::Volume);  // names the methods
@@ -346,7 +507,8 @@ RenderRun runRender(const RenderSettings& s) {
   RenderRun run = renderScene(std::move(scene), s);
   run.timingsMs["load"] = loadMs;
   run.timingsMs["total"] += loadMs;
-  if (!s.output.empty()) writeImage(s.output, run.rgba, run.hits, *run.camera);
+  drawOverlays(run, s);
+  if (!s.output.empty()) writeImage(s.output, run.rgba, run.hits, *run.camera, run.patient ? &run.patient->frame : nullptr);
   if (!s.report.empty()) writeFileAtomically(s.report, renderReportJson(s, run));
   return run;
 }

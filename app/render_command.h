@@ -10,10 +10,13 @@
 
 #include "app/method_registry.h"
 #include "core/camera.h"
+#include "core/colour_maps.h"
+#include "core/compositing.h"
 #include "core/fields.h"
 #include "core/metrics.h"
 #include "core/occupancy.h"
 #include "core/patch_sampling.h"
+#include "core/patient_space.h"
 #include "core/pss.h"
 #include "core/raycast.h"
 #include "core/ray_extract.h"
@@ -31,6 +34,16 @@ namespace isopoint {
 inline constexpr const char* kDemoInput = "synthetic:phantom";
 /// The spline mode's embedded default (`render --method spline` with no input): the Utah teapot.
 inline constexpr const char* kPatchDemoInput = "synthetic-patches:teapot";
+
+/// --colour value | labels: where the values come from and how they map to colours.
+struct ColourSettings {
+  std::string volume;       ///< --colour-volume FILE: a second volume sampled in world space (empty: the rendered one)
+  ColourMapName map = ColourMapName::Viridis;  ///< --colour-map
+  std::optional<glm::dvec2> range;             ///< --colour-range LO,HI (default: the sampled volume's value range)
+  std::string labelTable;   ///< --label-table FILE (FreeSurfer / Slicer colour table); empty: the default palette
+  double depth = 0;         ///< --colour-depth MM: the value that far behind the surface along the ray
+  bool bar = false;         ///< --colour-bar: the map and its range drawn into the exported image
+};
 
 /// Everything `isopoint render` is told.
 struct RenderSettings {
@@ -60,6 +73,9 @@ struct RenderSettings {
   bool uniformSampling = false;  ///< --spline-sampling uniform: the baseline of equal (u, v) grids per patch
   int tessellateSteps = 0;    ///< --tessellate-steps: the tessellation's grid per patch and direction (0: tessellationSteps)
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
+  ColourSettings colour;      ///< --colour value / labels
+  std::vector<SurfaceLayer> surfaces;  ///< --surface (repeatable); empty: the one surface of --iso / --gradient
+  bool orientationMarker = false;      ///< --orientation-marker: R/A/S axes drawn into the exported image
   /// --range LO,HI: the contrast kappa and tau are fractions of (default: the input's nominal
   /// range; files: their finite min and max).
   std::optional<glm::dvec2> valueRange;
@@ -68,6 +84,13 @@ struct RenderSettings {
   gpu::TexturePrecision precision = gpu::TexturePrecision::F16;  // errors as f32 to 4 digits (README)
   int width = 512, height = 512;
   CameraSpec camera;
+  /// --space patient (the default): volumes whose file names a patient space are drawn by their
+  /// direction matrix, and the EXR's P and N and the report's positions are patient RAS mm; index:
+  /// the grid's axes with the spacing, directions ignored.
+  bool patientSpace = true;
+  /// --axes CODE: the patient direction of each index axis ("LPI"), in place of the file's
+  /// directions (for inputs that name none, or name them wrongly); the origin is kept.
+  std::string axesCode;
   std::string output;        ///< .png or .exr; empty: no image
   std::string report;        ///< .json; empty: no report
   bool countFragments = true;
@@ -86,6 +109,13 @@ struct SplineStats {
   /// Measured against the dense tessellation drawn with the same camera (core/metrics.h).
   double screenErrorMeanPx = 0, screenErrorMaxPx = 0, referenceCoverage = 0;
   std::uint64_t referenceHoles = 0;
+};
+
+/// One surface of a composite (the report's "surfaces" list).
+struct SurfaceRun {
+  SurfaceLayer layer;
+  std::size_t hitPixels = 0;   ///< the surface's own hits, before compositing
+  double totalMs = 0, extractMs = 0;
 };
 
 /// What one render produced and measured.
@@ -120,6 +150,10 @@ struct RenderRun {
   std::string renderer;                     ///< GL_RENDERER or "cpu"
   std::vector<std::string> notes;           ///< messages for the user (e.g. iso outside the range)
   std::optional<Camera> camera;
+  CameraSpec cameraSpec;                    ///< the view resolved and the distance fitted (the report's)
+  std::optional<PatientPlacement> patient;  ///< volumes drawn in patient space
+  std::vector<SurfaceRun> surfaces;         ///< --surface: each layer of the composite
+  std::optional<glm::dvec2> colourRange;    ///< --colour value: the range the map spans
   std::optional<SplineStats> spline;        ///< --method spline
   std::size_t patches = 0;                  ///< patch sets
   /// A counter by name, 0 when the method has none of that name.
@@ -153,10 +187,14 @@ struct PreparedScene {
   Bounds bounds;                              ///< what the camera frames
   std::shared_ptr<const Shape> truth;         ///< analytic truth, or null
   double lengthUnit = 1.0;                    ///< error metrics' length unit (Scene::lengthUnit)
+  std::optional<PatientFrame> patient;        ///< volumes in patient space: scene axes -> RAS mm
   /// The box inside which the truth's ray crossings count for coverage.
   [[nodiscard]] Bounds truthBox() const;
-  /// A camera framing the scene.
+  /// A camera framing the scene: the view resolved for its patient space (resolveView), in the
+  /// patient frame's axes when it has one.
   [[nodiscard]] Camera camera(const CameraSpec& spec, int width, int height) const;
+  /// The spec camera() draws: the view resolved, the fitted distance filled in.
+  [[nodiscard]] CameraSpec resolvedSpec(const CameraSpec& spec, int width, int height) const;
 };
 
 /// Prepares a scene for settings.method (resolved from the registry): fills run's surface, value

@@ -2,6 +2,9 @@
 
 #include <sys/resource.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "app/render_command.h"
 #include "gpu/program.h"
 
@@ -57,8 +60,20 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("noise_estimate", run.noiseEstimate / (run.valueRange.y - run.valueRange.x));
   j.endObject();
   j.beginObject("camera");
-  j.value("azimuth", s.camera.azimuthDeg).value("elevation", s.camera.elevationDeg).value("distance", s.camera.distance);
-  j.value("fov", s.camera.fovDeg).value("ortho", s.camera.ortho);
+  const CameraSpec& cam = run.cameraSpec;
+  j.value("view", viewPresetName(cam.view));
+  j.value("azimuth", cam.azimuthDeg).value("elevation", cam.elevationDeg).value("distance", cam.distance);
+  j.value("distance_fitted", s.camera.fitDistance);
+  j.value("fov", cam.fovDeg).value("ortho", cam.ortho);
+  j.value("space", run.patient ? "patient" : "scene");
+  if (run.camera) {
+    // Positions in the space the EXR's P channels use (patient RAS mm when placed).
+    glm::dvec3 eye = run.camera->eye(), forward = run.camera->forward(), up = run.camera->up();
+    if (run.patient) eye = run.patient->frame.point(eye), forward = run.patient->frame.direction(forward), up = run.patient->frame.direction(up);
+    j.beginArray("eye").value("", eye.x).value("", eye.y).value("", eye.z).endArray();
+    j.beginArray("forward").value("", forward.x).value("", forward.y).value("", forward.z).endArray();
+    j.beginArray("up").value("", up.x).value("", up.y).value("", up.z).endArray();
+  }
   j.endObject();
   j.beginObject("timings_ms");
   for (const char* k : {"load", "fields", "mesh", "build", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
@@ -110,6 +125,27 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   if (run.curvatureMeans) {
     j.beginObject("curvature");
     j.value("mean_H", run.curvatureMeans->x).value("mean_K", run.curvatureMeans->y);
+    j.endObject();
+  }
+  if (!run.surfaces.empty()) {
+    j.beginArray("surfaces");
+    for (const SurfaceRun& sr : run.surfaces) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "#%02x%02x%02x", int(std::lround(sr.layer.colour.r * 255)), int(std::lround(sr.layer.colour.g * 255)),
+                    int(std::lround(sr.layer.colour.b * 255)));
+      j.beginObject().value("iso", sr.layer.iso).value("colour", std::string(hex)).value("opacity", sr.layer.opacity);
+      j.value("hit_pixels", std::uint64_t(sr.hitPixels)).value("total_ms", sr.totalMs).value("extract_ms", sr.extractMs);
+      j.endObject();
+    }
+    j.endArray();
+  }
+  if (s.shading.colourMap == ColourMap::Value || s.shading.colourMap == ColourMap::Labels) {
+    j.beginObject("colour");
+    j.value("map", s.shading.colourMap == ColourMap::Labels ? "labels" : colourMapName(s.colour.map));
+    j.value("volume", s.colour.volume.empty() ? s.input : s.colour.volume);
+    if (run.colourRange) j.beginArray("range").value("", run.colourRange->x).value("", run.colourRange->y).endArray();
+    if (!s.colour.labelTable.empty()) j.value("label_table", s.colour.labelTable);
+    j.value("depth_mm", s.colour.depth);
     j.endObject();
   }
   j.value("hit_pixels", std::uint64_t(run.hitPixels));

@@ -24,11 +24,22 @@ void CameraController::zoom(double steps) {
 }
 
 void CameraController::setView(const CameraSpec& view) {
+  if (view.view != ViewPreset::Auto) spec_.view = view.view;
   spec_.azimuthDeg = view.azimuthDeg;
   spec_.elevationDeg = view.elevationDeg;
   spec_.distance = view.distance;
   spec_.panX = view.panX;
   spec_.panY = view.panY;
+}
+
+void CameraController::lookFrom(ViewPreset view) {
+  spec_.view = view;
+  spec_.azimuthDeg = spec_.elevationDeg = 0;
+  spec_.azimuthGiven = spec_.elevationGiven = true;
+  spec_.distance = initial_.distance;
+  spec_.fitDistance = initial_.fitDistance;
+  spec_.panX = initial_.panX;
+  spec_.panY = initial_.panY;
 }
 
 bool CameraController::apply(const PointerInput& in) {
@@ -53,6 +64,7 @@ std::string CameraController::text() const {
   std::snprintf(buf, sizeof buf, "azimuth=%.1f,elevation=%.1f,distance=%.3f", spec_.azimuthDeg, spec_.elevationDeg,
                 spec_.distance);
   std::string s = buf;
+  if (spec_.view != ViewPreset::Auto && spec_.view != ViewPreset::Orbit) s = "view=" + std::string(viewPresetName(spec_.view)) + "," + s;
   if (spec_.panX != 0 || spec_.panY != 0) {
     std::snprintf(buf, sizeof buf, ",panx=%.3f,pany=%.3f", spec_.panX, spec_.panY);
     s += buf;

@@ -42,6 +42,11 @@ class CameraController {
   void zoom(double steps);
   /// Back to the initial view.
   void reset() { spec_ = initial_; }
+  /// A scene was opened: its resolved view (the named view and the fitted distance filled in)
+  /// becomes the initial one and the current one.
+  void adopt(const CameraSpec& resolved) { initial_ = spec_ = resolved; }
+  /// Looks along an anatomical axis (the keys 1-6): the view's angles zeroed, the initial framing.
+  void lookFrom(ViewPreset view);
   /// Takes another view's angles, distance and pan (a script's camera); the field of view and
   /// the projection stay as the command line set them.
   void setView(const CameraSpec& view);

@@ -128,6 +128,7 @@ class Viewer final : private ScriptTarget {
       current_.input = input;
       message_.clear();
       rebuild_ = true;
+      newInput_ = true;
     } catch (const std::exception& e) {
       if (!source_) throw;
       message_ = e.what();
@@ -155,6 +156,8 @@ class Viewer final : private ScriptTarget {
         interactive = resolveMethod(fast.method, prepared->kind).makeGpu(*prepared, fast, fastInfo);
       }
       sceneMs_ = msSince(t0);
+      if (newInput_) camera_.adopt(framedCamera(*prepared));
+      newInput_ = false;
       refiner_.setShading(shadingFor(current_, *prepared));
       refiner_.setScene(prepared, std::move(refined), std::move(interactive), camera_.spec());
       prepared_ = std::move(prepared);
@@ -166,6 +169,22 @@ class Viewer final : private ScriptTarget {
       message_ = e.what();  // the previous scene stays on screen
       refiner_.restart();
     }
+  }
+
+  // The command line's camera resolved for the scene (its named view, the fitted distance); on a
+  // window wide enough the fit is for the part right of the panel, the model centred there.
+  [[nodiscard]] CameraSpec framedCamera(const PreparedScene& p) const {
+    const int w = std::max(refiner_.width(), 1), h = std::max(refiner_.height(), 1);
+    const CameraSpec& given = settings_.render.camera;
+    const int panel = w > 2 * kPanelRightPx ? kPanelRightPx : 0;
+    CameraSpec r = p.resolvedSpec(given, w - panel, h);
+    if (given.fitDistance && panel > 0) {
+      // Off the image's axis the sphere's outline stretches a little: 5 % more distance holds it.
+      r.distance *= 1.05;
+      const double tanHalf = std::tan(0.5 * r.fovDeg * M_PI / 180.0);
+      r.panX = given.panX - 0.5 * panel * 2.0 * r.distance * tanHalf / h;
+    }
+    return r;
   }
 
   // Throws, naming the methods that render the scene, or when the method cannot draw the surface.
@@ -240,6 +259,10 @@ class Viewer final : private ScriptTarget {
     }
     if (r.resetView) {
       camera_.reset();
+      refiner_.restart();
+    }
+    if (r.view) {
+      camera_.lookFrom(*r.view);
       refiner_.restart();
     }
     if (r.screenshot) {
@@ -339,6 +362,17 @@ class Viewer final : private ScriptTarget {
     s.occupiedBricks = info_.occupiedBricks;
     s.points = info_.points;
     s.budget = current_.budget;
+    if (prepared_) {
+      const Camera cam = prepared_->camera(camera_.spec(), std::max(refiner_.width(), 1), std::max(refiner_.height(), 1));
+      s.patientSpace = prepared_->patient.has_value();
+      for (int a = 0; a < 3; ++a) {
+        glm::dvec3 d(0.0);
+        d[a] = 1.0;
+        if (prepared_->patient) d = glm::transpose(prepared_->patient->rotation) * d;
+        s.marker.push_back({glm::dot(d, cam.right()), -glm::dot(d, cam.up()), -glm::dot(d, cam.forward()), a});
+      }
+      std::sort(s.marker.begin(), s.marker.end(), [](const MarkerAxis& x, const MarkerAxis& y) { return x.towardViewer < y.towardViewer; });
+    }
     return s;
   }
 
@@ -402,7 +436,7 @@ class Viewer final : private ScriptTarget {
   ProgressiveRefiner refiner_;
   std::unique_ptr<ViewPanel> panel_;
   ScriptRunner script_;
-  bool rebuild_ = false, quit_ = false;
+  bool rebuild_ = false, quit_ = false, newInput_ = false;
   double sceneMs_ = 0;
   std::string message_, capturePath_;
   double lastX_ = 0, lastY_ = 0;

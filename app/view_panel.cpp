@@ -57,6 +57,9 @@ PanelRequests ViewPanel::keys(const std::vector<unsigned>& typed) {
     if (c == 'p' || c == 'P') out.method = "predictor";
     if (c == 'c' || c == 'C') out.method = "pss";
     if (c == '?') showHelp_ = !showHelp_;
+    constexpr ViewPreset kKeyViews[] = {ViewPreset::Anterior, ViewPreset::Posterior, ViewPreset::Left,
+                                        ViewPreset::Right,    ViewPreset::Superior,  ViewPreset::Inferior};
+    if (c >= '1' && c <= '6') out.view = kKeyViews[c - '1'];
   }
   return out;
 }
@@ -68,6 +71,7 @@ PanelRequests ViewPanel::draw(const RenderSettings& settings, const ViewStatus& 
   ImGui::NewFrame();
   drawControls(settings, status, out);
   drawHud(status, refiner);
+  drawOrientationMarker(status);
   if (showHelp_) drawHelp();
   ImGui::Render();
   ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
@@ -172,6 +176,22 @@ void ViewPanel::drawVolumeControls(RenderSettings& edited, bool& changed) const 
   }
 }
 
+void ViewPanel::drawOrientationMarker(const ViewStatus& status) const {
+  if (status.marker.empty()) return;
+  ImDrawList* draw = ImGui::GetForegroundDrawList();
+  const ImGuiIO& io = ImGui::GetIO();
+  const float radius = 36.0f;
+  const ImVec2 centre(io.DisplaySize.x - radius - 24.0f, io.DisplaySize.y - radius - 24.0f);
+  const ImU32 colours[3] = {IM_COL32(230, 64, 51, 255), IM_COL32(77, 204, 77, 255), IM_COL32(77, 128, 242, 255)};
+  const char* letters[3] = {status.patientSpace ? "R" : "x", status.patientSpace ? "A" : "y", status.patientSpace ? "S" : "z"};
+  for (const MarkerAxis& a : status.marker) {  // drawn far to near
+    const ImVec2 tip(centre.x + radius * float(a.screenX), centre.y + radius * float(a.screenY));
+    draw->AddLine(centre, tip, colours[a.axis], 3.0f);
+    draw->AddText(ImVec2(centre.x + (radius + 9.0f) * float(a.screenX) - 4.0f, centre.y + (radius + 9.0f) * float(a.screenY) - 7.0f),
+                  colours[a.axis], letters[a.axis]);
+  }
+}
+
 void ViewPanel::drawHud(const ViewStatus& status, const ProgressiveRefiner& refiner) const {
   ImGuiIO& io = ImGui::GetIO();
   ImGui::SetNextWindowPos(ImVec2(io.DisplaySize.x - 10, 10), ImGuiCond_Always, ImVec2(1, 0));
@@ -216,6 +236,7 @@ void ViewPanel::drawHelp() {
   ImGui::Text("wheel          zoom");
   ImGui::Text("S              screenshot (PNG next to the input)");
   ImGui::Text("R              reset the view");
+  ImGui::Text("1 ... 6        anterior, posterior, left, right, superior, inferior view");
   ImGui::Text("P / C          predictor / predictor-corrector");
   ImGui::Text("?              this list");
   ImGui::Text("Esc            quit");

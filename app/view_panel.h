@@ -29,6 +29,17 @@ struct PanelScene {
 [[nodiscard]] PanelScene summariseScene(const Scene& scene);
 
 /// What the panel and the HUD show besides the settings and the refiner's frame times.
+/// The panel's default place: the left of the window up to here (the viewer frames the model in
+/// the part right of it when the window is wide enough).
+inline constexpr int kPanelRightPx = 350;
+
+/// One axis of the orientation marker: where it points on screen (x right, y down, unit for an
+/// axis in the image plane) and how much towards the viewer.
+struct MarkerAxis {
+  double screenX = 0, screenY = 0, towardViewer = 0;
+  int axis = 0;  ///< 0 R (x), 1 A (y), 2 S (z)
+};
+
 struct ViewStatus {
   std::string method;      ///< the registry name on screen
   std::string cameraText;  ///< the `--camera` text of the view
@@ -37,6 +48,8 @@ struct ViewStatus {
   std::size_t bricks = 0, occupiedBricks = 0;  ///< volumes
   std::size_t points = 0;                      ///< point scenes
   std::uint64_t budget = 0;                    ///< patch sets: points a frame (--budget)
+  std::vector<MarkerAxis> marker;              ///< the orientation marker's axes
+  bool patientSpace = false;                   ///< the marker's letters: R A S, else x y z
 };
 
 /// What the user asked for in one frame, by a control or a key.
@@ -50,6 +63,7 @@ struct PanelRequests {
   std::optional<bool> countFragments;   ///< the "count fragments" checkbox, when toggled
   bool screenshot = false;              ///< the button or S
   bool resetView = false;               ///< the button or R
+  std::optional<ViewPreset> view;       ///< keys 1-6: anterior, posterior, left, right, superior, inferior
 };
 
 class ViewPanel {
@@ -79,6 +93,7 @@ class ViewPanel {
  private:
   void drawControls(const RenderSettings& settings, const ViewStatus& status, PanelRequests& out);
   void drawVolumeControls(RenderSettings& edited, bool& changed) const;
+  void drawOrientationMarker(const ViewStatus& status) const;
   void drawHud(const ViewStatus& status, const ProgressiveRefiner& refiner) const;
   void drawHelp();
 

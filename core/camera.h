@@ -2,19 +2,48 @@
 // error metrics.
 #pragma once
 
+#include <optional>
+#include <string>
+
 #include <glm/glm.hpp>
 
 namespace isopoint {
 
+/// Where the camera looks from. Orbit: the azimuth and elevation alone (0, 0 looks from -y towards
+/// +y). The anatomical views are 3D Slicer's: the pure axis view from that side of the patient
+/// (RAS: +x right, +y anterior, +z superior), superior up for the four side views and anterior up
+/// for superior and inferior; the angles then orbit about that view. Auto: anterior for scenes with
+/// a patient space, else the orbit (resolveView).
+enum class ViewPreset { Auto, Orbit, Anterior, Posterior, Left, Right, Superior, Inferior };
+
+/// "anterior" -> ViewPreset::Anterior ...; std::nullopt for an unknown name.
+[[nodiscard]] std::optional<ViewPreset> parseViewPreset(const std::string& name);
+[[nodiscard]] const char* viewPresetName(ViewPreset view);
+
 /// What the user sets: angles in degrees, distance in bounding-sphere radii.
 struct CameraSpec {
-  double azimuthDeg = 30.0;    ///< about +z; 0 looks from -y (the phantom's face) towards +y
+  double azimuthDeg = 30.0;    ///< about the frame's up (+z, superior); 0 looks from -y towards +y
   double elevationDeg = 20.0;  ///< above the xy plane
   double distance = 3.0;       ///< eye distance from the centre, in bounding-sphere radii
   double fovDeg = 30.0;        ///< vertical field of view (perspective)
   bool ortho = false;          ///< orthographic: same framing as perspective at this distance
   double panX = 0.0, panY = 0.0;  ///< look-at point moved along the view's right and up, in bounding radii
+  /// The distance at which the bounding sphere just fits the image for this fov and aspect ratio
+  /// (fittingDistance), in place of `distance`: the CLI's and the viewer's default.
+  bool fitDistance = false;
+  ViewPreset view = ViewPreset::Auto;
+  /// Whether azimuth and elevation were given (--camera): a named view keeps them as offsets,
+  /// otherwise it looks along its axis.
+  bool azimuthGiven = false, elevationGiven = false;
 };
+
+/// Auto made definite for a scene with or without a patient space; a named view's angles become
+/// its offsets (0, 0 unless given), so that the result resolves to itself.
+[[nodiscard]] CameraSpec resolveView(CameraSpec spec, bool patientSpace);
+
+/// Eye distance, in bounding radii, at which the bounding sphere touches the image's nearer edges
+/// (perspective: 1 / sin of the smaller half angle; orthographic: the half height that holds it).
+[[nodiscard]] double fittingDistance(const CameraSpec& spec, int width, int height);
 
 /// A world-space ray.
 struct Ray {
@@ -25,7 +54,11 @@ struct Ray {
 /// A camera framed on a box, with an image size.
 class Camera {
  public:
-  Camera(const CameraSpec& spec, const glm::dvec3& boxMin, const glm::dvec3& boxMax, int width, int height);
+  /// `frame` turns the scene's axes into the frame the view and its up are defined in (a rotation:
+  /// the patient-from-scene directions of a volume rendered in patient space); the camera's
+  /// vectors are in the scene's axes.
+  Camera(const CameraSpec& spec, const glm::dvec3& boxMin, const glm::dvec3& boxMax, int width, int height,
+         const glm::dmat3& frame = glm::dmat3(1.0));
   /// Ray through the centre of pixel (x, y); y = 0 is the top row.
   [[nodiscard]] Ray ray(double x, double y) const;
   /// Eye-space depth of a world point along the view direction.

@@ -30,12 +30,13 @@ float screenCurvature(const HitImage& hits, int x, int y) {
   return axes ? sum / float(axes) : 0.0f;
 }
 
-std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera, const ShadingOptions& options) {
+std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera, const ShadingOptions& options,
+                                   const std::vector<glm::vec3>* bases) {
   std::vector<std::uint8_t> rgba(hits.position.size() * 4);
   const glm::vec3 l = lightDirection(options, camera);
   for (std::size_t i = 0; i < hits.position.size(); ++i) {
     bool hit = hits.position[i].w > 0.5f;
-    glm::vec3 base = kBaseColour;
+    glm::vec3 base = bases ? (*bases)[i] : options.baseColour;
     if (hit && options.colourMap == ColourMap::Curvature) {
       int x = int(i % std::size_t(hits.width)), y = int(i / std::size_t(hits.width));
       base = curvatureTint(base, screenCurvature(hits, x, y) * float(options.curvatureScale));

@@ -28,7 +28,9 @@ inline constexpr glm::vec3 kBackground{0.07f, 0.08f, 0.10f};
 
 /// How hits are coloured: bone with a light, tinted by the surface's mean curvature, or by the
 /// method that made the hit (the PSS's own hits in bone, its fallback's in kFallbackColour).
-enum class ColourMap { None, Curvature, Method };
+/// Value and Labels shade every hit in its own base colour (core/value_colouring.h), passed to
+/// shadeCpu per pixel.
+enum class ColourMap { None, Curvature, Method, Value, Labels };
 
 /// The tint of fallback hits under ColourMap::Method (the GLSL twin shade.frag uses the same).
 inline constexpr glm::vec3 kFallbackColour{0.95f, 0.55f, 0.10f};
@@ -44,6 +46,8 @@ struct ShadingOptions {
   /// towards it.
   double lightAzimuthDeg = 0, lightElevationDeg = 0;
   ColourMap colourMap = ColourMap::None;
+  /// The surface's colour (a --surface's colour=; bone by default).
+  glm::vec3 baseColour = kBaseColour;
   /// Curvature that saturates the map: |H| * curvatureScale = 1 (mm; the caller sets 4 voxels).
   double curvatureScale = 4.0;
 };
@@ -80,8 +84,10 @@ struct ShadingOptions {
   return t >= 0 ? glm::mix(base, convex, std::min(t, 1.0f)) : glm::mix(base, concave, std::min(-t, 1.0f));
 }
 
-/// RGBA8 image (top row first) of a hit image; A = 255 where there is a hit.
+/// RGBA8 image (top row first) of a hit image; A = 255 where there is a hit. `bases`, when given,
+/// holds each pixel's base colour in place of options.baseColour.
 [[nodiscard]] std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera,
-                                                 const ShadingOptions& options = {});
+                                                 const ShadingOptions& options = {},
+                                                 const std::vector<glm::vec3>* bases = nullptr);
 
 }  // namespace isopoint

@@ -8,12 +8,12 @@ ShadingPass::ShadingPass()
     : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "shade.frag"}}}, {},
                {"uBaseColour", "uBackground", "uLightDir", "uColourMap", "uCurvatureScale"}),
       vao_(VertexArray::create()) {
-  program_.set("uBaseColour", kBaseColour);
   program_.set("uBackground", kBackground);
 }
 
 void ShadingPass::run(const FrameTargets& targets, const Camera& camera) {
   targets.beginShading();
+  program_.set("uBaseColour", options_.baseColour);
   program_.set("uLightDir", lightDirection(options_, camera));
   program_.set("uColourMap", options_.colourMap == ColourMap::Curvature ? 1 : options_.colourMap == ColourMap::Method ? 2 : 0);
   program_.set("uCurvatureScale", float(options_.curvatureScale));

@@ -10,7 +10,7 @@ mkdir -p "$out"
 run() {  # name, then isopoint render arguments
   local name=$1
   shift
-  "$exe" render "$@" --report "$out/$name.json" > /dev/null
+  "$exe" render --view orbit --camera distance=3 "$@" --report "$out/$name.json" > /dev/null
 }
 
 # Stage times and counts: the cell scheme (the default), the slice passes, the ray caster.

@@ -29,7 +29,7 @@ variants=("pss|--method pss" "slices|--method pss --scheme slices" "projected|--
 commands=()
 for i in "${inputs[@]}"; do
   for v in "${variants[@]}"; do
-    commands+=("$exe render ${i#*|} ${v#*|} --size 256x256 --no-count --report $out/${i%%|*}__${v%%|*}.json -o $out/${i%%|*}__${v%%|*}.png")
+    commands+=("$exe render --view orbit --camera distance=3 ${i#*|} ${v#*|} --size 256x256 --no-count --report $out/${i%%|*}__${v%%|*}.json -o $out/${i%%|*}__${v%%|*}.png")
   done
 done
 printf '%s\n' "${commands[@]}" | xargs -P "$jobs" -I{} sh -c '{} > /dev/null'

@@ -20,14 +20,14 @@ fi
 for r in "${inputs[@]}"; do
   IFS='|' read -r key input <<< "$r"
   for it in 1 2 3; do
-    "$exe" render "$input" --method pss --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.gpu.$it.json" > /dev/null 2>&1
-    "$exe" render "$input" --method pss --point-iterations $it --size 512x512 --backend cpu --report "$out/$key.cpu.$it.json" > /dev/null 2>&1
+    "$exe" render --view orbit --camera distance=3 "$input" --method pss --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.gpu.$it.json" > /dev/null 2>&1
+    "$exe" render --view orbit --camera distance=3 "$input" --method pss --point-iterations $it --size 512x512 --backend cpu --report "$out/$key.cpu.$it.json" > /dev/null 2>&1
   done
   for it in 1 2 3; do
-    "$exe" render "$input" --method pss --point-pss passes --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.passes.$it.json" > /dev/null 2>&1
+    "$exe" render --view orbit --camera distance=3 "$input" --method pss --point-pss passes --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.passes.$it.json" > /dev/null 2>&1
   done
   for m in slim points; do
-    "$exe" render "$input" --method $m --size 512x512 --frames 3 --report "$out/$key.$m.json" > /dev/null 2>&1
+    "$exe" render --view orbit --camera distance=3 "$input" --method $m --size 512x512 --frames 3 --report "$out/$key.$m.json" > /dev/null 2>&1
   done
 done
 

@@ -14,11 +14,11 @@ mkdir -p "$out"
 for n in 128 256 512; do
   r=$((n * 5 / 16))
   for m in pss raycast; do
-    "$exe" render "synthetic:sphere,n=$n,radius=$r" --method $m --size 512x512 --frames 3 --no-count \
+    "$exe" render --view orbit --camera distance=3 "synthetic:sphere,n=$n,radius=$r" --method $m --size 512x512 --frames 3 --no-count \
       --report "$out/sphere${n}__$m.json" > /dev/null
   done
 done
-"$exe" render synthetic:phantom,n=512 --size 512x512 --frames 3 --no-count --report "$out/phantom512__pss.json" > /dev/null
+"$exe" render --view orbit --camera distance=3 synthetic:phantom,n=512 --size 512x512 --frames 3 --no-count --report "$out/phantom512__pss.json" > /dev/null
 
 python3 - "$out" <<'PY'
 import json, sys, glob, os

@@ -26,11 +26,11 @@ runs=(
 [ -f "$data/volumes/tooth/tooth.nhdr" ] && runs+=("vol-tooth|$data/volumes/tooth/tooth.nhdr|")
 for r in "${runs[@]}"; do
   IFS='|' read -r key input opts <<< "$r"
-  "$exe" render "$input" --method slim $opts --size 512x512 --frames 3 --report "$out/$key.gpu.json" > /dev/null 2>&1 || echo "$key: failed" >&2
-  "$exe" render "$input" --method slim $opts --size 512x512 --backend cpu --report "$out/$key.cpu.json" > /dev/null 2>&1 || true
+  "$exe" render --view orbit --camera distance=3 "$input" --method slim $opts --size 512x512 --frames 3 --report "$out/$key.gpu.json" > /dev/null 2>&1 || echo "$key: failed" >&2
+  "$exe" render --view orbit --camera distance=3 "$input" --method slim $opts --size 512x512 --backend cpu --report "$out/$key.cpu.json" > /dev/null 2>&1 || true
   case $key in vol-*)
     for m in pss raycast; do
-      "$exe" render "$input" --method $m --size 512x512 --frames 3 --no-count --report "$out/$key.$m.json" > /dev/null 2>&1
+      "$exe" render --view orbit --camera distance=3 "$input" --method $m --size 512x512 --frames 3 --no-count --report "$out/$key.$m.json" > /dev/null 2>&1
     done;;
   esac
 done

@@ -23,7 +23,7 @@ for i in "${inputs[@]}"; do
         [ "$size" = 512 ] && continue
         frames=1
       fi
-      "$exe" render ${i#*|} ${v#*|} --size ${size}x${size} --frames $frames --no-count \
+      "$exe" render --view orbit --camera distance=3 ${i#*|} ${v#*|} --size ${size}x${size} --frames $frames --no-count \
         --report "$out/${i%%|*}_${size}__${v%%|*}.json" > /dev/null
     done
   done

@@ -18,10 +18,10 @@ done
 inputs+=("teapot-8192|synthetic-patches:teapot,split=16")
 for r in "${inputs[@]}"; do
   IFS='|' read -r key input <<< "$r"
-  "$exe" render "$input" --method spline --budget 90000 --size 512x512 --frames 10 --report "$out/$key.spline.json" -o "$out/$key.spline.png" > /dev/null
-  "$exe" render "$input" --method spline --budget 90000 --size 512x512 --point-size-offset -1 -o "$out/$key.smaller.png" > /dev/null
-  "$exe" render "$input" --method spline --spline-sampling uniform --budget 90000 --size 512x512 --frames 10 --report "$out/$key.uniform.json" -o "$out/$key.uniform.png" > /dev/null
-  "$exe" render "$input" --method tessellate --size 512x512 --frames 10 --report "$out/$key.tessellate.json" -o "$out/$key.tessellate.png" > /dev/null
+  "$exe" render --view orbit --camera distance=3 "$input" --method spline --budget 90000 --size 512x512 --frames 10 --report "$out/$key.spline.json" -o "$out/$key.spline.png" > /dev/null
+  "$exe" render --view orbit --camera distance=3 "$input" --method spline --budget 90000 --size 512x512 --point-size-offset -1 -o "$out/$key.smaller.png" > /dev/null
+  "$exe" render --view orbit --camera distance=3 "$input" --method spline --spline-sampling uniform --budget 90000 --size 512x512 --frames 10 --report "$out/$key.uniform.json" -o "$out/$key.uniform.png" > /dev/null
+  "$exe" render --view orbit --camera distance=3 "$input" --method tessellate --size 512x512 --frames 10 --report "$out/$key.tessellate.json" -o "$out/$key.tessellate.png" > /dev/null
 done
 
 python3 - "$out" <<'PY'

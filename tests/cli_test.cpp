@@ -155,11 +155,12 @@ TEST_F(Cli, ReportHasTheDocumentedFieldsAndExrTheChannels) {
   double dx = px[centre + ch("P.x")] - 15.5, dy = px[centre + ch("P.y")] - 15.5, dz = px[centre + ch("P.z")] - 15.5;
   const double radius = std::sqrt(dx * dx + dy * dy + dz * dz);
   EXPECT_NEAR(radius, 32.0 / 3.0, 0.1);
-  // The default camera: azimuth 30, elevation 20, distance 3 bounding radii (the box 0..31 has
-  // radius 31 sqrt(3) / 2) from the centre, looking at it. The centre pixel's ray runs (almost)
-  // through the centre, so its eye-space depth is that distance less the sphere's radius, and the
-  // normal is the outward radial direction, which faces the eye.
-  const double deg = M_PI / 180, eyeDistance = 3 * 31 * std::sqrt(3.0) / 2;
+  // The default camera: azimuth 30, elevation 20, at the distance that fits the bounding sphere
+  // (the box 0..31 has radius 31 sqrt(3) / 2) in the image: 1 / sin(15 deg) radii for the default
+  // 30 deg fov, the height binding at 48x40. The centre pixel's ray runs (almost) through the
+  // centre, so its eye-space depth is that distance less the sphere's radius, and the normal is
+  // the outward radial direction, which faces the eye.
+  const double deg = M_PI / 180, eyeDistance = 31 * std::sqrt(3.0) / 2 / std::sin(15 * deg);
   const double toEye[3] = {std::cos(20 * deg) * std::sin(30 * deg), -std::cos(20 * deg) * std::cos(30 * deg), std::sin(20 * deg)};
   EXPECT_NEAR(px[centre + ch("Z")], eyeDistance - 32.0 / 3.0, 0.2);
   const double n[3] = {px[centre + ch("N.x")], px[centre + ch("N.y")], px[centre + ch("N.z")]};
@@ -189,7 +190,7 @@ TEST_F(Cli, DefaultRendersTheDemoPhantom) {
   ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
   int lit = 0;
   for (std::size_t i = 0; i < px.size(); i += 3) lit += px[i] > 60;
-  EXPECT_GT(lit, 64 * 64 / 5);  // the skull fills a good part of the frame
+  EXPECT_GT(lit, 64 * 64 / 8);  // the skull fills a good part of the frame (the whole bounding sphere is framed)
 }
 
 TEST_F(Cli, BenchWritesFourFilesWithFiniteRecordsAndEveryMethodInThePlot) {
