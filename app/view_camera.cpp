@@ -25,11 +25,31 @@ void CameraController::zoom(double steps) {
 
 void CameraController::setView(const CameraSpec& view) {
   if (view.view != ViewPreset::Auto) spec_.view = view.view;
-  spec_.azimuthDeg = view.azimuthDeg;
-  spec_.elevationDeg = view.elevationDeg;
-  spec_.distance = view.distance;
-  spec_.panX = view.panX;
-  spec_.panY = view.panY;
+  // A named view's angles not given look along its axis; the orbit's keep their defaults.
+  const bool named = spec_.view != ViewPreset::Auto && spec_.view != ViewPreset::Orbit;
+  spec_.azimuthDeg = view.azimuthGiven || !named ? view.azimuthDeg : 0.0;
+  spec_.elevationDeg = view.elevationGiven || !named ? view.elevationDeg : 0.0;
+  spec_.azimuthGiven = spec_.elevationGiven = true;
+  if (view.fitDistance) {  // no distance named: the framing the scene opened with
+    spec_.distance = initial_.distance;
+    spec_.panX = initial_.panX;
+    spec_.panY = initial_.panY;
+  } else {
+    spec_.distance = view.distance;
+    spec_.panX = view.panX;
+    spec_.panY = view.panY;
+  }
+}
+
+void CameraController::reframe(const CameraSpec& framed) {
+  const bool untouched = sameView(spec_, initial_);
+  initial_ = framed;
+  if (untouched) spec_ = framed;
+}
+
+bool CameraController::sameView(const CameraSpec& a, const CameraSpec& b) {
+  return a.view == b.view && a.azimuthDeg == b.azimuthDeg && a.elevationDeg == b.elevationDeg && a.distance == b.distance &&
+         a.panX == b.panX && a.panY == b.panY;
 }
 
 void CameraController::lookFrom(ViewPreset view) {

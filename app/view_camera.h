@@ -45,10 +45,14 @@ class CameraController {
   /// A scene was opened: its resolved view (the named view and the fitted distance filled in)
   /// becomes the initial one and the current one.
   void adopt(const CameraSpec& resolved) { initial_ = spec_ = resolved; }
+  /// The window changed size: the framing for it becomes the initial view, and the current one
+  /// when the user had not moved away from the initial view.
+  void reframe(const CameraSpec& framed);
   /// Looks along an anatomical axis (the keys 1-6): the view's angles zeroed, the initial framing.
   void lookFrom(ViewPreset view);
   /// Takes another view's angles, distance and pan (a script's camera); the field of view and
-  /// the projection stay as the command line set them.
+  /// the projection stay as the command line set them. A named view (view=left) looks along its
+  /// axis unless angles are given; without a distance the initial framing's distance and pan hold.
   void setView(const CameraSpec& view);
   /// Applies one step of pointer input (pan wins over orbit when both apply); true when the view moved.
   bool apply(const PointerInput& input);
@@ -58,6 +62,7 @@ class CameraController {
   [[nodiscard]] std::string text() const;
 
  private:
+  static bool sameView(const CameraSpec& a, const CameraSpec& b);
   CameraSpec initial_, spec_;
 };
 

@@ -326,6 +326,7 @@ class Viewer final : private ScriptTarget {
   void adoptWindowSize() override {
     const glm::ivec2 size = context_.framebufferSize();
     refiner_.resize(size.x, size.y);
+    if (prepared_) camera_.reframe(framedCamera(*prepared_));
   }
 
   void quit() override { quit_ = true; }

@@ -39,6 +39,7 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
   std::istringstream in(text);
   std::string raw;
   CameraSpec camera;  // camera actions change only the keys they name
+  camera.fitDistance = true;  // until a distance is named: the viewer's framing
   for (int lineNo = 1; std::getline(in, raw); ++lineNo) {
     std::string line = trim(raw.substr(0, raw.find('#')));
     if (line.empty()) continue;

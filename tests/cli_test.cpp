@@ -356,3 +356,64 @@ TEST_F(Cli, PatchFilesRenderAndBadOnesFailNamingTheFileAndWritingNothing) {
   }
   EXPECT_EQ(fileCount(), 1u + bad.size());  // the one good file and the bad ones, nothing else
 }
+
+TEST_F(Cli, ViewsSurfacesAndColoursFromTheCommandLineAndTheirErrors) {
+  // Issue 17. The issue's cropping example: a cube filling its box, at the default (fitted)
+  // distance, has no hit pixel on the image border.
+  Result r = run("render synthetic:cube,n=32,a=15.5 --size 128x128 -o " + path("cube.exr"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  {
+    auto in = OIIO::ImageInput::open(path("cube.exr"));
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec& spec = in->spec();
+    std::vector<float> px(std::size_t(spec.width) * spec.height * spec.nchannels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+    int border = 0, hits = 0;
+    for (int y = 0; y < 128; ++y)
+      for (int x = 0; x < 128; ++x) {
+        const bool hit = px[(std::size_t(y) * 128 + x) * spec.nchannels + 3] > 0.5f;
+        hits += hit;
+        border += hit && (x == 0 || y == 0 || x == 127 || y == 127);
+      }
+    EXPECT_GT(hits, 2000);
+    EXPECT_EQ(border, 0);
+  }
+  // Two surfaces, a named view, colour by value with a bar, the marker: the report lists them.
+  r = run("render synthetic:phantom,n=48 --size 96x96 --view left --surface iso=-500,colour=#e0b090,opacity=0.35 "
+          "--surface iso=400 --orientation-marker -o " + path("two.png") + " --report " + path("two.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::string json = slurp(path("two.json"));
+  for (const char* key : {"\"view\": \"left\"", "\"surfaces\"", "\"colour\": \"#e0b090\"", "\"opacity\": 0.35", "\"iso\": 400", "\"eye\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;
+  r = run("render synthetic:sphere,n=24 --size 64x64 --colour value --colour-map magma --colour-range 0,1 --colour-bar -o " +
+          path("v.png") + " --report " + path("v.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  json = slurp(path("v.json"));
+  EXPECT_NE(json.find("\"map\": \"magma\""), std::string::npos) << json;
+  fs::remove(path("cube.exr")), fs::remove(path("two.png")), fs::remove(path("two.json")), fs::remove(path("v.png")), fs::remove(path("v.json"));
+  // Usage errors exit 2, missing or malformed files 1 naming them; nothing is written either way.
+  const std::string table = write("bad_table.txt", "1 skull 300 0 0\n");
+  const std::vector<std::pair<std::string, int>> bad = {
+      {"--surface opacity=0.5", 2},
+      {"--surface iso=1,opacity=2", 2},
+      {"--surface iso=1,colour=#12345", 2},
+      {"--surface iso=1 --iso 2", 2},
+      {"--colour-bar", 2},
+      {"--view front", 2},
+      {"--axes RAX", 2},
+      {"--camera view=front", 2},
+      {"--colour value --colour-volume " + path("missing.nrrd"), 1},
+      {"--colour labels --label-table " + path("missing.txt"), 1},
+      {"--colour labels --label-table " + table, 1},
+      {"--label-table " + table, 2}};
+  for (const auto& [args, code] : bad) {
+    SCOPED_TRACE(args);
+    r = run("render synthetic:sphere,n=16 --size 32x32 " + args + " -o " + path("out.png"));
+    EXPECT_EQ(r.code, code) << r.output;
+    if (code == 1) EXPECT_NE(r.output.find(dir_.string()), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("out.png")));
+  }
+  r = run("render synthetic:sphere,n=16 --size 32x32 --colour labels --label-table " + table);
+  EXPECT_NE(r.output.find("line 1: colour component '300'"), std::string::npos) << r.output;
+  EXPECT_EQ(fileCount(), 1u);
+}

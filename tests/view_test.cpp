@@ -16,8 +16,10 @@
 #include "app/method_registry.h"
 #include "app/options.h"
 #include "app/view_camera.h"
+#include "app/view_panel.h"
 #include "app/view_script.h"
 #include "tests/test_support.h"
+#include "volumes/writers.h"
 
 namespace fs = std::filesystem;
 using namespace isopoint;
@@ -564,5 +566,65 @@ TEST(Viewer, IsoOnlyMethodsRefuseGradientSurfacesNamingTheLine) {
   Result method = shell(view + "--script " + (dir / "m.txt").string());
   EXPECT_EQ(method.code, 1) << method.output;
   EXPECT_NE(method.output.find("m.txt:2: method mesh renders iso-surfaces only"), std::string::npos) << method.output;
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, APatientSpaceVolumeOpensInItsAnteriorViewAndTheViewKeysMatchRender) {
+  // Issue 17: an oblique RAS volume (a ball with a bump on its anterior side) opens looking from
+  // anterior, `camera view=left` turns it as `render --view left` does, and in a window wide
+  // enough for the panel the model is framed right of it.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_patient";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto p = [&](const char* name) { return (dir / name).string(); };
+  Grid g;
+  g.dims = glm::ivec3(32);
+  g.spacing = glm::dvec3(1.5);
+  const double a = 0.5;  // radians about z, then the axes as columns
+  g.directions = glm::dmat3(std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a), 0, 0, 0, 1);
+  g.space = "RAS";
+  g.origin = glm::dvec3(5, -7, 11) - g.directions * glm::dvec3(15.5 * 1.5);
+  g.values.resize(g.voxelCount());
+  const glm::dvec3 centre(5, -7, 11), bump = centre + glm::dvec3(0, 17, 0);
+  for (int k = 0; k < 32; ++k)
+    for (int j = 0; j < 32; ++j)
+      for (int i = 0; i < 32; ++i) {
+        const glm::dvec3 w = g.origin + g.directions * (glm::dvec3(i, j, k) * g.spacing);
+        g.values[g.index(i, j, k)] = float(std::max(16.0 - glm::length(w - centre), 5.0 - glm::length(w - bump)));
+      }
+  g.nominalMin = -20;
+  g.nominalMax = 20;
+  const std::string input = p("head.nrrd");
+  writeNrrdFile(g, input, false);
+  std::ofstream(p("s.txt")) << "size 800x400\nwait\nscreenshot " << p("c.png") << "\nsize 128x128\nwait\nscreenshot " << p("a.png")
+                            << "\ncamera view=left\nscreenshot " << p("b.png") << "\nquit\n";
+  Result v = shell("xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(ISOPOINT_EXE) + " view " + input + " --iso 0 --script " +
+                   p("s.txt") + " --report " + p("view.json"));
+  ASSERT_EQ(v.code, 0) << v.output;
+  const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --iso 0 --size 128x128 --no-count ";
+  ASSERT_EQ(shell(render + "-o " + p("ra.png")).code, 0);
+  ASSERT_EQ(shell(render + "--view left -o " + p("rb.png")).code, 0);
+  ASSERT_EQ(shell(render + "--view posterior -o " + p("rp.png")).code, 0);
+  EXPECT_GE(agreement(p("a.png"), p("ra.png"), 2), 0.995);
+  EXPECT_GE(agreement(p("b.png"), p("rb.png"), 2), 0.995);
+  EXPECT_LT(agreement(p("a.png"), p("rp.png"), 2), 0.98);  // the default is not the posterior view
+  EXPECT_NE(readText(p("view.json")).find("view=left"), std::string::npos) << readText(p("view.json"));
+  // The wide window: every lit pixel right of the panel, the model's centre right of the window's.
+  int w = 0, h = 0;
+  const std::vector<unsigned char> c = readRgba(p("c.png"), w, h);
+  ASSERT_EQ(w, 800);
+  double sumX = 0;
+  std::size_t lit = 0, underPanel = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const unsigned char* px = &c[(std::size_t(y) * w + x) * 4];
+      if (std::max({px[0], px[1], px[2]}) < 40) continue;
+      ++lit, sumX += x;
+      underPanel += x < kPanelRightPx;
+    }
+  ASSERT_GT(lit, 5000u);
+  EXPECT_EQ(underPanel, 0u);
+  EXPECT_NEAR(sumX / double(lit), kPanelRightPx + 0.5 * (800 - kPanelRightPx), 30.0);
   fs::remove_all(dir);
 }
