@@ -135,14 +135,26 @@ class Viewer final : private ScriptTarget {
     }
   }
 
+  // The settings of one --surface (the command line's own surface when there are none).
+  [[nodiscard]] RenderSettings layerSettings(std::size_t i) const {
+    RenderSettings one = current_;
+    if (current_.surfaces.empty()) return one;
+    one.surfaces.clear();
+    one.iso = current_.surfaces[i].iso;
+    one.gradientThreshold.reset();
+    one.shading.baseColour = current_.surfaces[i].colour;
+    return one;
+  }
+
   void rebuildScene() {
     rebuild_ = false;
     const auto t0 = Clock::now();
     try {
       RenderRun info;
-      std::shared_ptr<const PreparedScene> prepared = prepareScene(*source_, current_, info);
-      const MethodEntry& entry = resolveMethod(current_.method, prepared->kind);
-      auto refined = entry.makeGpu(*prepared, current_, info);
+      const RenderSettings first = layerSettings(0);
+      std::shared_ptr<const PreparedScene> prepared = prepareScene(*source_, first, info);
+      const MethodEntry& entry = resolveMethod(first.method, prepared->kind);
+      auto refined = entry.makeGpu(*prepared, first, info);
       std::unique_ptr<gpu::SceneMethod> interactive;
       // The cell scheme draws a frame at about the ray caster's cost: it is its own interactive
       // method (a second table for the predictor would double the build).
@@ -150,16 +162,30 @@ class Viewer final : private ScriptTarget {
                               prepared->volume && cellSchemeApplies(info.pss, prepared->volume->volume());
       const MethodEntry* fastEntry = entry.interactive.empty() ? nullptr : findMethod(entry.interactive);
       if (fastEntry && fastEntry->accepts(prepared->kind) && entry.interactive != entry.name && !cellScheme) {
-        RenderSettings fast = current_;
+        RenderSettings fast = first;
         fast.method = entry.interactive;
         RenderRun fastInfo = info;
         interactive = resolveMethod(fast.method, prepared->kind).makeGpu(*prepared, fast, fastInfo);
       }
+      // Further surfaces: each prepared and uploaded as the first, composited once refined.
+      std::vector<SurfaceLayerScene> layers;
+      for (std::size_t i = 1; i < current_.surfaces.size(); ++i) {
+        if (prepared->kind != SceneKind::Volume) throw UsageError("surfaces apply to volume scenes");
+        const RenderSettings one = layerSettings(i);
+        RenderRun layerInfo;
+        SurfaceLayerScene layer;
+        layer.scene = prepareScene(*source_, one, layerInfo);
+        layer.method = resolveMethod(one.method, layer.scene->kind).makeGpu(*layer.scene, one, layerInfo);
+        layer.shading = shadingFor(one, *layer.scene);
+        layer.opacity = current_.surfaces[i].opacity;
+        layers.push_back(std::move(layer));
+      }
       sceneMs_ = msSince(t0);
       if (newInput_) camera_.adopt(framedCamera(*prepared));
       newInput_ = false;
-      refiner_.setShading(shadingFor(current_, *prepared));
+      refiner_.setShading(shadingFor(first, *prepared));
       refiner_.setScene(prepared, std::move(refined), std::move(interactive), camera_.spec());
+      refiner_.setLayers(std::move(layers), current_.surfaces.empty() ? 1.0 : current_.surfaces[0].opacity);
       prepared_ = std::move(prepared);
       info_ = std::move(info);
       if (!info_.notes.empty()) message_ = info_.notes.front();
@@ -198,7 +224,11 @@ class Viewer final : private ScriptTarget {
 
   void applyShadingChange() {
     if (!prepared_) return;
-    refiner_.setShading(shadingFor(current_, *prepared_));
+    if (current_.surfaces.size() > 1) {  // each layer keeps its own shading: prepare them again
+      rebuild_ = true;
+      return;
+    }
+    refiner_.setShading(shadingFor(layerSettings(0), *prepared_));
     refiner_.reshade(camera_.spec());
   }
 
@@ -297,8 +327,24 @@ class Viewer final : private ScriptTarget {
     refiner_.restart();
   }
 
+  void addSurface(const SurfaceLayer& layer) override {
+    requireVolume("surface");
+    if (current_.surfaces.empty() && current_.gradientThreshold)
+      throw UsageError("surface: the scene shows a gradient surface; surfaces are iso-surfaces");
+    current_.surfaces.push_back(layer);
+    rebuild_ = true;
+  }
+
+  void clearSurfaces() override {
+    if (current_.surfaces.empty()) return;
+    current_.iso = current_.surfaces.front().iso;  // the first surface stays, alone
+    current_.surfaces.clear();
+    rebuild_ = true;
+  }
+
   void setIso(double iso) override {
     requireVolume("iso");
+    current_.surfaces.clear();
     current_.iso = iso;
     current_.gradientThreshold.reset();
     rebuild_ = true;
@@ -309,6 +355,7 @@ class Viewer final : private ScriptTarget {
     if (const MethodEntry& entry = resolveMethod(current_.method, sceneKind()); entry.isoOnly)
       throw UsageError("gradient: method " + entry.name + " renders iso-surfaces only");
     current_.gradientThreshold = threshold;
+    current_.surfaces.clear();
     rebuild_ = true;
   }
 

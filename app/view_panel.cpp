@@ -161,7 +161,8 @@ void ViewPanel::drawVolumeControls(RenderSettings& edited, bool& changed) const 
     edited.gradientThreshold = 0.1;
     changed = true;
   }
-  if (!edited.gradientThreshold) {
+  if (!edited.gradientThreshold) drawSurfaceList(edited, changed);
+  if (!edited.gradientThreshold && edited.surfaces.empty()) {
     double iso = edited.iso.value_or(0.0);
     float isoF = float(iso);
     if (ImGui::SliderFloat("iso value", &isoF, float(scene_.valueLo), float(scene_.valueHi))) iso = isoF, changed = true;
@@ -174,6 +175,44 @@ void ViewPanel::drawVolumeControls(RenderSettings& edited, bool& changed) const 
     if (ImGui::SliderFloat("threshold", &t, 0.001f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic))
       edited.gradientThreshold = t, changed = true;
   }
+}
+
+// Several iso-surfaces composited by depth (render --surface): each with its iso-value, opacity
+// and colour, applied when an edit is done (not while a control is dragged: each change prepares
+// the scene again).
+void ViewPanel::drawSurfaceList(RenderSettings& edited, bool& changed) const {
+  if (!ImGui::TreeNode("surfaces")) return;
+  if (edited.surfaces.empty()) {
+    if (ImGui::Button("layer this surface")) {
+      edited.surfaces.push_back({edited.iso.value_or(scene_.defaultIso), kBaseColour, 1.0});
+      changed = true;
+    }
+  }
+  for (std::size_t i = 0; i < edited.surfaces.size(); ++i) {
+    ImGui::PushID(int(i));
+    SurfaceLayer& l = edited.surfaces[i];
+    ImGui::Separator();
+    double iso = l.iso;
+    if (ImGui::InputDouble("iso", &iso, 0, 0, "%.6g", ImGuiInputTextFlags_EnterReturnsTrue)) l.iso = iso, changed = true;
+    float opacity = float(l.opacity);
+    ImGui::SliderFloat("opacity", &opacity, 0.0f, 1.0f, "%.2f");
+    if (ImGui::IsItemDeactivatedAfterEdit()) l.opacity = opacity, changed = true;
+    float c[3] = {l.colour.r, l.colour.g, l.colour.b};
+    ImGui::ColorEdit3("colour", c);
+    if (ImGui::IsItemDeactivatedAfterEdit()) l.colour = glm::vec3(c[0], c[1], c[2]), changed = true;
+    const bool remove = edited.surfaces.size() > 1 && ImGui::Button("remove");
+    ImGui::PopID();
+    if (remove) {
+      edited.surfaces.erase(edited.surfaces.begin() + long(i));
+      changed = true;
+      break;
+    }
+  }
+  if (!edited.surfaces.empty() && ImGui::Button("add surface")) {
+    edited.surfaces.push_back({edited.surfaces.back().iso, kBaseColour, 1.0});
+    changed = true;
+  }
+  ImGui::TreePop();
 }
 
 void ViewPanel::drawOrientationMarker(const ViewStatus& status) const {

@@ -94,6 +94,7 @@ class ViewPanel {
   void drawControls(const RenderSettings& settings, const ViewStatus& status, PanelRequests& out);
   void drawVolumeControls(RenderSettings& edited, bool& changed) const;
   void drawOrientationMarker(const ViewStatus& status) const;
+  void drawSurfaceList(RenderSettings& edited, bool& changed) const;
   void drawHud(const ViewStatus& status, const ProgressiveRefiner& refiner) const;
   void drawHelp();
 

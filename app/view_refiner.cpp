@@ -51,6 +51,31 @@ void ProgressiveRefiner::setScene(std::shared_ptr<const PreparedScene> scene, st
   restart();
 }
 
+void ProgressiveRefiner::setLayers(std::vector<SurfaceLayerScene> layers, double firstOpacity) {
+  layers_ = std::move(layers);
+  firstOpacity_ = firstOpacity;
+  restart();
+}
+
+// Each further surface drawn whole with its own renderer and shading, then all blended front to
+// back (core/compositing.h) into the refined frame's colour: `render --surface`'s image.
+void ProgressiveRefiner::compositeLayers(const Camera& camera) {
+  if (layers_.empty()) return;
+  const gpu::FrameTargets& t = refinedRenderer_->targets();
+  std::vector<HitImage> hits{t.readHits()};
+  std::vector<std::vector<std::uint8_t>> colours{t.readColour()};
+  for (SurfaceLayerScene& layer : layers_) {
+    gpu::Renderer r(t.width(), t.height());
+    r.setShading(layer.shading);
+    gpu::FrameResult f = r.render(*layer.method, camera);
+    hits.push_back(std::move(f.hits));
+    colours.push_back(std::move(f.rgba));
+  }
+  std::vector<SurfaceImage> images;
+  for (std::size_t i = 0; i < hits.size(); ++i) images.push_back({&hits[i], &colours[i], i == 0 ? firstOpacity_ : layers_[i - 1].opacity});
+  t.writeColour(compositeSurfaces(images, camera, kBackground).rgba);
+}
+
 void ProgressiveRefiner::setShading(const ShadingOptions& options) {
   shading_ = options;
   applyShading();
@@ -64,6 +89,10 @@ void ProgressiveRefiner::applyShading() {
 
 void ProgressiveRefiner::reshade(const CameraSpec& view) {
   if (!scene_) return;
+  if (!layers_.empty()) {  // the composite needs every layer shaded again: refine anew
+    restart();
+    return;
+  }
   if (haveRefined_) refinedRenderer_->reshade(cameraFor(view, refinedRenderer_->targets()));
   if (interactiveDrawn_) interactiveRenderer_->reshade(cameraFor(view, interactiveRenderer_->targets()));
 }
@@ -133,6 +162,7 @@ void ProgressiveRefiner::refineTiles(const CameraSpec& view) {
   if (nextTile_ < tiles_.size()) return;
   const Camera camera = cameraFor(view, r.targets());
   stats_.refinedShadeMs = r.finishTiles(*refinedMethod_, camera);
+  compositeLayers(camera);
   stats_.refinedMs = msSince(refineStart_);
   stats_.refinedTimes.push_back(stats_.refinedExtractMs + stats_.refinedShadeMs);
   if (counting_) counters_ = r.countFragments(*refinedMethod_, camera);

@@ -33,6 +33,15 @@ struct RefinementStats {
   std::vector<double> interactiveTimes, refinedTimes;  ///< every frame of the session, for medians
 };
 
+/// A further surface of the scene (a --surface after the first): drawn whole at the refined
+/// resolution once the first surface's refinement ends, and composited with it by depth.
+struct SurfaceLayerScene {
+  std::shared_ptr<const PreparedScene> scene;
+  std::unique_ptr<gpu::SceneMethod> method;
+  ShadingOptions shading;
+  double opacity = 1.0;
+};
+
 class ProgressiveRefiner {
  public:
   enum class Phase { Interactive, Refining, Refined };
@@ -49,6 +58,9 @@ class ProgressiveRefiner {
   /// the driver's shader compiles, then restarts.
   void setScene(std::shared_ptr<const PreparedScene> scene, std::unique_ptr<gpu::SceneMethod> refined,
                 std::unique_ptr<gpu::SceneMethod> interactive, const CameraSpec& view);
+  /// Surfaces drawn over (or under) the scene's in the refined frame; `firstOpacity` is the
+  /// scene's own surface's. Empty: the scene's surface alone.
+  void setLayers(std::vector<SurfaceLayerScene> layers, double firstOpacity);
   /// The light and colour map of both renderers (applied to the frames from the next shading on).
   void setShading(const ShadingOptions& options);
   /// Shades the frames already drawn again (a light or colour-map change: no extraction).
@@ -96,6 +108,7 @@ class ProgressiveRefiner {
   void drawInteractiveFrame(const CameraSpec& view);
   void beginRefinement(const CameraSpec& view);
   void refineTiles(const CameraSpec& view);
+  void compositeLayers(const Camera& camera);
   [[nodiscard]] Camera cameraFor(const CameraSpec& view, const gpu::FrameTargets& targets) const;
   [[nodiscard]] gpu::SceneMethod& interactiveMethod() const;
 
@@ -103,6 +116,8 @@ class ProgressiveRefiner {
   // Declared before the methods, which may refer into it, so that it is destroyed after them.
   std::shared_ptr<const PreparedScene> scene_;
   std::unique_ptr<gpu::SceneMethod> refinedMethod_, interactiveMethod_;
+  std::vector<SurfaceLayerScene> layers_;
+  double firstOpacity_ = 1.0;
   std::unique_ptr<gpu::Renderer> refinedRenderer_, interactiveRenderer_;
   std::optional<ShadingOptions> shading_;
   int width_ = 0, height_ = 0;

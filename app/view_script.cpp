@@ -41,7 +41,10 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
   CameraSpec camera;  // camera actions change only the keys they name
   camera.fitDistance = true;  // until a distance is named: the viewer's framing
   for (int lineNo = 1; std::getline(in, raw); ++lineNo) {
-    std::string line = trim(raw.substr(0, raw.find('#')));
+    // '#' starts a comment at the line's start or after a space ("colour=#e0b090" is a value).
+    std::size_t hash = raw.find('#');
+    while (hash != std::string::npos && hash > 0 && raw[hash - 1] != ' ' && raw[hash - 1] != '\t') hash = raw.find('#', hash + 1);
+    std::string line = trim(raw.substr(0, hash));
     if (line.empty()) continue;
     std::size_t space = line.find_first_of(" \t");
     std::string verb = line.substr(0, space), arg = space == std::string::npos ? "" : trim(line.substr(space));
@@ -62,6 +65,14 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
         needArg(true);
         a.kind = verb == "iso" ? ViewAction::Kind::Iso : ViewAction::Kind::Gradient;
         a.value = finiteNumber(arg);
+      } else if (verb == "surface") {
+        needArg(true);
+        if (arg == "clear") {
+          a.kind = ViewAction::Kind::ClearSurfaces;
+        } else {
+          a.kind = ViewAction::Kind::Surface;
+          a.surface = parseSurface(arg);
+        }
       } else if (verb == "method") {
         needArg(true);
         const std::vector<std::string> names = methodNames();
@@ -84,7 +95,7 @@ std::vector<ViewAction> parseViewScript(const std::string& text, const std::stri
         a.text = arg;
       } else {
         throw std::invalid_argument("unknown action '" + verb +
-                                    "' (camera, iso, gradient, method, size, wait, screenshot, capture, quit)");
+                                    "' (camera, iso, gradient, surface, method, size, wait, screenshot, capture, quit)");
       }
     } catch (const std::exception& e) {
       throw std::invalid_argument(fileName + ":" + std::to_string(lineNo) + ": " + e.what());
@@ -164,6 +175,12 @@ bool ScriptRunner::run(const ViewAction& a, ScriptTarget& target) {
       return true;
     case K::Method:
       target.setMethod(a.text);
+      return true;
+    case K::Surface:
+      target.addSurface(a.surface);
+      return true;
+    case K::ClearSurfaces:
+      target.clearSurfaces();
       return true;
     case K::Quit:
       stopped_ = true;  // step() then ends the session as at the end of the script

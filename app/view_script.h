@@ -11,19 +11,22 @@
 #include <glm/glm.hpp>
 
 #include "core/camera.h"
+#include "core/compositing.h"
 
 namespace isopoint {
 
 /// One scripted action. Kinds and their arguments:
-///   camera azimuth=DEG,elevation=DEG,distance=F[,panx=F,pany=F]  (keys as `render --camera`)
+///   camera [view=NAME,]azimuth=DEG,elevation=DEG,distance=F[,panx=F,pany=F]  (keys as `render --camera`)
+///   surface iso=V[,colour=#rrggbb][,opacity=A]  (adds a surface, as `render --surface`) | surface clear
 ///   iso V | gradient T | method NAME (a registry name) | size WxH
 ///   wait (until the frame is fully refined) | screenshot PATH (the refined frame)
 ///   capture PATH (the whole window with the panel, for documentation) | quit
 struct ViewAction {
-  enum class Kind { Camera, Iso, Gradient, Method, Size, Wait, Screenshot, Capture, Quit } kind;
+  enum class Kind { Camera, Iso, Gradient, Method, Size, Wait, Screenshot, Capture, Quit, Surface, ClearSurfaces } kind;
   int line = 0;            ///< 1-based line in the script, for messages
   CameraSpec camera;       ///< Camera: the spec with the given keys changed (others as before)
   std::string cameraText;  ///< Camera: the key=value text as written
+  SurfaceLayer surface;    ///< Surface: the layer added
   double value = 0;        ///< Iso, Gradient
   std::string text;        ///< Method name, Screenshot and Capture path
   int width = 0, height = 0;  ///< Size
@@ -52,6 +55,9 @@ class ScriptTarget {
   /// True while a requested capture has not been written yet.
   [[nodiscard]] virtual bool capturePending() const = 0;
   virtual void setCamera(const CameraSpec& view) = 0;
+  /// Adds a surface to the composite (`surface iso=V,...`), or removes them all (`surface clear`).
+  virtual void addSurface(const SurfaceLayer& layer) = 0;
+  virtual void clearSurfaces() = 0;
   virtual void setIso(double iso) = 0;
   virtual void setGradient(double threshold) = 0;
   virtual void setMethod(const std::string& name) = 0;

@@ -104,4 +104,12 @@ std::vector<std::uint8_t> FrameTargets::readColour() const {
   return rgba;
 }
 
+void FrameTargets::writeColour(std::vector<std::uint8_t> rgba) const {
+  if (rgba.size() != std::size_t(width_) * height_ * 4) throw std::invalid_argument("writeColour: the image is not the targets' size");
+  flipRows(rgba, width_, height_, 4);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage2D(colour_.id(), 0, 0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  checkGlError("writing colour target");
+}
+
 }  // namespace isopoint::gpu

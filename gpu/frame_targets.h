@@ -38,6 +38,8 @@ class FrameTargets {
   [[nodiscard]] HitImage readHits() const;
   /// Reads the shaded colour back as RGBA8 (top row first).
   [[nodiscard]] std::vector<std::uint8_t> readColour() const;
+  /// Replaces the shaded colour (RGBA8, top row first; a composite of several surfaces).
+  void writeColour(std::vector<std::uint8_t> rgba) const;
 
  private:
   int width_, height_;

@@ -102,6 +102,8 @@ struct RecordingTarget final : ScriptTarget {
   void setIso(double iso) override { log.push_back("iso " + std::to_string(int(iso))); }
   void setGradient(double) override { log.push_back("gradient"); }
   void setMethod(const std::string& name) override { log.push_back("method " + name); }
+  void addSurface(const SurfaceLayer& layer) override { log.push_back("surface " + std::to_string(int(layer.iso))); }
+  void clearSurfaces() override { log.push_back("surface clear"); }
   void requestWindowSize(int w, int h) override { log.push_back("size " + std::to_string(w) + "x" + std::to_string(h)); }
   [[nodiscard]] glm::ivec2 windowSize() override { return size; }
   void adoptWindowSize() override { log.push_back("adopt"); }
@@ -626,5 +628,26 @@ TEST(Viewer, APatientSpaceVolumeOpensInItsAnteriorViewAndTheViewKeysMatchRender)
   ASSERT_GT(lit, 5000u);
   EXPECT_EQ(underPanel, 0u);
   EXPECT_NEAR(sumX / double(lit), kPanelRightPx + 0.5 * (800 - kPanelRightPx), 30.0);
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, ScriptedSurfacesCompositeAsRenderDoes) {
+  // Issue 17: `surface` actions layer iso-surfaces; the refined frame is `render --surface`'s image.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_surfaces";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto p = [&](const char* name) { return (dir / name).string(); };
+  const std::string input = "synthetic:phantom,n=64";
+  std::ofstream(p("s.txt")) << "size 128x128\nsurface iso=-500,colour=#e0b090,opacity=0.35\nsurface iso=400\nwait\nscreenshot " << p("a.png")
+                            << "\nsurface clear\nwait\nscreenshot " << p("b.png") << "\nquit\n";
+  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input + " --script " + p("s.txt"));
+  ASSERT_EQ(v.code, 0) << v.output;
+  const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 128x128 --no-count ";
+  ASSERT_EQ(shell(render + "--surface iso=-500,colour=#e0b090,opacity=0.35 --surface iso=400 -o " + p("ra.png")).code, 0);
+  ASSERT_EQ(shell(render + "--iso=-500 -o " + p("rb.png")).code, 0);  // clear keeps the first surface, alone
+  EXPECT_GE(agreement(p("a.png"), p("ra.png"), 2), 0.995);
+  EXPECT_GE(agreement(p("b.png"), p("rb.png"), 2), 0.995);
+  EXPECT_LT(agreement(p("a.png"), p("b.png"), 8), 0.9);
   fs::remove_all(dir);
 }
