@@ -225,6 +225,62 @@ std::unique_ptr<gpu::SceneMethod> makeSceneMethod(const PreparedScene& prepared,
   return resolveMethod(s.method, prepared.kind).makeGpu(prepared, s, run);
 }
 
+ColourSource loadColourSource(const RenderSettings& s) {
+  ColourSource out;
+  const ColourMap mode = s.shading.colourMap;
+  if (mode != ColourMap::Value && mode != ColourMap::Labels) {
+    if (!s.colour.volume.empty() || !s.colour.labelTable.empty())
+      throw UsageError("--colour-volume and --label-table apply to --colour value or labels");
+    return out;
+  }
+  if (!s.colour.labelTable.empty()) {
+    if (mode != ColourMap::Labels) throw UsageError("--label-table applies to --colour labels");
+    out.palette = loadColourTable(s.colour.labelTable);
+  }
+  if (!s.colour.volume.empty()) {
+    Scene scene = loadScene(s.colour.volume, s.load, 0.0);
+    if (scene.kind() != SceneKind::Volume)
+      throw VolumeError(s.colour.volume, "--colour-volume needs a volume, not a " + std::string(sceneKindName(scene.kind())) + " scene");
+    out.grid = std::move(scene.grid());
+    (void)sanitizeNonFinite(*out.grid);
+    if (s.patientSpace && out.grid->space == "RAS") {
+      try {
+        out.frame = placeInPatientSpace(*out.grid).frame;
+      } catch (const std::invalid_argument& e) {
+        throw VolumeError(s.colour.volume, std::string("cannot place the volume in patient space: ") + e.what());
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> shadeByValue(const HitImage& hits, const Camera& camera, const PreparedScene& p, const RenderSettings& s,
+                                       const ColourSource& src, std::optional<glm::dvec2>* rangeUsed) {
+  const ColourMap mode = s.shading.colourMap;
+  ValueColouring c;
+  c.mode = mode == ColourMap::Labels ? ValueColouring::Mode::Labels : ValueColouring::Mode::Value;
+  if (src.grid) {
+    c.volume = &*src.grid;
+    c.hitsToWorld = p.patient;
+    c.volumeToWorld = src.frame;
+  } else if (p.volume) {
+    c.volume = &p.volume->grid;
+  } else {
+    throw UsageError(std::string("--colour ") + (mode == ColourMap::Labels ? "labels" : "value") + " on a " + sceneKindName(p.kind) +
+                     " scene needs --colour-volume FILE");
+  }
+  c.map = s.colour.map;
+  if (src.palette) c.palette = &*src.palette;
+  c.depth = s.colour.depth;
+  if (c.mode == ValueColouring::Mode::Value) {
+    c.range = s.colour.range ? *s.colour.range : robustRange(hitValues(hits, camera, c));
+    if (rangeUsed) *rangeUsed = c.range;
+  }
+  const ShadingOptions o = shadingFor(s, p);
+  const std::vector<glm::vec3> bases = valueBaseColours(hits, camera, c, o.baseColour);
+  return shadeCpu(hits, camera, o, &bases);
+}
+
 namespace {
 
 // The frame's choice, and its points against the dense tessellation drawn with the same renderer
@@ -257,68 +313,11 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   return st;
 }
 
-// The volume --colour value / labels samples when it is not the rendered one, and the label table.
-struct ColourSource {
-  std::optional<Grid> grid;
-  std::optional<PatientFrame> frame;
-  std::optional<LabelPalette> palette;
-};
-
-ColourSource loadColourSource(const RenderSettings& s) {
-  ColourSource out;
-  const ColourMap mode = s.shading.colourMap;
-  if (mode != ColourMap::Value && mode != ColourMap::Labels) {
-    if (!s.colour.volume.empty() || !s.colour.labelTable.empty())
-      throw UsageError("--colour-volume and --label-table apply to --colour value or labels");
-    return out;
-  }
-  if (!s.colour.labelTable.empty()) {
-    if (mode != ColourMap::Labels) throw UsageError("--label-table applies to --colour labels");
-    out.palette = loadColourTable(s.colour.labelTable);
-  }
-  if (!s.colour.volume.empty()) {
-    Scene scene = loadScene(s.colour.volume, s.load, 0.0);
-    if (scene.kind() != SceneKind::Volume)
-      throw VolumeError(s.colour.volume, "--colour-volume needs a volume, not a " + std::string(sceneKindName(scene.kind())) + " scene");
-    out.grid = std::move(scene.grid());
-    (void)sanitizeNonFinite(*out.grid);
-    if (s.patientSpace && out.grid->space == "RAS") {
-      try {
-        out.frame = placeInPatientSpace(*out.grid).frame;
-      } catch (const std::invalid_argument& e) {
-        throw VolumeError(s.colour.volume, std::string("cannot place the volume in patient space: ") + e.what());
-      }
-    }
-  }
-  return out;
-}
-
 // Each hit's base colour from the sampled volume, and the frame shaded again with them.
 void applyValueColour(RenderRun& run, const PreparedScene& p, const RenderSettings& s, const Camera& camera, const ColourSource& src) {
   const ColourMap mode = s.shading.colourMap;
   if (mode != ColourMap::Value && mode != ColourMap::Labels) return;
-  ValueColouring c;
-  c.mode = mode == ColourMap::Labels ? ValueColouring::Mode::Labels : ValueColouring::Mode::Value;
-  if (src.grid) {
-    c.volume = &*src.grid;
-    c.hitsToWorld = p.patient;
-    c.volumeToWorld = src.frame;
-  } else if (p.volume) {
-    c.volume = &p.volume->grid;
-  } else {
-    throw UsageError(std::string("--colour ") + (mode == ColourMap::Labels ? "labels" : "value") + " on a " + sceneKindName(p.kind) +
-                     " scene needs --colour-volume FILE");
-  }
-  c.map = s.colour.map;
-  if (src.palette) c.palette = &*src.palette;
-  c.depth = s.colour.depth;
-  if (c.mode == ValueColouring::Mode::Value) {
-    c.range = s.colour.range ? *s.colour.range : robustRange(hitValues(run.hits, camera, c));
-    run.colourRange = c.range;
-  }
-  const ShadingOptions o = shadingFor(s, p);
-  const std::vector<glm::vec3> bases = valueBaseColours(run.hits, camera, c, o.baseColour);
-  run.rgba = shadeCpu(run.hits, camera, o, &bases);
+  run.rgba = shadeByValue(run.hits, camera, p, s, src, &run.colourRange);
 }
 
 RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* sharedContext, const ColourSource& colours) {

@@ -232,6 +232,22 @@ RenderRun runRender(const RenderSettings& settings);
 /// many patches so that the mesh stays near a million triangles.
 [[nodiscard]] int tessellationSteps(std::size_t patches);
 
+/// What --colour value / labels read besides the scene: a second volume (placed in patient space
+/// like the scene) and a label table; empty for other colour maps. Throws VolumeError naming the
+/// file, UsageError for options that do not apply.
+struct ColourSource {
+  std::optional<Grid> grid;
+  std::optional<PatientFrame> frame;
+  std::optional<LabelPalette> palette;
+};
+[[nodiscard]] ColourSource loadColourSource(const RenderSettings& settings);
+
+/// The hits shaded in their value's or label's colour (settings.colour, the shading's light);
+/// `rangeUsed`, when given, receives the value range the map spanned.
+[[nodiscard]] std::vector<std::uint8_t> shadeByValue(const HitImage& hits, const Camera& camera, const PreparedScene& scene,
+                                                     const RenderSettings& settings, const ColourSource& source,
+                                                     std::optional<glm::dvec2>* rangeUsed = nullptr);
+
 /// The registry name the settings render a scene kind with.
 [[nodiscard]] std::string methodName(const RenderSettings& settings, SceneKind kind = SceneKind::Volume);
 

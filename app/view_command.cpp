@@ -167,6 +167,13 @@ class Viewer final : private ScriptTarget {
         RenderRun fastInfo = info;
         interactive = resolveMethod(fast.method, prepared->kind).makeGpu(*prepared, fast, fastInfo);
       }
+      // Colour by value or label: the CPU shades each refined layer's hits.
+      const bool byValue = current_.shading.colourMap == ColourMap::Value || current_.shading.colourMap == ColourMap::Labels;
+      auto source = std::make_shared<const ColourSource>(loadColourSource(current_));
+      const auto colourPass = [&](std::shared_ptr<const PreparedScene> scene, const RenderSettings& one) -> ColourPass {
+        if (!byValue) return {};
+        return [scene, one, source](const HitImage& hits, const Camera& camera) { return shadeByValue(hits, camera, *scene, one, *source); };
+      };
       // Further surfaces: each prepared and uploaded as the first, composited once refined.
       std::vector<SurfaceLayerScene> layers;
       for (std::size_t i = 1; i < current_.surfaces.size(); ++i) {
@@ -178,6 +185,7 @@ class Viewer final : private ScriptTarget {
         layer.method = resolveMethod(one.method, layer.scene->kind).makeGpu(*layer.scene, one, layerInfo);
         layer.shading = shadingFor(one, *layer.scene);
         layer.opacity = current_.surfaces[i].opacity;
+        layer.colour = colourPass(layer.scene, one);
         layers.push_back(std::move(layer));
       }
       sceneMs_ = msSince(t0);
@@ -186,6 +194,7 @@ class Viewer final : private ScriptTarget {
       refiner_.setShading(shadingFor(first, *prepared));
       refiner_.setScene(prepared, std::move(refined), std::move(interactive), camera_.spec());
       refiner_.setLayers(std::move(layers), current_.surfaces.empty() ? 1.0 : current_.surfaces[0].opacity);
+      refiner_.setColourPass(colourPass(prepared, first));
       prepared_ = std::move(prepared);
       info_ = std::move(info);
       if (!info_.notes.empty()) message_ = info_.notes.front();

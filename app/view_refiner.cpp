@@ -60,14 +60,19 @@ void ProgressiveRefiner::setLayers(std::vector<SurfaceLayerScene> layers, double
 // Each further surface drawn whole with its own renderer and shading, then all blended front to
 // back (core/compositing.h) into the refined frame's colour: `render --surface`'s image.
 void ProgressiveRefiner::compositeLayers(const Camera& camera) {
-  if (layers_.empty()) return;
+  if (layers_.empty() && !firstColour_) return;
   const gpu::FrameTargets& t = refinedRenderer_->targets();
   std::vector<HitImage> hits{t.readHits()};
-  std::vector<std::vector<std::uint8_t>> colours{t.readColour()};
+  std::vector<std::vector<std::uint8_t>> colours{firstColour_ ? firstColour_(hits[0], camera) : t.readColour()};
+  if (layers_.empty()) {
+    t.writeColour(std::move(colours[0]));
+    return;
+  }
   for (SurfaceLayerScene& layer : layers_) {
     gpu::Renderer r(t.width(), t.height());
     r.setShading(layer.shading);
     gpu::FrameResult f = r.render(*layer.method, camera);
+    if (layer.colour) f.rgba = layer.colour(f.hits, camera);
     hits.push_back(std::move(f.hits));
     colours.push_back(std::move(f.rgba));
   }
@@ -89,7 +94,7 @@ void ProgressiveRefiner::applyShading() {
 
 void ProgressiveRefiner::reshade(const CameraSpec& view) {
   if (!scene_) return;
-  if (!layers_.empty()) {  // the composite needs every layer shaded again: refine anew
+  if (!layers_.empty() || firstColour_) {  // the composite needs every layer shaded again: refine anew
     restart();
     return;
   }

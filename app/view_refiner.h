@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -35,11 +36,15 @@ struct RefinementStats {
 
 /// A further surface of the scene (a --surface after the first): drawn whole at the refined
 /// resolution once the first surface's refinement ends, and composited with it by depth.
+/// Shades a refined frame's hits again on the CPU (colour by value or label); empty: the GPU's shading stands.
+using ColourPass = std::function<std::vector<std::uint8_t>(const HitImage&, const Camera&)>;
+
 struct SurfaceLayerScene {
   std::shared_ptr<const PreparedScene> scene;
   std::unique_ptr<gpu::SceneMethod> method;
   ShadingOptions shading;
   double opacity = 1.0;
+  ColourPass colour;
 };
 
 class ProgressiveRefiner {
@@ -61,6 +66,12 @@ class ProgressiveRefiner {
   /// Surfaces drawn over (or under) the scene's in the refined frame; `firstOpacity` is the
   /// scene's own surface's. Empty: the scene's surface alone.
   void setLayers(std::vector<SurfaceLayerScene> layers, double firstOpacity);
+  /// The scene's own surface's colour pass (applied to refined frames only: while the view moves
+  /// the interactive frame keeps the GPU's shading).
+  void setColourPass(ColourPass pass) {
+    firstColour_ = std::move(pass);
+    restart();
+  }
   /// The light and colour map of both renderers (applied to the frames from the next shading on).
   void setShading(const ShadingOptions& options);
   /// Shades the frames already drawn again (a light or colour-map change: no extraction).
@@ -118,6 +129,7 @@ class ProgressiveRefiner {
   std::unique_ptr<gpu::SceneMethod> refinedMethod_, interactiveMethod_;
   std::vector<SurfaceLayerScene> layers_;
   double firstOpacity_ = 1.0;
+  ColourPass firstColour_;
   std::unique_ptr<gpu::Renderer> refinedRenderer_, interactiveRenderer_;
   std::optional<ShadingOptions> shading_;
   int width_ = 0, height_ = 0;

@@ -651,3 +651,22 @@ TEST(Viewer, ScriptedSurfacesCompositeAsRenderDoes) {
   EXPECT_LT(agreement(p("a.png"), p("b.png"), 8), 0.9);
   fs::remove_all(dir);
 }
+
+TEST(Viewer, ColourByValueShadesTheRefinedFrameAsRenderDoes) {
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_value";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto p = [&](const char* name) { return (dir / name).string(); };
+  const std::string input = "synthetic:phantom,n=48";
+  const std::string colour = " --colour value --colour-map magma --colour-depth 4 --colour-range=-100,1000 ";
+  std::ofstream(p("s.txt")) << "size 96x96\nwait\nscreenshot " << p("a.png") << "\nquit\n";
+  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input + colour + "--script " + p("s.txt"));
+  ASSERT_EQ(v.code, 0) << v.output;
+  const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 96x96 --no-count ";
+  ASSERT_EQ(shell(render + colour + "-o " + p("ra.png")).code, 0);
+  ASSERT_EQ(shell(render + "-o " + p("rb.png")).code, 0);
+  EXPECT_GE(agreement(p("a.png"), p("ra.png"), 2), 0.995);
+  EXPECT_LT(agreement(p("a.png"), p("rb.png"), 8), 0.9);  // the colours are not the bone's
+  fs::remove_all(dir);
+}
