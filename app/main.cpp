@@ -71,8 +71,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--light", light, "AZ,EL: directional light turned from the view direction in degrees (default 0,0: head light)");
   cmd.add_option("--colour", colour,
                  "colour map: none (default) | curvature (red convex, blue concave) | method (PSS hits and fallback hits in two tints) | "
-                 "value (the volume's value at the hit through --colour-map) | labels (an integer volume's label through a palette)")
-      ->check(CLI::IsMember({"none", "curvature", "method", "value", "labels"}));
+                 "value (the volume's value at the hit through --colour-map) | labels (an integer volume's label through a palette) | "
+                 "mean | gaussian | kmax (--method slim: the blended H, K or largest principal curvature, coolwarm)")
+      ->check(CLI::IsMember({"none", "curvature", "method", "value", "labels", "mean", "gaussian", "kmax"}));
   cmd.add_option("--colour-volume", s.colour.volume, "--colour value/labels: take the values from this volume, resampled in world (patient) space");
   cmd.add_option("--colour-map", colourMapText, "--colour value: viridis (default) | magma | gray | coolwarm (diverging)")
       ->check(CLI::IsMember({"viridis", "magma", "gray", "grey", "coolwarm"}));
@@ -179,6 +180,9 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--script", view.script, "replay actions from FILE, one per line, then exit (README: viewer)");
   viewCmd->add_option("--screenshot-dir", view.screenshotDir, "where S writes PNGs (default: next to the input)");
   viewCmd->add_option("--report", view.report, "on exit, JSON of the interactive and refined frame times");
+  viewCmd->add_option("--interactive-method", view.interactiveMethod,
+                      "what draws while the view moves (default: the method's own choice; slim: the volume's SLIM, fitted once)")
+      ->check(CLI::IsMember(methodNames()));
   viewCmd->add_option("--interactive-scale", view.interactiveScale, "largest resolution of frames while moving, per axis (default 0.25)")
       ->check(CLI::Range(0.05, 1.0))->check(kFinite);
   viewCmd->add_option("--interactive-ms", view.interactiveTargetMs, "frame time the interactive resolution adapts to (default 100)")
@@ -326,7 +330,9 @@ int main(int argc, char** argv) {
       s.shading.lightElevationDeg = 40.0;
     }
     s.shading.colourMap = colour == "curvature" ? ColourMap::Curvature : colour == "method" ? ColourMap::Method
-                          : colour == "value"   ? ColourMap::Value    : colour == "labels" ? ColourMap::Labels : ColourMap::None;
+                          : colour == "value"   ? ColourMap::Value    : colour == "labels" ? ColourMap::Labels
+                          : colour == "mean"    ? ColourMap::MeanCurvature : colour == "gaussian" ? ColourMap::GaussianCurvature
+                          : colour == "kmax"    ? ColourMap::MaxCurvature  : ColourMap::None;
     s.colour.map = *parseColourMapName(colourMapText);
     if (!colourRange.empty()) s.colour.range = parseRange(colourRange);
     for (const std::string& t : surfaceTexts) s.surfaces.push_back(parseSurface(t));

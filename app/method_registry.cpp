@@ -269,22 +269,24 @@ std::vector<MethodEntry> makeRegistry() {
     e.name = "slim";
     e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), drawn in its two stages: first hits, then blended";
     e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
-    e.counters = {"slim_points", "surfels", "leaves"};
+    e.counters = {"slim_points", "surfels", "leaves", "drawn"};
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.
-      if (p.kind == SceneKind::Slim)
+      if (p.kind == SceneKind::Slim) {
+        run.slimModel = p.slim;
         return std::make_unique<gpu::SlimMethod>(*p.slim, gpu::Counters{{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}});
-      const SlimModel model = buildSlimModel(p, s, run);
-      return std::make_unique<gpu::SlimMethod>(model, run.counters);
+      }
+      auto model = std::make_shared<const SlimModel>(buildSlimModel(p, s, run));
+      run.slimModel = model;
+      return std::make_unique<gpu::SlimMethod>(*model, run.counters);
     };
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                   const ProgressFn& progress) {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.
-      SlimModel built;
-      if (p.kind != SceneKind::Slim) built = buildSlimModel(p, s, run);
-      else run.counters = {{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}}, run.counted = true;
-      const SlimModel& model = p.kind == SceneKind::Slim ? *p.slim : built;
+      if (p.kind != SceneKind::Slim) run.slimModel = std::make_shared<const SlimModel>(buildSlimModel(p, s, run));
+      else run.slimModel = p.slim, run.counters = {{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}}, run.counted = true;
+      const SlimModel& model = *run.slimModel;
       const SlimIndex index(model);
       SlimFrameStats stats;
       HitImage hits = renderSlimCpu(model, index, camera, stats, progress);

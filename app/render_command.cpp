@@ -9,6 +9,7 @@
 #include "app/image_output.h"
 #include "core/compositing.h"
 #include "core/overlays.h"
+#include "core/slim_render.h"
 #include "core/value_colouring.h"
 #include "volumes/colour_table.h"
 #include "core/atomic_file.h"
@@ -281,6 +282,38 @@ std::vector<std::uint8_t> shadeByValue(const HitImage& hits, const Camera& camer
   return shadeCpu(hits, camera, o, &bases);
 }
 
+bool isSlimCurvatureMap(ColourMap map) {
+  return map == ColourMap::MeanCurvature || map == ColourMap::GaussianCurvature || map == ColourMap::MaxCurvature;
+}
+
+std::vector<std::uint8_t> shadeBySlimCurvature(const HitImage& hits, const Camera& camera, const SlimModel& model,
+                                               const PreparedScene& p, const RenderSettings& s, std::optional<glm::dvec2>* rangeUsed) {
+  const ColourMap map = s.shading.colourMap;
+  const SlimCurvature which = map == ColourMap::MeanCurvature ? SlimCurvature::Mean
+                              : map == ColourMap::GaussianCurvature ? SlimCurvature::Gaussian : SlimCurvature::Max;
+  const SlimIndex index(model);
+  const std::vector<double> c = slimPixelCurvature(model, index, camera, hits, which);
+  glm::dvec2 range;
+  if (s.colour.range) {
+    range = *s.colour.range;
+  } else {
+    // Symmetric about 0, so that white is flat: the 90th percentile of |c| over the hits (edges
+    // and creases reach far beyond the body's curvature; they saturate).
+    std::vector<double> magnitudes;
+    for (double v : c)
+      if (std::isfinite(v)) magnitudes.push_back(std::abs(v));
+    std::sort(magnitudes.begin(), magnitudes.end());
+    const double m = magnitudes.empty() ? 1.0 : magnitudes[std::size_t(0.9 * double(magnitudes.size() - 1))];
+    range = m > 0 ? glm::dvec2(-m, m) : glm::dvec2(-1.0, 1.0);
+  }
+  if (rangeUsed) *rangeUsed = range;
+  const ShadingOptions o = shadingFor(s, p);
+  std::vector<glm::vec3> bases(c.size(), o.baseColour);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (std::isfinite(c[i])) bases[i] = colourMapAt(ColourMapName::CoolWarm, (c[i] - range.x) / (range.y - range.x));
+  return shadeCpu(hits, camera, o, &bases);
+}
+
 namespace {
 
 // The frame's choice, and its points against the dense tessellation drawn with the same renderer
@@ -316,8 +349,14 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
 // Each hit's base colour from the sampled volume, and the frame shaded again with them.
 void applyValueColour(RenderRun& run, const PreparedScene& p, const RenderSettings& s, const Camera& camera, const ColourSource& src) {
   const ColourMap mode = s.shading.colourMap;
+  if (isSlimCurvatureMap(mode)) {
+    run.rgba = shadeBySlimCurvature(run.hits, camera, *run.slimModel, p, s, &run.colourRange);
+    run.colourMapUsed = ColourMapName::CoolWarm;
+    return;
+  }
   if (mode != ColourMap::Value && mode != ColourMap::Labels) return;
   run.rgba = shadeByValue(run.hits, camera, p, s, src, &run.colourRange);
+  run.colourMapUsed = s.colour.map;
 }
 
 RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* sharedContext, const ColourSource& colours) {
@@ -325,6 +364,8 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
   auto tTotal = Clock::now();
   std::unique_ptr<PreparedScene> prepared = prepareScene(std::move(scene), s, run);
   const MethodEntry& entry = resolveMethod(s.method, prepared->kind);
+  if (isSlimCurvatureMap(s.shading.colourMap) && entry.name != "slim")
+    throw UsageError("--colour mean, gaussian and kmax show SLIM's blended curvature: use --method slim");
   Camera camera = prepared->camera(s.camera, s.width, s.height);
   run.camera = camera;
   run.cameraSpec = prepared->resolvedSpec(s.camera, s.width, s.height);
@@ -404,10 +445,10 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
 // Sums the layers' stage times and counts into the first layer's run.
 void mergeLayer(RenderRun& into, const RenderRun& layer) {
   for (const auto& [k, v] : layer.timingsMs) into.timingsMs[k] += v;
-  for (const auto& [name, v] : layer.counters) {
-    auto it = std::find_if(into.counters.begin(), into.counters.end(), [&](const auto& c) { return c.first == name; });
-    if (it == into.counters.end()) into.counters.emplace_back(name, v);
-    else it->second += v;
+  for (const auto& counter : layer.counters) {
+    auto it = std::find_if(into.counters.begin(), into.counters.end(), [&](const auto& c) { return c.first == counter.first; });
+    if (it == into.counters.end()) into.counters.push_back(counter);
+    else it->second += counter.second;
   }
   for (const std::string& note : layer.notes)
     if (std::find(into.notes.begin(), into.notes.end(), note) == into.notes.end()) into.notes.push_back(note);
@@ -418,7 +459,7 @@ void mergeLayer(RenderRun& into, const RenderRun& layer) {
 void drawOverlays(RenderRun& run, const RenderSettings& s) {
   if (!run.camera) return;
   const Canvas canvas{run.rgba, run.hits.width, run.hits.height};
-  if (s.colour.bar && run.colourRange) drawColourBar(canvas, s.colour.map, *run.colourRange);
+  if (s.colour.bar && run.colourRange) drawColourBar(canvas, run.colourMapUsed, *run.colourRange);
   if (s.orientationMarker)
     drawOrientationMarker(canvas, *run.camera, run.patient ? std::optional<PatientFrame>(run.patient->frame) : std::nullopt);
 }
@@ -492,7 +533,8 @@ double renderBytesPerPoint(const RenderSettings& s) {
 }
 
 RenderRun runRender(const RenderSettings& s) {
-  if (s.colour.bar && s.shading.colourMap != ColourMap::Value) throw UsageError("--colour-bar applies to --colour value");
+  if (s.colour.bar && s.shading.colourMap != ColourMap::Value && !isSlimCurvatureMap(s.shading.colourMap))
+    throw UsageError("--colour-bar applies to --colour value, mean, gaussian and kmax");
   if (!s.output.empty() && !isSupportedImagePath(s.output))
     throw UsageError(s.output + ": unsupported image type (use .png or .exr)");
   if (!s.method.empty() && !findMethod(s.method)) (void)resolveMethod(s.method, SceneKind::Volume);  // names the methods

@@ -153,7 +153,9 @@ struct RenderRun {
   CameraSpec cameraSpec;                    ///< the view resolved and the distance fitted (the report's)
   std::optional<PatientPlacement> patient;  ///< volumes drawn in patient space
   std::vector<SurfaceRun> surfaces;         ///< --surface: each layer of the composite
-  std::optional<glm::dvec2> colourRange;    ///< --colour value: the range the map spans
+  std::optional<glm::dvec2> colourRange;    ///< --colour value or a SLIM curvature map: the range the map spans
+  ColourMapName colourMapUsed = ColourMapName::Viridis;  ///< the map of --colour value or of a curvature map (coolwarm)
+  std::shared_ptr<const SlimModel> slimModel;  ///< --method slim: the model drawn (for its curvature maps)
   std::optional<SplineStats> spline;        ///< --method spline
   std::size_t patches = 0;                  ///< patch sets
   /// A counter by name, 0 when the method has none of that name.
@@ -247,6 +249,14 @@ struct ColourSource {
 [[nodiscard]] std::vector<std::uint8_t> shadeByValue(const HitImage& hits, const Camera& camera, const PreparedScene& scene,
                                                      const RenderSettings& settings, const ColourSource& source,
                                                      std::optional<glm::dvec2>* rangeUsed = nullptr);
+
+/// Whether the colour map is one of SLIM's blended curvatures (--colour mean, gaussian, kmax).
+[[nodiscard]] bool isSlimCurvatureMap(ColourMap map);
+/// The hits shaded by the model's blended curvature at each pixel's ray through coolwarm (convex
+/// red, concave blue), over settings.colour.range or +-the 98th percentile of |curvature|.
+[[nodiscard]] std::vector<std::uint8_t> shadeBySlimCurvature(const HitImage& hits, const Camera& camera, const SlimModel& model,
+                                                             const PreparedScene& scene, const RenderSettings& settings,
+                                                             std::optional<glm::dvec2>* rangeUsed = nullptr);
 
 /// The registry name the settings render a scene kind with.
 [[nodiscard]] std::string methodName(const RenderSettings& settings, SceneKind kind = SceneKind::Volume);

@@ -139,9 +139,12 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     }
     j.endArray();
   }
-  if (s.shading.colourMap == ColourMap::Value || s.shading.colourMap == ColourMap::Labels) {
+  if (s.shading.colourMap == ColourMap::Value || s.shading.colourMap == ColourMap::Labels || isSlimCurvatureMap(s.shading.colourMap)) {
     j.beginObject("colour");
-    j.value("map", s.shading.colourMap == ColourMap::Labels ? "labels" : colourMapName(s.colour.map));
+    j.value("map", s.shading.colourMap == ColourMap::Labels ? "labels" : colourMapName(run.colourMapUsed));
+    const ColourMap m = s.shading.colourMap;
+    j.value("quantity", m == ColourMap::Value ? "value" : m == ColourMap::Labels ? "label" : m == ColourMap::MeanCurvature ? "mean_curvature"
+                        : m == ColourMap::GaussianCurvature ? "gaussian_curvature" : "max_curvature");
     j.value("volume", s.colour.volume.empty() ? s.input : s.colour.volume);
     if (run.colourRange) j.beginArray("range").value("", run.colourRange->x).value("", run.colourRange->y).endArray();
     if (!s.colour.labelTable.empty()) j.value("label_table", s.colour.labelTable);

@@ -160,17 +160,31 @@ class Viewer final : private ScriptTarget {
       // method (a second table for the predictor would double the build).
       const bool cellScheme = entry.pssParameters && info.pss.scheme == PssScheme::Cells &&
                               prepared->volume && cellSchemeApplies(info.pss, prepared->volume->volume());
-      const MethodEntry* fastEntry = entry.interactive.empty() ? nullptr : findMethod(entry.interactive);
-      if (fastEntry && fastEntry->accepts(prepared->kind) && entry.interactive != entry.name && !cellScheme) {
+      const std::string& asked = settings_.interactiveMethod;
+      const std::string fastName = !asked.empty() ? asked : cellScheme ? std::string() : entry.interactive;
+      const MethodEntry* fastEntry = fastName.empty() ? nullptr : findMethod(fastName);
+      if (!asked.empty() && !(fastEntry && fastEntry->accepts(prepared->kind)))
+        throw UsageError("--interactive-method " + asked + " does not draw a " + sceneKindName(prepared->kind) + " scene");
+      if (fastEntry && fastEntry->accepts(prepared->kind) && fastName != entry.name) {
         RenderSettings fast = first;
-        fast.method = entry.interactive;
+        fast.method = fastName;
         RenderRun fastInfo = info;
         interactive = resolveMethod(fast.method, prepared->kind).makeGpu(*prepared, fast, fastInfo);
+        interactiveName_ = fastName;
+      } else {
+        interactiveName_ = entry.name;
       }
       // Colour by value or label: the CPU shades each refined layer's hits.
       const bool byValue = current_.shading.colourMap == ColourMap::Value || current_.shading.colourMap == ColourMap::Labels;
+      const bool byCurvature = isSlimCurvatureMap(current_.shading.colourMap);
+      if (byCurvature && entry.name != "slim") throw UsageError("--colour mean, gaussian and kmax show SLIM's blended curvature: use --method slim");
       auto source = std::make_shared<const ColourSource>(loadColourSource(current_));
-      const auto colourPass = [&](std::shared_ptr<const PreparedScene> scene, const RenderSettings& one) -> ColourPass {
+      const auto colourPass = [&](std::shared_ptr<const PreparedScene> scene, const RenderSettings& one,
+                                  std::shared_ptr<const SlimModel> model) -> ColourPass {
+        if (byCurvature && model)
+          return [scene, one, model](const HitImage& hits, const Camera& camera) {
+            return shadeBySlimCurvature(hits, camera, *model, *scene, one);
+          };
         if (!byValue) return {};
         return [scene, one, source](const HitImage& hits, const Camera& camera) { return shadeByValue(hits, camera, *scene, one, *source); };
       };
@@ -185,7 +199,7 @@ class Viewer final : private ScriptTarget {
         layer.method = resolveMethod(one.method, layer.scene->kind).makeGpu(*layer.scene, one, layerInfo);
         layer.shading = shadingFor(one, *layer.scene);
         layer.opacity = current_.surfaces[i].opacity;
-        layer.colour = colourPass(layer.scene, one);
+        layer.colour = colourPass(layer.scene, one, layerInfo.slimModel);
         layers.push_back(std::move(layer));
       }
       sceneMs_ = msSince(t0);
@@ -194,7 +208,7 @@ class Viewer final : private ScriptTarget {
       refiner_.setShading(shadingFor(first, *prepared));
       refiner_.setScene(prepared, std::move(refined), std::move(interactive), camera_.spec());
       refiner_.setLayers(std::move(layers), current_.surfaces.empty() ? 1.0 : current_.surfaces[0].opacity);
-      refiner_.setColourPass(colourPass(prepared, first));
+      refiner_.setColourPass(colourPass(prepared, first, info.slimModel));
       prepared_ = std::move(prepared);
       info_ = std::move(info);
       if (!info_.notes.empty()) message_ = info_.notes.front();
@@ -448,6 +462,7 @@ class Viewer final : private ScriptTarget {
     j.value("refined_ms_median", median(st.refinedTimes));
     j.value("tiles", int(refiner_.tileCount()));
     j.value("scene_ms", sceneMs_).value("compile_ms", st.compileMs);
+    j.value("interactive_method", interactiveName_);
     j.value("camera", camera_.text());
     j.endObject();
     return j.str();
@@ -495,7 +510,7 @@ class Viewer final : private ScriptTarget {
   ScriptRunner script_;
   bool rebuild_ = false, quit_ = false, newInput_ = false;
   double sceneMs_ = 0;
-  std::string message_, capturePath_;
+  std::string message_, capturePath_, interactiveName_;
   double lastX_ = 0, lastY_ = 0;
 };
 

@@ -20,6 +20,9 @@ struct ViewSettings {
   double interactiveTargetMs = 100; ///< the interactive scale adapts towards this frame time
   int tileSize = 128;               ///< refinement tile edge in pixels
   double settleMs = 150;            ///< input must have stopped this long before refinement starts
+  /// --interactive-method NAME: what draws while the view moves, in place of the registry's
+  /// choice (slim: the volume's SLIM, fitted once, while moving; the method refines at rest).
+  std::string interactiveMethod;
 };
 
 /// Runs the viewer until the window closes (or the script quits). Returns the exit code; prints

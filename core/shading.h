@@ -30,7 +30,8 @@ inline constexpr glm::vec3 kBackground{0.07f, 0.08f, 0.10f};
 /// method that made the hit (the PSS's own hits in bone, its fallback's in kFallbackColour).
 /// Value and Labels shade every hit in its own base colour (core/value_colouring.h), passed to
 /// shadeCpu per pixel.
-enum class ColourMap { None, Curvature, Method, Value, Labels };
+/// MeanCurvature, GaussianCurvature, MaxCurvature: SLIM's blended H, K, k_max per pixel (app/, on the CPU).
+enum class ColourMap { None, Curvature, Method, Value, Labels, MeanCurvature, GaussianCurvature, MaxCurvature };
 
 /// The tint of fallback hits under ColourMap::Method (the GLSL twin shade.frag uses the same).
 inline constexpr glm::vec3 kFallbackColour{0.95f, 0.55f, 0.10f};

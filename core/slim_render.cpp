@@ -1,5 +1,7 @@
 #include "core/slim_render.h"
 
+#include <cmath>
+
 #include <mutex>
 
 #include <tbb/blocked_range.h>
@@ -35,6 +37,23 @@ HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Cam
   });
   if (progress) progress(1.0);
   return img;
+}
+
+std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& index, const Camera& camera, const HitImage& hits,
+                                       SlimCurvature which) {
+  std::vector<double> out(hits.position.size(), std::nan(""));
+  tbb::parallel_for(tbb::blocked_range<int>(0, hits.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y < rows.end(); ++y)
+      for (int x = 0; x < hits.width; ++x) {
+        const std::size_t i = std::size_t(y) * hits.width + x;
+        if (hits.position[i].w < 0.5f) continue;
+        glm::dvec3 hit, n;
+        SlimHitInfo info;
+        if (!slimRayHit(model, index, camera.ray(x, y), hit, n, &info)) continue;
+        out[i] = which == SlimCurvature::Mean ? info.meanCurvature : which == SlimCurvature::Gaussian ? info.gaussianCurvature : info.maxCurvature;
+      }
+  });
+  return out;
 }
 
 }  // namespace isopoint

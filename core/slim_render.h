@@ -18,6 +18,15 @@ struct SlimFrameStats {
   double meanCurvatureSum = 0.0, gaussianCurvatureSum = 0.0;   ///< over the hits (the report's means)
 };
 
+/// Which blended curvature a colour map shows (paper 002 section 4: from the blended second derivatives).
+enum class SlimCurvature { Mean, Gaussian, Max };
+
+/// The blended curvature (H, K or k_max; convex positive) of each pixel's ray at `hits`' pixels
+/// (the frame of the same model and camera, GPU or CPU), NaN where the CPU ray finds no blended
+/// hit or the pixel has none. In parallel over rows.
+[[nodiscard]] std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& index, const Camera& camera,
+                                                     const HitImage& hits, SlimCurvature which);
+
 /// The hit image of a SLIM model: positions, and unit normals turned to face the viewer.
 [[nodiscard]] HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Camera& camera,
                                      SlimFrameStats& stats, const ProgressFn& progress = {});

@@ -1,6 +1,9 @@
 #include "gpu/slim_method.h"
 
+#include "core/camera.h"
+
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
@@ -30,10 +33,14 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
       surfels_(Buffer::create()),
       order_(Buffer::create()),
       counters_(std::move(counters)) {
+  // Every surfel with a surface (all but the root), in the model's order: parents before their
+  // contiguous children, so children stay contiguous here.
+  std::vector<int> uploaded(model.surfels.size(), -1);
   std::vector<SurfelRecord> records;
-  records.reserve(model.leafCount());
-  for (const Surfel& s : model.surfels) {
-    if (!s.leaf) continue;
+  records.reserve(model.surfels.size());
+  for (std::size_t k = 0; k < model.surfels.size(); ++k) {
+    const Surfel& s = model.surfels[k];
+    if (std::int32_t(k) == model.root) continue;
     SurfelRecord r;
     r.centreRadius = glm::vec4(glm::vec3(s.centre), float(s.radius));
     r.u = glm::vec4(glm::vec3(s.u), 0.0f);
@@ -43,12 +50,33 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
     r.a0 = glm::vec4(float(a[0]), float(a[1]), float(a[2]), float(a[3]));
     r.a1 = glm::vec4(float(a[4]), float(a[5]), float(a[6]), float(a[7]));
     r.a2 = glm::vec4(float(a[8]), float(a[9]), 0.0f, 0.0f);
+    uploaded[k] = int(records.size());
     records.push_back(r);
-    centres_.emplace_back(s.centre);
+    Node node;
+    node.centre = s.centre;
+    node.radius = node.subtreeRadius = s.radius;
+    node.leaf = s.leaf;
+    nodes_.push_back(node);
+  }
+  for (std::size_t k = 0; k < model.surfels.size(); ++k) {
+    const Surfel& s = model.surfels[k];
+    const int self = uploaded[k];
+    if (s.childCount > 0 && s.firstChild >= 0 && std::size_t(s.firstChild + s.childCount) <= model.surfels.size()) {
+      const int first = uploaded[std::size_t(s.firstChild)];
+      if (self >= 0 && first >= 0) nodes_[std::size_t(self)].firstChild = first, nodes_[std::size_t(self)].childCount = s.childCount;
+    }
+    if (self < 0) continue;
+    const bool top = s.parent < 0 || s.parent == model.root;
+    if (top) tops_.push_back(self);
+  }
+  // Bounding balls of the subtrees, children before parents (they come later in the order).
+  for (std::size_t i = nodes_.size(); i-- > 0;) {
+    Node& n = nodes_[i];
+    for (int c = n.firstChild; c >= 0 && c < n.firstChild + n.childCount; ++c)
+      n.subtreeRadius = std::max(n.subtreeRadius, glm::length(nodes_[std::size_t(c)].centre - n.centre) + nodes_[std::size_t(c)].subtreeRadius);
   }
   if (records.size() > std::size_t(std::numeric_limits<GLsizei>::max()))
     throw std::invalid_argument("too many surfels for one draw (" + std::to_string(records.size()) + ")");
-  count_ = GLsizei(records.size());
   glNamedBufferData(surfels_.id(), GLsizeiptr(std::max<std::size_t>(1, records.size()) * sizeof(SurfelRecord)),
                     records.empty() ? nullptr : records.data(), GL_STATIC_DRAW);
   stage1_.set("uAlpha", float(model.alpha));
@@ -56,13 +84,49 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
   checkGlError("slim upload");
 }
 
+namespace {
+
+// Whether a ball can show in the camera's image: against the four side planes of the view
+// frustum (perspective) or the frame's slab (orthographic), and in front of the eye.
+bool ballInView(const Camera& camera, const glm::dvec3& centre, double radius) {
+  const glm::dvec3 d = centre - camera.eye();
+  const double z = glm::dot(d, camera.forward()), x = glm::dot(d, camera.right()), y = glm::dot(d, camera.up());
+  const double aspect = double(camera.width()) / double(camera.height());
+  if (camera.ortho()) {
+    const double h = camera.orthoHalfHeight();
+    return std::abs(x) <= h * aspect + radius && std::abs(y) <= h + radius && z >= -radius;
+  }
+  if (glm::length(d) <= radius) return true;
+  if (z < -radius) return false;
+  const double tx = camera.tanHalfFov() * aspect, ty = camera.tanHalfFov();
+  // The plane x = tx z has unit normal (1, 0, -tx) / sqrt(1 + tx^2): the ball is outside when its
+  // centre lies further than r beyond it.
+  return std::abs(x) - tx * z <= radius * std::sqrt(1.0 + tx * tx) && std::abs(y) - ty * z <= radius * std::sqrt(1.0 + ty * ty);
+}
+
+}  // namespace
+
 void SlimMethod::prepareFrame(const Camera& camera) {
-  std::vector<std::pair<float, int>> depth(centres_.size());
-  for (std::size_t i = 0; i < centres_.size(); ++i) depth[i] = {float(camera.depth(glm::dvec3(centres_[i]))), int(i)};
+  std::vector<int> stack(tops_.rbegin(), tops_.rend()), chosen;
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    const Node& n = nodes_[std::size_t(i)];
+    if (!ballInView(camera, n.centre, n.subtreeRadius)) continue;
+    for (int c = n.firstChild + n.childCount; c-- > n.firstChild;) stack.push_back(c);
+    if (n.leaf && ballInView(camera, n.centre, n.radius)) chosen.push_back(i);
+  }
+  std::vector<std::pair<float, int>> depth(chosen.size());
+  for (std::size_t k = 0; k < chosen.size(); ++k) depth[k] = {float(camera.depth(nodes_[std::size_t(chosen[k])].centre)), chosen[k]};
   std::sort(depth.begin(), depth.end());
   std::vector<std::int32_t> order(std::max<std::size_t>(1, depth.size()), 0);
-  for (std::size_t i = 0; i < depth.size(); ++i) order[i] = depth[i].second;
+  for (std::size_t k = 0; k < depth.size(); ++k) order[k] = depth[k].second;
   glNamedBufferData(order_.id(), GLsizeiptr(order.size() * sizeof(std::int32_t)), order.data(), GL_DYNAMIC_DRAW);
+  count_ = GLsizei(depth.size());
+  bool found = false;
+  for (auto& [name, value] : counters_)
+    if (name == "drawn") value = depth.size(), found = true;
+  if (!found) counters_.emplace_back("drawn", depth.size());
 }
 
 void SlimMethod::draw(const FrameTargets& targets) {

@@ -13,11 +13,17 @@ namespace isopoint::gpu {
 
 class SlimMethod final : public SceneMethod {
  public:
-  /// Uploads the model's leaves; `counters` are reported as the frame's counts (the build's).
+  /// Uploads the model's surfels (the root, which has no surface, aside); `counters` are reported
+  /// as the frame's counts (the build's) with the frame's "drawn".
   SlimMethod(const SlimModel& model, Counters counters);
   [[nodiscard]] const char* name() const override { return "slim"; }
-  /// Sorts the leaves front to back for this camera (the depth test then rejects hidden quads early).
+  /// Chooses the frame's leaves and sorts them front to back (the depth test then rejects hidden
+  /// quads early): down the tree from the root's children, a subtree whose bounding ball misses
+  /// the view frustum is skipped, as is a leaf whose ball does. The image is every leaf's image
+  /// exactly (a ball outside the frustum draws no fragment).
   void prepareFrame(const Camera& camera) override;
+  /// Surfels drawn by the last prepareFrame.
+  [[nodiscard]] std::size_t drawnCount() const { return std::size_t(count_); }
   void draw(const FrameTargets& targets) override;
   [[nodiscard]] bool blends() const override { return true; }
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
@@ -26,7 +32,14 @@ class SlimMethod final : public SceneMethod {
   Program stage1_, stage2_;
   VertexArray vao_;
   Buffer surfels_, order_;
-  std::vector<glm::vec3> centres_;
+  struct Node {
+    glm::dvec3 centre;
+    double radius = 0, subtreeRadius = 0;  ///< the surfel's ball; the ball about centre holding every ball below
+    bool leaf = true;
+    int firstChild = -1, childCount = 0;   ///< into nodes_ (children are contiguous)
+  };
+  std::vector<Node> nodes_;   ///< as uploaded: surfels_[i] is nodes_[i]
+  std::vector<int> tops_;     ///< the cut's start: the root's children, or every surfel of a flat model
   GLsizei count_ = 0;
   Counters counters_;
 };

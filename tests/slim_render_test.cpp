@@ -171,3 +171,79 @@ TEST(SlimMethod, BadRequestsAreRefusedAndWriteNothing) {
   const test::CliResult gradient = test::runIsopoint("render synthetic:sphere,n=32 --method slim --gradient 0.5");
   EXPECT_EQ(gradient.code, 2) << gradient.output;
 }
+
+TEST(SlimMethod, CurvatureMapsShowTheBlendedCurvaturesSigns) {
+  // Issue 14's colour maps, on GPU frames (the curvature from the CPU blend at each hit pixel's
+  // ray), through coolwarm: convex red, concave blue. The torus's Gaussian curvature is positive
+  // on its outer half and negative on its inner half; the point sphere's mean curvature is 1/R
+  // everywhere, which the symmetric range (+-the 90th percentile of |H|) reports.
+  RenderSettings s = slimSettings("synthetic:torus,n=64");
+  s.shading.colourMap = ColourMap::GaussianCurvature;
+  const RenderRun torus = runRender(s);
+  ASSERT_TRUE(torus.colourRange);
+  const glm::dvec3 centre(31.5);
+  const double R = 16.0, r = 6.4;
+  std::size_t outer = 0, outerRed = 0, inner = 0, innerBlue = 0;
+  for (std::size_t i = 0; i < torus.hits.position.size(); ++i) {
+    if (torus.hits.position[i].w < 0.5f) continue;
+    const glm::dvec3 p = glm::dvec3(torus.hits.position[i]) - centre;
+    const double rho = std::hypot(p.x, p.y);
+    const std::uint8_t* c = &torus.rgba[4 * i];
+    if (rho > R + 0.6 * r) ++outer, outerRed += c[0] > c[2] + 10;
+    if (rho < R - 0.6 * r) ++inner, innerBlue += c[2] > c[0] + 10;
+  }
+  ASSERT_GT(outer, 500u);
+  ASSERT_GT(inner, 100u);
+  EXPECT_GT(double(outerRed), 0.95 * double(outer));
+  EXPECT_GT(double(innerBlue), 0.95 * double(inner));
+  // The range is the 90th percentile of |K| at the hits: the same statistic of the torus's true
+  // K = cos(v) / (r (R + r cos v)), cos v = (rho - R) / r, at the same hits.
+  std::vector<double> trueK;
+  for (std::size_t i = 0; i < torus.hits.position.size(); ++i) {
+    if (torus.hits.position[i].w < 0.5f) continue;
+    const glm::dvec3 p = glm::dvec3(torus.hits.position[i]) - centre;
+    const double cosv = std::clamp((std::hypot(p.x, p.y) - R) / r, -1.0, 1.0);
+    trueK.push_back(std::abs(cosv / (r * (R + r * cosv))));
+  }
+  std::sort(trueK.begin(), trueK.end());
+  const double want = trueK[std::size_t(0.9 * double(trueK.size() - 1))];
+  EXPECT_NEAR(torus.colourRange->y, want, 0.1 * want);
+
+  RenderSettings sphere = slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0");
+  sphere.shading.colourMap = ColourMap::MeanCurvature;
+  const RenderRun h = runRender(sphere);
+  ASSERT_TRUE(h.colourRange);
+  EXPECT_NEAR(h.colourRange->y, 1.0 / 20.0, 0.05 / 20.0);
+  std::size_t hits = 0, red = 0;
+  for (std::size_t i = 0; i < h.hits.position.size(); ++i)
+    if (h.hits.position[i].w > 0.5f) ++hits, red += h.rgba[4 * i] > h.rgba[4 * i + 2] + 10;
+  EXPECT_GT(double(red), 0.95 * double(hits));
+  // Only the SLIM has blended curvature.
+  RenderSettings pss = slimSettings("synthetic:torus,n=32", "pss");
+  pss.shading.colourMap = ColourMap::MaxCurvature;
+  EXPECT_THROW((void)runRender(pss), UsageError);
+}
+
+TEST(SlimMethod, FrustumCullingDrawsFewerSurfelsAndKeepsTheImage) {
+  // Issue 14's per-frame choice of surfels: close up, the balls outside the view are not drawn,
+  // and the image is still the CPU reference's (which casts every pixel against every leaf).
+  RenderSettings s = slimSettings("synthetic:phantom,n=64");
+  s.camera.distance = 1.3;
+  s.backend = "gpu";
+  const RenderRun g = runRender(s);
+  s.backend = "cpu";
+  const RenderRun c = runRender(s);
+  EXPECT_LT(g.counter("drawn"), g.counter("leaves") * 9 / 10);
+  std::size_t either = 0, both = 0;
+  for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
+    const bool hg = g.hits.position[i].w > 0.5f, hc = c.hits.position[i].w > 0.5f;
+    either += hg || hc, both += hg && hc;
+  }
+  EXPECT_GT(both, 20000u);
+  EXPECT_GE(double(both), 0.99 * double(either));
+  // From afar every leaf is in view.
+  s.backend = "gpu";
+  s.camera.distance = 4;
+  const RenderRun far = runRender(s);
+  EXPECT_EQ(far.counter("drawn"), far.counter("leaves"));
+}

@@ -670,3 +670,25 @@ TEST(Viewer, ColourByValueShadesTheRefinedFrameAsRenderDoes) {
   EXPECT_LT(agreement(p("a.png"), p("rb.png"), 8), 0.9);  // the colours are not the bone's
   fs::remove_all(dir);
 }
+
+TEST(Viewer, TheVolumesSlimCanDrawWhileMovingAndThePssRefines) {
+  // Issue 14: --interactive-method slim fits the volume's SLIM once and draws it while the view
+  // moves; the refined frame is still the PSS's (render's image).
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_slim_moving";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto p = [&](const char* name) { return (dir / name).string(); };
+  std::ofstream(p("s.txt")) << "size 96x96\nwait\nscreenshot " << p("a.png") << "\nquit\n";
+  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+                   " view synthetic:sphere,n=32 --interactive-method slim --script " + p("s.txt") + " --report " + p("view.json"));
+  ASSERT_EQ(v.code, 0) << v.output;
+  ASSERT_EQ(shell(std::string(ISOPOINT_EXE) + " render synthetic:sphere,n=32 --size 96x96 --no-count -o " + p("ra.png")).code, 0);
+  EXPECT_GE(agreement(p("a.png"), p("ra.png"), 2), 0.995);
+  EXPECT_NE(readText(p("view.json")).find("\"interactive_method\": \"slim\""), std::string::npos) << readText(p("view.json"));
+  Result bad = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+                     " view synthetic:sphere,n=32 --interactive-method spline --script " + p("s.txt"));
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--interactive-method spline"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
