@@ -365,6 +365,9 @@ int main(int argc, char** argv) {
     view.render = s;
     try {
       return runView(view);
+    } catch (const UsageError& e) {  // what the command line asked cannot be drawn: a usage error
+      std::fprintf(stderr, "isopoint view: %s\n", e.what());
+      return 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "isopoint view: %s\n", e.what());
       return 1;

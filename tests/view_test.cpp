@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include <OpenImageIO/imageio.h>
+#include <unistd.h>
 
 #include "app/method_registry.h"
 #include "app/options.h"
@@ -66,6 +67,14 @@ double agreement(const std::string& a, const std::string& b, int tolerance) {
 }
 
 bool haveXvfb() { return shell("command -v xvfb-run").code == 0; }
+
+// "xvfb-run -a -f AUTH -s '-screen 0 WxHx24' ": with its own auth file xvfb-run makes no temporary
+// folder, whose removal once failed a run ("problem while cleaning up temporary directory", exit 5).
+std::string xvfbRun(const char* screen = "640x480x24") {
+  static int calls = 0;
+  const fs::path auth = fs::temp_directory_path() / ("isopoint_xauth_" + std::to_string(::getpid()) + "_" + std::to_string(++calls));
+  return "xvfb-run -a -f " + auth.string() + " -s '-screen 0 " + screen + "' ";
+}
 
 std::string readText(const std::string& path) {
   std::ifstream f(path);
@@ -133,7 +142,7 @@ ViewAndRender viewAndRender(const fs::path& dir, const std::string& input, const
   }
   f.close();
   const std::string report = (dir / "view.json").string();
-  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view '" + input + "' --script " +
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view '" + input + "' --script " +
                    script + " --report " + report + options);
   EXPECT_EQ(v.code, 0) << v.output;
   for (std::size_t i = 0; i < cameras.size(); ++i) {
@@ -423,7 +432,7 @@ TEST(Viewer, ScriptedScreenshotsMatchRenderAndFollowTheCameraAndIso) {
                             << "iso -500\n"
                             << "screenshot " << p("c.png") << "\n"
                             << "quit\n";
-  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input +
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view " + input +
                    " --script " + p("s.txt") + " --report " + p("view.json"));
   ASSERT_EQ(v.code, 0) << v.output;
   const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 128x128 --no-count ";
@@ -532,10 +541,10 @@ TEST(Viewer, APointSceneRefusesVolumeMethodsAndSurfacesNamingTheLine) {
   fs::path dir = fs::temp_directory_path() / "isopoint_view_points_refusals";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string view = "xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+  const std::string view = xvfbRun() + std::string(ISOPOINT_EXE) +
                            " view synthetic-points:sphere,count=2000 ";
   Result cli = shell(view + "--method raycast");
-  EXPECT_EQ(cli.code, 1) << cli.output;
+  EXPECT_EQ(cli.code, 2) << cli.output;  // the command line's: a usage error
   EXPECT_NE(cli.output.find("does not render a points scene; methods that do: pss, points, slim"), std::string::npos) << cli.output;
   std::ofstream(dir / "m.txt") << "size 64x64\nmethod raycast\nwait\n";
   Result method = shell(view + "--script " + (dir / "m.txt").string());
@@ -554,10 +563,10 @@ TEST(Viewer, IsoOnlyMethodsRefuseGradientSurfacesNamingTheLine) {
   fs::path dir = fs::temp_directory_path() / "isopoint_view_iso_only";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string view = "xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+  const std::string view = xvfbRun() + std::string(ISOPOINT_EXE) +
                            " view synthetic:sphere,n=16 --size 64x64 ";
   Result cli = shell(view + "--method raycast --gradient 0.1");
-  EXPECT_EQ(cli.code, 1) << cli.output;
+  EXPECT_EQ(cli.code, 2) << cli.output;
   EXPECT_NE(cli.output.find("renders iso-surfaces only"), std::string::npos) << cli.output;
   std::ofstream(dir / "g.txt") << "method raycast\ngradient 0.2\nwait\n";
   Result gradient = shell(view + "--script " + (dir / "g.txt").string());
@@ -601,7 +610,7 @@ TEST(Viewer, APatientSpaceVolumeOpensInItsAnteriorViewAndTheViewKeysMatchRender)
   writeNrrdFile(g, input, false);
   std::ofstream(p("s.txt")) << "size 800x400\nwait\nscreenshot " << p("c.png") << "\nsize 128x128\nwait\nscreenshot " << p("a.png")
                             << "\ncamera view=left\nscreenshot " << p("b.png") << "\nquit\n";
-  Result v = shell("xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(ISOPOINT_EXE) + " view " + input + " --iso 0 --script " +
+  Result v = shell(xvfbRun("1024x768x24") + std::string(ISOPOINT_EXE) + " view " + input + " --iso 0 --script " +
                    p("s.txt") + " --report " + p("view.json"));
   ASSERT_EQ(v.code, 0) << v.output;
   const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --iso 0 --size 128x128 --no-count ";
@@ -641,7 +650,7 @@ TEST(Viewer, ScriptedSurfacesCompositeAsRenderDoes) {
   const std::string input = "synthetic:phantom,n=64";
   std::ofstream(p("s.txt")) << "size 128x128\nsurface iso=-500,colour=#e0b090,opacity=0.35\nsurface iso=400\nwait\nscreenshot " << p("a.png")
                             << "\nsurface clear\nwait\nscreenshot " << p("b.png") << "\nquit\n";
-  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input + " --script " + p("s.txt"));
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view " + input + " --script " + p("s.txt"));
   ASSERT_EQ(v.code, 0) << v.output;
   const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 128x128 --no-count ";
   ASSERT_EQ(shell(render + "--surface iso=-500,colour=#e0b090,opacity=0.35 --surface iso=400 -o " + p("ra.png")).code, 0);
@@ -661,7 +670,7 @@ TEST(Viewer, ColourByValueShadesTheRefinedFrameAsRenderDoes) {
   const std::string input = "synthetic:phantom,n=48";
   const std::string colour = " --colour value --colour-map magma --colour-depth 4 --colour-range=-100,1000 ";
   std::ofstream(p("s.txt")) << "size 96x96\nwait\nscreenshot " << p("a.png") << "\nquit\n";
-  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) + " view " + input + colour + "--script " + p("s.txt"));
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view " + input + colour + "--script " + p("s.txt"));
   ASSERT_EQ(v.code, 0) << v.output;
   const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 96x96 --no-count ";
   ASSERT_EQ(shell(render + colour + "-o " + p("ra.png")).code, 0);
@@ -680,13 +689,13 @@ TEST(Viewer, TheVolumesSlimCanDrawWhileMovingAndThePssRefines) {
   fs::create_directories(dir);
   auto p = [&](const char* name) { return (dir / name).string(); };
   std::ofstream(p("s.txt")) << "size 96x96\nwait\nscreenshot " << p("a.png") << "\nquit\n";
-  Result v = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) +
                    " view synthetic:sphere,n=32 --interactive-method slim --script " + p("s.txt") + " --report " + p("view.json"));
   ASSERT_EQ(v.code, 0) << v.output;
   ASSERT_EQ(shell(std::string(ISOPOINT_EXE) + " render synthetic:sphere,n=32 --size 96x96 --no-count -o " + p("ra.png")).code, 0);
   EXPECT_GE(agreement(p("a.png"), p("ra.png"), 2), 0.995);
   EXPECT_NE(readText(p("view.json")).find("\"interactive_method\": \"slim\""), std::string::npos) << readText(p("view.json"));
-  Result bad = shell("xvfb-run -a -s '-screen 0 640x480x24' " + std::string(ISOPOINT_EXE) +
+  Result bad = shell(xvfbRun() + std::string(ISOPOINT_EXE) +
                      " view synthetic:sphere,n=32 --interactive-method spline --script " + p("s.txt"));
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--interactive-method spline"), std::string::npos) << bad.output;
