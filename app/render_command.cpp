@@ -519,8 +519,9 @@ double renderBytesPerVoxel(const RenderSettings& s) {
   const bool cells = (s.method.empty() || s.method == "pss" || s.method == "predictor") && s.pss.scheme == PssScheme::Cells &&
                      !s.gradientThreshold;
   if (s.smooth) bytes += 4;
+  if (s.surfaces.size() > 1) bytes += 4;  // the loaded grid is kept for the next surface while one is prepared
   if (s.method == "mesh") bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh
-  if (s.backend == "cpu") bytes = 4 + gradient + (s.smooth ? 4 : 0);
+  if (s.backend == "cpu") bytes = 4 + gradient + (s.smooth ? 4 : 0) + (s.surfaces.size() > 1 ? 4 : 0);
   return bytes + (cells ? 4 : 0);
 }
 

@@ -81,14 +81,4 @@ glm::dmat3 directionsFromCode(const std::string& code) {
   return d;
 }
 
-void hitsToPatient(HitImage& hits, const PatientFrame& frame) {
-  for (std::size_t i = 0; i < hits.position.size(); ++i) {
-    if (hits.position[i].w < 0.5f) continue;
-    const glm::dvec3 p = frame.point(glm::dvec3(hits.position[i]));
-    const glm::dvec3 n = frame.direction(glm::dvec3(hits.normal[i]));
-    hits.position[i] = glm::vec4(glm::vec3(p), hits.position[i].w);
-    hits.normal[i] = glm::vec4(glm::vec3(n), hits.normal[i].w);
-  }
-}
-
 }  // namespace isopoint

@@ -9,7 +9,6 @@
 #include <glm/glm.hpp>
 
 #include "core/grid.h"
-#include "core/ray_extract.h"
 
 namespace isopoint {
 
@@ -41,8 +40,5 @@ struct PatientPlacement {
 /// patient's left, j posterior, k inferior; the DICOM / ITK convention). Throws
 /// std::invalid_argument unless it has three letters of R/L, A/P, S/I, one of each pair.
 [[nodiscard]] glm::dmat3 directionsFromCode(const std::string& code);
-
-/// The hits turned into patient space: positions by the frame, normals by its rotation.
-void hitsToPatient(HitImage& hits, const PatientFrame& frame);
 
 }  // namespace isopoint
