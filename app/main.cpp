@@ -183,6 +183,9 @@ int main(int argc, char** argv) {
   viewCmd->add_option("--interactive-method", view.interactiveMethod,
                       "what draws while the view moves (default: the method's own choice; slim: the volume's SLIM, fitted once)")
       ->check(CLI::IsMember(methodNames()));
+  viewCmd->add_option("--compare", view.compareMethod,
+                      "draw the right half of refined frames with this method (e.g. a point cloud's pss beside its slim)")
+      ->check(CLI::IsMember(methodNames()));
   viewCmd->add_option("--interactive-scale", view.interactiveScale, "largest resolution of frames while moving, per axis (default 0.25)")
       ->check(CLI::Range(0.05, 1.0))->check(kFinite);
   viewCmd->add_option("--interactive-ms", view.interactiveTargetMs, "frame time the interactive resolution adapts to (default 100)")

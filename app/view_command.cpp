@@ -209,6 +209,14 @@ class Viewer final : private ScriptTarget {
       refiner_.setScene(prepared, std::move(refined), std::move(interactive), camera_.spec());
       refiner_.setLayers(std::move(layers), current_.surfaces.empty() ? 1.0 : current_.surfaces[0].opacity);
       refiner_.setColourPass(colourPass(prepared, first, info.slimModel));
+      if (!settings_.compareMethod.empty()) {
+        const MethodEntry& other = resolveMethod(settings_.compareMethod, prepared->kind);  // throws naming those that do
+        RenderSettings right = first;
+        right.method = other.name;
+        RenderRun rightInfo;
+        auto method = other.makeGpu(*prepared, right, rightInfo);
+        refiner_.setCompare(std::move(method), shadingFor(right, *prepared), colourPass(prepared, right, rightInfo.slimModel));
+      }
       prepared_ = std::move(prepared);
       info_ = std::move(info);
       if (!info_.notes.empty()) message_ = info_.notes.front();

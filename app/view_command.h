@@ -23,6 +23,9 @@ struct ViewSettings {
   /// --interactive-method NAME: what draws while the view moves, in place of the registry's
   /// choice (slim: the volume's SLIM, fitted once, while moving; the method refines at rest).
   std::string interactiveMethod;
+  /// --compare NAME: the right half of refined frames drawn by this method (same scene, camera and
+  /// surface), the left half by the scene's: e.g. a point cloud's PSS beside its SLIM.
+  std::string compareMethod;
 };
 
 /// Runs the viewer until the window closes (or the script quits). Returns the exit code; prints

@@ -38,6 +38,7 @@ void ProgressiveRefiner::setScene(std::shared_ptr<const PreparedScene> scene, st
   // The old methods go before the scene they may refer into.
   refinedMethod_ = std::move(refined);
   interactiveMethod_ = std::move(interactive);
+  compare_.reset();  // it may refer into the old scene too; setCompare gives the new one its own
   scene_ = std::move(scene);
   // Drivers compile a program at its first draw (llvmpipe: seconds for the PSS shader).
   const auto t0 = Clock::now();
@@ -81,6 +82,26 @@ void ProgressiveRefiner::compositeLayers(const Camera& camera) {
   t.writeColour(compositeSurfaces(images, camera, kBackground).rgba);
 }
 
+// The compare method's frame, whole, then its right half (from the middle column on) over the
+// refined frame's, with a one-pixel divider at the middle.
+void ProgressiveRefiner::spliceCompare(const Camera& camera) {
+  if (!compare_) return;
+  const gpu::FrameTargets& t = refinedRenderer_->targets();
+  gpu::Renderer r(t.width(), t.height());
+  r.setShading(compareShading_);
+  gpu::FrameResult f = r.render(*compare_, camera);
+  if (compareColour_) f.rgba = compareColour_(f.hits, camera);
+  std::vector<std::uint8_t> out = t.readColour();
+  const int w = t.width(), middle = w / 2;
+  for (int y = 0; y < t.height(); ++y)
+    for (int x = middle; x < w; ++x)
+      for (int c = 0; c < 4; ++c) {
+        const std::size_t i = (std::size_t(y) * w + x) * 4 + c;
+        out[i] = x == middle ? (c == 3 ? 255 : 200) : f.rgba[i];
+      }
+  t.writeColour(std::move(out));
+}
+
 void ProgressiveRefiner::setShading(const ShadingOptions& options) {
   shading_ = options;
   applyShading();
@@ -94,7 +115,7 @@ void ProgressiveRefiner::applyShading() {
 
 void ProgressiveRefiner::reshade(const CameraSpec& view) {
   if (!scene_) return;
-  if (!layers_.empty() || firstColour_) {  // the composite needs every layer shaded again: refine anew
+  if (!layers_.empty() || firstColour_ || compare_) {  // the composite needs every layer shaded again: refine anew
     restart();
     return;
   }
@@ -168,6 +189,7 @@ void ProgressiveRefiner::refineTiles(const CameraSpec& view) {
   const Camera camera = cameraFor(view, r.targets());
   stats_.refinedShadeMs = r.finishTiles(*refinedMethod_, camera);
   compositeLayers(camera);
+  spliceCompare(camera);
   stats_.refinedMs = msSince(refineStart_);
   stats_.refinedTimes.push_back(stats_.refinedExtractMs + stats_.refinedShadeMs);
   if (counting_) counters_ = r.countFragments(*refinedMethod_, camera);

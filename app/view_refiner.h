@@ -66,6 +66,14 @@ class ProgressiveRefiner {
   /// Surfaces drawn over (or under) the scene's in the refined frame; `firstOpacity` is the
   /// scene's own surface's. Empty: the scene's surface alone.
   void setLayers(std::vector<SurfaceLayerScene> layers, double firstOpacity);
+  /// A second method drawn on the right half of refined frames (`view --compare`), with the
+  /// same camera: the left half is the scene's method. Null: the whole frame is the scene's.
+  void setCompare(std::unique_ptr<gpu::SceneMethod> method, ShadingOptions shading, ColourPass colour) {
+    compare_ = std::move(method);
+    compareShading_ = shading;
+    compareColour_ = std::move(colour);
+    restart();
+  }
   /// The scene's own surface's colour pass (applied to refined frames only: while the view moves
   /// the interactive frame keeps the GPU's shading).
   void setColourPass(ColourPass pass) {
@@ -130,6 +138,10 @@ class ProgressiveRefiner {
   std::vector<SurfaceLayerScene> layers_;
   double firstOpacity_ = 1.0;
   ColourPass firstColour_;
+  std::unique_ptr<gpu::SceneMethod> compare_;
+  ShadingOptions compareShading_;
+  ColourPass compareColour_;
+  void spliceCompare(const Camera& camera);
   std::unique_ptr<gpu::Renderer> refinedRenderer_, interactiveRenderer_;
   std::optional<ShadingOptions> shading_;
   int width_ = 0, height_ = 0;

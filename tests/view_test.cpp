@@ -701,3 +701,47 @@ TEST(Viewer, TheVolumesSlimCanDrawWhileMovingAndThePssRefines) {
   EXPECT_NE(bad.output.find("--interactive-method spline"), std::string::npos) << bad.output;
   fs::remove_all(dir);
 }
+
+TEST(Viewer, CompareDrawsTheSecondMethodOnTheRightHalf) {
+  // Issue 15: a point cloud's PSS beside its SLIM in one window: the left half of the refined frame
+  // is `render --method pss`, the right half `render --method slim`, with the same camera.
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run not installed";
+  fs::path dir = fs::temp_directory_path() / "isopoint_view_compare";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto p = [&](const char* name) { return (dir / name).string(); };
+  const std::string input = "synthetic-points:sphere,n=64,radius=20,count=5000,sigma=0.05";
+  std::ofstream(p("s.txt")) << "size 128x96\nwait\nscreenshot " << p("a.png") << "\nquit\n";
+  Result v = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view " + input + " --method pss --compare slim --script " + p("s.txt"));
+  ASSERT_EQ(v.code, 0) << v.output;
+  const std::string render = std::string(ISOPOINT_EXE) + " render " + input + " --size 128x96 --no-count ";
+  ASSERT_EQ(shell(render + "--method pss -o " + p("left.png")).code, 0);
+  ASSERT_EQ(shell(render + "--method slim -o " + p("right.png")).code, 0);
+  int w = 0, h = 0, wl = 0, hl = 0, wr = 0, hr = 0;
+  const auto a = readRgba(p("a.png"), w, h), l = readRgba(p("left.png"), wl, hl), r = readRgba(p("right.png"), wr, hr);
+  ASSERT_EQ(w, 128);
+  ASSERT_EQ(wl, 128);
+  ASSERT_EQ(wr, 128);
+  std::size_t leftSame = 0, rightSame = 0, leftCount = 0, rightCount = 0, halvesDiffer = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (x == 64) continue;  // the divider
+      const std::size_t i = (std::size_t(y) * w + x) * 4;
+      int dl = 0, dr = 0, lr = 0;
+      for (int c = 0; c < 3; ++c) {
+        dl = std::max(dl, std::abs(int(a[i + c]) - int(l[i + c])));
+        dr = std::max(dr, std::abs(int(a[i + c]) - int(r[i + c])));
+        lr = std::max(lr, std::abs(int(l[i + c]) - int(r[i + c])));
+      }
+      if (x < 64) ++leftCount, leftSame += dl <= 2;
+      else ++rightCount, rightSame += dr <= 2;
+      halvesDiffer += lr > 2;
+    }
+  EXPECT_GE(double(leftSame), 0.995 * double(leftCount));
+  EXPECT_GE(double(rightSame), 0.995 * double(rightCount));
+  EXPECT_GT(halvesDiffer, 50u);  // the two methods' images differ, so the halves are told apart
+  Result bad = shell(xvfbRun() + std::string(ISOPOINT_EXE) + " view " + input + " --compare raycast --script " + p("s.txt"));
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("methods that do"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
