@@ -393,27 +393,30 @@ TEST_F(Cli, ViewsSurfacesAndColoursFromTheCommandLineAndTheirErrors) {
   fs::remove(path("cube.exr")), fs::remove(path("two.png")), fs::remove(path("two.json")), fs::remove(path("v.png")), fs::remove(path("v.json"));
   // Usage errors exit 2, missing or malformed files 1 naming them; nothing is written either way.
   const std::string table = write("bad_table.txt", "1 skull 300 0 0\n");
-  const std::vector<std::pair<std::string, int>> bad = {
-      {"--surface opacity=0.5", 2},
-      {"--surface iso=1,opacity=2", 2},
-      {"--surface iso=1,colour=#12345", 2},
-      {"--surface iso=1 --iso 2", 2},
-      {"--colour-bar", 2},
-      {"--view front", 2},
-      {"--axes RAX", 2},
-      {"--camera view=front", 2},
-      {"--colour value --colour-volume " + path("missing.nrrd"), 1},
-      {"--colour labels --label-table " + path("missing.txt"), 1},
-      {"--colour labels --label-table " + table, 1},
-      {"--label-table " + table, 2}};
-  for (const auto& [args, code] : bad) {
-    SCOPED_TRACE(args);
-    r = run("render synthetic:sphere,n=16 --size 32x32 " + args + " -o " + path("out.png"));
-    EXPECT_EQ(r.code, code) << r.output;
-    if (code == 1) EXPECT_NE(r.output.find(dir_.string()), std::string::npos) << r.output;
+  struct Bad {
+    std::string args;
+    int code;
+    std::string says;  // what the message must name: the option and its reason, or the file
+  };
+  const std::vector<Bad> bad = {
+      {"--surface opacity=0.5", 2, "--surface needs iso=V"},
+      {"--surface iso=1,opacity=2", 2, "--surface opacity must lie in [0, 1]"},
+      {"--surface iso=1,colour=#12345", 2, "colour '#12345' is not #rrggbb"},
+      {"--surface iso=1 --iso 2", 2, "drop --iso"},
+      {"--colour-bar", 2, "--colour-bar applies to --colour value"},
+      {"--view front", 2, "--view"},
+      {"--axes RAX", 2, "--axes: orientation code 'RAX'"},
+      {"--camera view=front", 2, "'front' is not a view"},
+      {"--colour value --colour-volume " + path("missing.nrrd"), 1, path("missing.nrrd") + ": no such file"},
+      {"--colour labels --label-table " + path("missing.txt"), 1, path("missing.txt") + ": no such file"},
+      {"--colour labels --label-table " + table, 1, table + ": line 1: colour component '300'"},
+      {"--label-table " + table, 2, "--label-table apply to --colour value or labels"}};
+  for (const Bad& b : bad) {
+    SCOPED_TRACE(b.args);
+    r = run("render synthetic:sphere,n=16 --size 32x32 " + b.args + " -o " + path("out.png"));
+    EXPECT_EQ(r.code, b.code) << r.output;
+    EXPECT_NE(r.output.find(b.says), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(path("out.png")));
   }
-  r = run("render synthetic:sphere,n=16 --size 32x32 --colour labels --label-table " + table);
-  EXPECT_NE(r.output.find("line 1: colour component '300'"), std::string::npos) << r.output;
   EXPECT_EQ(fileCount(), 1u);
 }

@@ -476,11 +476,12 @@ TEST(ColourByLabel, ThreeLabelsGiveThreeColoursFromThePaletteOrTheTable) {
     std::size_t off = 0;
     for (std::size_t i = 0; i < shaded.size(); ++i) off += std::abs(int(shaded[i]) - int(run.rgba[i])) > 1;
     EXPECT_EQ(off, 0u);
-    if (withTable) {
-      EXPECT_EQ(palette.colour(1), glm::vec3(1, 0, 0));
-      EXPECT_EQ(palette.colour(3), glm::vec3(0, 0, 1));
-    }
   }
+  // The table's colours are its rows', not the default palette's.
+  const LabelPalette fromTable = loadColourTable(table);
+  EXPECT_EQ(fromTable.colour(1), glm::vec3(1, 0, 0));
+  EXPECT_EQ(fromTable.colour(3), glm::vec3(0, 0, 1));
+  EXPECT_NE(LabelPalette().colour(1), fromTable.colour(1));
   fs::remove_all(dir);
 }
 
