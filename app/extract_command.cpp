@@ -64,10 +64,11 @@ PointCloud extractSurfacePoints(const ExtractSettings& s, std::ostream& notes) {
   if (s.fromMesh) {
     cloud = meshVertices(v);
   } else {
-    PssParams params = r.pss;
+    PssParams params = run.pss;  // the window resolved from the noise, as render does
     params.scheme = PssScheme::Cells;
-    const CellFitTable table = buildCellFits(v.volume(), params);
-    cloud = orientedSamples(table, v.volume());
+    const PssVolume fitVolume = v.fitVolume();
+    const CellFitTable table = buildCellFits(fitVolume, params);
+    cloud = orientedSamples(table, fitVolume);
     notes << r.input << ": " << table.crossingCells << " surface cells, " << table.fitted << " projected onto the PSS\n";
   }
   if (s.spacing > 0.0) cloud = thinPoints(cloud, s.spacing);

@@ -61,7 +61,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
+std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
 std::vector<std::string> surfaceTexts;
 std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
@@ -115,6 +115,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::IsMember({"square", "round"}));
   cmd.add_option("--tessellate-steps", s.tessellateSteps, "tessellate: grid steps per patch and direction (default 32, fewer beyond 500 patches: about a million triangles)")->check(CLI::Range(1, 512));
   cmd.add_flag("--smooth", s.smooth, "pre-filter the volume with the 3x3x3 binomial kernel");
+  cmd.add_option("--fit-smooth", fitSmooth, "iso-surfaces, the cell scheme: fit the binomial-smoothed volume and undo its curvature "
+                 "shrink, while rays still start from the volume's own crossings: auto (default: on from 3% estimated noise) | on | off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
   if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
@@ -229,6 +232,9 @@ int main(int argc, char** argv) {
   extractCmd->add_option("--point-spacing", extract.spacing, "thin the points: no two closer than this (mm; default 0: every sample; --spacing is the voxel spacing, as everywhere)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
   extractCmd->add_flag("--from-mesh", extract.fromMesh, "marching-cubes vertices (OpenVDB volumeToMesh) instead of the PSS samples");
+  std::string extractFitSmooth = "auto";
+  extractCmd->add_option("--fit-smooth", extractFitSmooth, "the fits on the binomial-smoothed volume, its shrink undone, as render: auto (default: from 3% estimated noise) | on | off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   addLoadOptions(*extractCmd, extract.render.load, extractLoad);
   CLI::App* benchCmd = app.add_subcommand("bench", "speed against error: a matrix of inputs x methods -> bench.{json,csv,md,png}");
   benchCmd->add_option("--suite", bench.suite, "quick (under 3 minutes on 2 cores) | full")->check(CLI::IsMember({"quick", "full"}));
@@ -283,6 +289,7 @@ int main(int argc, char** argv) {
   if (extractCmd->parsed()) {
     try {
       applyLoadText(extractLoad, extract.render.load);
+      extract.render.fitSmooth = extractFitSmooth == "on" ? FitSmooth::On : extractFitSmooth == "off" ? FitSmooth::Off : FitSmooth::Auto;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "isopoint extract: %s\n", e.what());
       return 2;
@@ -345,6 +352,7 @@ int main(int argc, char** argv) {
     const CLI::App* command = viewCmd->parsed() ? viewCmd : render;
     if (command->count("input") == 0 && (method == "spline" || method == "tessellate")) s.input = kPatchDemoInput;
     s.pss.fallback = fallback == "on";
+    s.fitSmooth = fitSmooth == "on" ? FitSmooth::On : fitSmooth == "off" ? FitSmooth::Off : FitSmooth::Auto;
     s.pointPasses = pointPss == "passes";
     s.uniformSampling = splineSampling == "uniform";
     s.roundPoints = pointShape == "round";
@@ -356,6 +364,7 @@ int main(int argc, char** argv) {
     s.precision = gpu::parsePrecision(precision);
     s.pss.fitPoints = fitPoints == "centres" ? FitPoints::Centres : fitPoints == "crossings" ? FitPoints::Crossings : FitPoints::Projected;
     s.autoWindow = window == "auto";
+    s.autoRadius = command->count("--radius") == 0;
     s.pss.window = window == "box" ? NeighbourWindow::Box : NeighbourWindow::Smooth;
     s.gl = gl == "egl" ? gpu::ContextKind::Egl : gpu::ContextKind::OSMesa;
     s.progress = isatty(STDERR_FILENO);

@@ -117,7 +117,7 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     params.method = which;
     const PssVolume volume = p.volume->volume();
     if (cellSchemeApplies(params, volume)) {
-      CellFitTable table = timedCellFits(volume, params, run);
+      CellFitTable table = timedCellFits(p.volume->fitVolume(), params, run);
       return std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, table, cellCounters(table), s.precision);
     }
     return std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
@@ -140,7 +140,7 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     params.method = which;
     const Grid& grid = p.volume->grid;
     if (cellSchemeApplies(params, p.volume->volume())) {
-      CellFitTable table = timedCellFits(p.volume->volume(), params, run);
+      CellFitTable table = timedCellFits(p.volume->fitVolume(), params, run);
       CellExtractStats stats;
       HitImage hits = extractCellsCpu(p.volume->volume(), params, table, camera, *p.volume->occupancy, stats);
       run.counters = cellCounters(table);
@@ -181,7 +181,8 @@ PointCloud slimInputPoints(const PreparedScene& p, RenderRun& run, const std::st
   params.scheme = PssScheme::Cells;
   const PssVolume volume = p.volume->volume();
   if (!cellSchemeApplies(params, volume)) throw UsageError("--method slim samples iso-surfaces of volumes with a gradient");
-  return orientedSamples(buildCellFits(volume, params), volume);
+  const PssVolume fitVolume = p.volume->fitVolume();
+  return orientedSamples(buildCellFits(fitVolume, params), fitVolume);
 }
 
 SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {

@@ -56,6 +56,29 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+// --fit-smooth: whether the cell fits see a smoothed copy. They serve the cell scheme of
+// iso-surfaces (pss, predictor, and the SLIM and extract samples, which are its fits); --smooth
+// smooths everything already; auto: white noise of kFitSmoothNoiseFraction or a sharp profile.
+bool fitsAreSmoothed(const RenderSettings& s, const MethodEntry& method, const RenderRun& run, double whiteNoise) {
+  const bool cellFits = run.surface.kind == SurfaceKind::Iso && !s.smooth &&
+                        ((method.pssParameters && run.pss.scheme == PssScheme::Cells) || method.name == "slim");
+  if (!cellFits || s.fitSmooth == FitSmooth::Off) return false;
+  return s.fitSmooth == FitSmooth::On || whiteNoise >= kFitSmoothNoiseFraction || run.sharpness >= kFitSmoothSharpness;
+}
+
+// The smoothed copy the fits see: `passes` binomial passes with linear borders, its own occupancy
+// and near-surface gradient.
+std::unique_ptr<PreparedVolume::FitSource> makeFitSource(const Grid& grid, const SurfaceSpec& surface, int passes) {
+  auto fit = std::make_unique<PreparedVolume::FitSource>();
+  fit->passes = passes;
+  fit->grid = binomialSmooth(grid, SmoothBorder::Linear);
+  for (int pass = 1; pass < passes; ++pass) fit->grid = binomialSmooth(fit->grid, SmoothBorder::Linear);
+  fit->occupancy = std::make_unique<BrickOccupancy>(fit->grid, std::vector<glm::vec3>{}, surface, 0.0);
+  fit->gradient = GradientField::nearSurface(fit->grid, *fit->occupancy);
+  fit->maxGradient = fit->gradient.maxNorm();
+  return fit;
+}
+
 std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s, const MethodEntry& method, RenderRun& run) {
   run.nonFiniteVoxels = sanitizeNonFinite(grid);
   if (run.nonFiniteVoxels)
@@ -85,12 +108,30 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
     }
   }
   auto t0 = Clock::now();
-  run.noiseEstimate = estimateNoise(grid);
+  const NoiseEstimate noise = estimateNoiseAndStructure(grid);
+  run.noiseEstimate = noise.deviation;
+  run.noiseDifferences = noise.differenceDeviation;
+  if (run.surface.kind == SurfaceKind::Iso) run.sharpness = profileSharpness(grid, run.surface.iso);
+  // The automatic choices smooth only what reads as white noise (core/noise.h): a field whose
+  // detail is a few voxels long keeps the unsmoothed fits and the smooth window.
+  const double whiteNoise = noise.whiteDeviation() / range;
   run.pss = s.pss;
   if (s.autoWindow)
-    run.pss.window = autoWindowIsBox(run.noiseEstimate / range, grid.spacing) ? NeighbourWindow::Box : NeighbourWindow::Smooth;
+    run.pss.window = autoWindowIsBox(whiteNoise, grid.spacing) ? NeighbourWindow::Box : NeighbourWindow::Smooth;
+  run.fitSmoothed = fitsAreSmoothed(s, method, run, whiteNoise);
+  if (run.fitSmoothed) {
+    // The smoothed fits take the smooth window (the box's equal weights bias a curved fit inward)
+    // and, on voxels under 2 : 1, the widest one: its error fell with the radius up to 4 under
+    // noise while on 3 : 1 voxels, sized in the largest spacing, 4 rounded the shapes (README).
+    if (s.autoWindow) run.pss.window = NeighbourWindow::Smooth;
+    if (s.autoRadius && !spacingIsAnisotropic(grid.spacing)) run.pss.radius = kFitSmoothRadius;
+  }
   if (s.smooth) grid = binomialSmooth(grid);
   auto out = std::make_unique<PreparedVolume>();
+  if (run.fitSmoothed) {
+    out->fitSource = makeFitSource(grid, run.surface, fitSmoothPasses(std::max(whiteNoise, run.noiseEstimate / range), grid.spacing));
+    run.fitSourceBytes = out->fitSource->gradient.bytes() + out->fitSource->grid.voxelCount() * sizeof(float);
+  }
   out->grid = std::move(grid);
   out->surface = run.surface;
   if (run.surface.kind == SurfaceKind::Iso) {
@@ -109,11 +150,15 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   // The load's budget check counted the grid and what is built per voxel; the gradient's share is
   // known only now (README "Memory").
   const std::uint64_t budget = s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget();
-  const double need = double(out->grid.voxelCount()) * renderBytesPerVoxel(s) + double(run.gradientBytes);
+  const double need = double(out->grid.voxelCount()) * renderBytesPerVoxel(s) + double(run.gradientBytes) +
+                      double(run.fitSmoothed ? run.fitSourceBytes : 0);
   if (need > double(budget))
     throw VolumeError(s.input, "rendering needs " + formatBytes(need) + " (" + formatBytes(double(run.gradientBytes)) +
-                                   " of them the gradient near the surface), more than the memory budget of " +
-                                   formatBytes(double(budget)) + " (--max-memory)");
+                                   " of them the gradient near the surface" +
+                                   (run.fitSmoothed ? ", " + formatBytes(double(run.fitSourceBytes)) +
+                                                          " the smoothed copy the fits see (--fit-smooth off drops it)"
+                                                    : std::string()) +
+                                   "), more than the memory budget of " + formatBytes(double(budget)) + " (--max-memory)");
   run.bricks = out->occupancy->brickCount();
   run.voxels = out->grid.voxelCount();
   run.occupiedBricks = out->occupancy->occupiedCount();
@@ -126,6 +171,13 @@ std::uint64_t RenderRun::counter(const std::string& name) const {
   for (const auto& [n, v] : counters)
     if (n == name) return v;
   return 0;
+}
+
+PssVolume PreparedVolume::fitVolume() const {
+  if (!fitSource) return volume();
+  PssVolume v{fitSource->grid, fitSource->gradient, fitSource->maxGradient, surface};
+  v.prefilterVariance = double(fitSource->passes) * kBinomialVariance * grid.spacing * grid.spacing;
+  return v;
 }
 
 double defaultIso(const Grid& grid) { return grid.suggestedIso ? *grid.suggestedIso : otsuThreshold(grid); }

@@ -14,6 +14,7 @@
 #include "core/compositing.h"
 #include "core/fields.h"
 #include "core/metrics.h"
+#include "core/noise.h"
 #include "core/occupancy.h"
 #include "core/patch_sampling.h"
 #include "core/patient_space.h"
@@ -45,6 +46,29 @@ struct ColourSettings {
   bool bar = false;         ///< --colour-bar: the map and its range drawn into the exported image
 };
 
+/// Whether the cell fits see a smoothed copy of the volume (`--fit-smooth`).
+enum class FitSmooth { Auto, On, Off };
+
+/// Noise (a fraction of the value range, core/noise.h) from which `--fit-smooth auto` smooths the
+/// fits' volume: where the hard-case suite measured the smoothed fits better (README).
+inline constexpr double kFitSmoothNoiseFraction = 0.015;
+/// Profile sharpness (core/noise.h profileSharpness) from which `--fit-smooth auto` smooths the
+/// fits' volume on clean data too: a step about 0.35 voxel wide or sharper along the lattice (the
+/// hard cases' blur 0.1 and 0.3 spheres read 0.95 and 0.66, the 3:1 and 5:1 tori 0.63 and 0.69, the
+/// synthetic shapes at blur 1 0.40, the phantom 0.43, the MRIs 0.53-0.54, headsq's bone 0.50).
+inline constexpr double kFitSmoothSharpness = 0.6;
+/// Binomial passes of the fits' volume at an estimated noise (fraction of the range): one, two
+/// from kFitSmoothTwoPassFraction on voxels under 2 : 1 (the hard cases: at noise 0.10 two passes
+/// won on the sphere and the torus, at 0.05 they split; on 3 : 1 and 5 : 1 voxels, where a pass
+/// across the slices already reaches half a slice, two lost: the 5:1 torus at 0.10, 0.74 voxel
+/// against 0.49).
+inline constexpr double kFitSmoothTwoPassFraction = 0.07;
+/// The neighbourhood radius the smoothed fits take on voxels under 2 : 1 unless --radius is given.
+inline constexpr int kFitSmoothRadius = 4;
+[[nodiscard]] inline int fitSmoothPasses(double noiseFraction, const glm::dvec3& spacing) {
+  return noiseFraction >= kFitSmoothTwoPassFraction && !spacingIsAnisotropic(spacing) ? 2 : 1;
+}
+
 /// Everything `isopoint render` is told.
 struct RenderSettings {
   std::string input = kDemoInput;
@@ -57,8 +81,12 @@ struct RenderSettings {
   /// --window auto (the default): pss.window is chosen from the estimated noise, box from
   /// kBoxWindowNoiseFraction of the value range, else smooth (README, "Beyond the paper").
   bool autoWindow = true;
+  bool autoRadius = true;  ///< no --radius given: the smoothed fits may widen it (kFitSmoothRadius)
   RaycastParams raycastParams;
   bool smooth = false;        ///< --smooth: 3x3x3 binomial pre-filter of the volume
+  /// --fit-smooth: the cell scheme's fits made on the binomial-smoothed volume with the shrink
+  /// corrected (README "Beyond the paper"); auto: from kFitSmoothNoiseFraction of estimated noise.
+  FitSmooth fitSmooth = FitSmooth::Auto;
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
@@ -129,6 +157,9 @@ struct RenderRun {
   std::map<std::string, double> timingsMs;  ///< load, fields, upload, compile, prepare, extract, shade, total; count
   PssParams pss;                            ///< the parameters used, the window resolved
   double noiseEstimate = 0;                 ///< estimated noise deviation, value units (core/noise.h)
+  double noiseDifferences = 0;              ///< the same from neighbour differences (white noise: equal; core/noise.h)
+  double sharpness = 0;                     ///< iso-surfaces: profileSharpness (core/noise.h)
+  bool fitSmoothed = false;                 ///< the cell fits were made on the smoothed volume (--fit-smooth)
   SurfaceSpec surface;
   glm::dvec2 valueRange{0.0, 1.0};       ///< the contrast kappa and tau were scaled with
   std::optional<ImageError> error;          ///< for inputs with analytic truth
@@ -139,6 +170,7 @@ struct RenderRun {
   std::size_t pointModelBytes = 0, pointModelPoints = 0;  ///< the point PSS's grid and quadrics (core/point_pss.h)
   std::optional<glm::dvec2> curvatureMeans;  ///< methods that blend curvature (slim): mean H and K over the hits
   std::size_t gradientBytes = 0; ///< the CPU gradient field held
+  std::size_t fitSourceBytes = 0; ///< --fit-smooth: the smoothed copy and its gradient
   double gradientStored = 0;     ///< fraction of the voxels whose gradient is held (1: dense)
   int slices = 0;
   std::size_t meshTriangles = 0;
@@ -175,7 +207,19 @@ struct PreparedVolume {
   double maxGradient = 0;
   std::unique_ptr<BrickOccupancy> occupancy;
   SurfaceSpec surface;
+  /// --fit-smooth: the binomial-smoothed copy the cell scheme fits (its own near-surface gradient);
+  /// the raw grid still seeds every ray and gives the fallback.
+  struct FitSource {
+    Grid grid;
+    GradientField gradient;
+    double maxGradient = 0;
+    std::unique_ptr<BrickOccupancy> occupancy;
+    int passes = 1;  ///< binomial passes (variances add: passes x kBinomialVariance voxels^2)
+  };
+  std::unique_ptr<FitSource> fitSource;
   [[nodiscard]] PssVolume volume() const { return {grid, gradient, maxGradient, surface}; }
+  /// What the cell fits are made from: the smoothed copy with its filter's variance, else volume().
+  [[nodiscard]] PssVolume fitVolume() const;
 };
 
 /// A scene made ready for its methods. The viewer keeps one per surface and renders many frames.

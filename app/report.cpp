@@ -58,6 +58,9 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("window", run.pss.window == NeighbourWindow::Smooth ? "smooth" : "box");
   j.value("window_auto", s.autoWindow);
   j.value("noise_estimate", run.noiseEstimate / (run.valueRange.y - run.valueRange.x));
+  j.value("noise_estimate_differences", run.noiseDifferences / (run.valueRange.y - run.valueRange.x));
+  j.value("profile_sharpness", run.sharpness);
+  j.value("fit_smoothed", run.fitSmoothed);
   j.endObject();
   j.beginObject("camera");
   const CameraSpec& cam = run.cameraSpec;
@@ -117,6 +120,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("bytes_per_voxel", run.voxels ? peak / double(run.voxels) : 0.0);
     j.value("cell_fits_bytes", std::uint64_t(run.cellFitBytes));
     j.value("gradient_bytes", std::uint64_t(run.gradientBytes));
+    if (run.fitSmoothed) j.value("fit_smooth_bytes", std::uint64_t(run.fitSourceBytes));
     j.value("gradient_stored_fraction", run.gradientStored);
     j.value("point_model_bytes", std::uint64_t(run.pointModelBytes));
     j.value("point_model_bytes_per_point", run.pointModelPoints ? double(run.pointModelBytes) / double(run.pointModelPoints) : 0.0);
@@ -157,7 +161,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   if (run.error) {
     const ImageError& e = *run.error;
     j.beginObject("error");
-    j.value("rms_vox", e.rmsVox).value("p95_vox", e.p95Vox).value("max_vox", e.maxVox);
+    j.value("rms_vox", e.rmsVox).value("p95_vox", e.p95Vox).value("max_vox", e.maxVox).value("bias_vox", e.biasVox);
     j.value("normal_mean_deg", e.normalMeanDeg).value("coverage", e.coverage).value("false_hit_rate", e.falseHitRate);
     j.value("truth_pixels", std::uint64_t(e.truthPixels)).value("false_hits", std::uint64_t(e.falseHits));
     j.endObject();

@@ -111,6 +111,11 @@ void ViewPanel::drawControls(const RenderSettings& settings, const ViewStatus& s
       edited.pss.window = win == 2 ? NeighbourWindow::Box : NeighbourWindow::Smooth;
       changed = true;
     }
+    int fitSmooth = int(edited.fitSmooth);  // FitSmooth's order: auto, on, off
+    const char* fitSmooths[] = {"auto", "on", "off"};
+    if (ImGui::Combo("fit smooth", &fitSmooth, fitSmooths, 3)) edited.fitSmooth = FitSmooth(fitSmooth), changed = true;
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("the cell fits on the binomially smoothed volume, the shrink undone (auto: noisy or sharp profiles)");
   }
   if (scene_.kind == SceneKind::Volume) {
     int prec = int(edited.precision);

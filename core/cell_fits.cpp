@@ -101,6 +101,11 @@ bool cellSchemeApplies(const PssParams& params, const PssVolume& volume) {
 double cellTolerance(const PssConstants& c) { return kernel::CELL_TOLERANCE * c.h; }
 double cellMaxShift(const PssConstants& c) { return c.fallbackSlack; }
 
+double prefilterShrink(const LocalPolynomial& poly, const glm::dvec3& variance) {
+  const glm::dvec3 su = variance * poly.u, sw = variance * poly.w;
+  return poly.A * glm::dot(poly.u, su) + poly.B * glm::dot(poly.w, sw) + poly.C * glm::dot(poly.u, sw);
+}
+
 CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const ProgressFn& progress) {
   const Grid& g = vol.grid;
   CellFitTable t;
@@ -111,6 +116,8 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
   if (brickCount == 0 || (vol.surface.kind == SurfaceKind::Gradient && !(vol.maxGradient > 0.0))) return t;
   const bool iso = vol.surface.kind == SurfaceKind::Iso;
   const PssConstants c = pssConstants(params, g);
+  const bool prefiltered = vol.prefilterVariance != glm::dvec3(0.0);
+  const double maxShrink = kMaxPrefilterShift * g.minSpacing();
   std::vector<BrickFits> perBrick(brickCount);
   std::atomic<std::size_t> done{0};
   std::mutex progressMutex;
@@ -133,6 +140,11 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
           if (!(std::max(away.x, std::max(away.y, away.z)) <= kMaxCellProjection)) {
             ++out.away;
             continue;
+          }
+          if (prefiltered) {
+            // The shrink is undone along n: q moves by minus the filter's displacement (D keeps the height).
+            const double shrink = std::clamp(prefilterShrink(p.poly, vol.prefilterVariance), -maxShrink, maxShrink);
+            p.poly.q -= shrink * p.poly.n;
           }
           const glm::ivec3 l = glm::ivec3(x, y, z) - lo;
           out.fits.emplace_back((l.z * kBrick + l.y) * kBrick + l.x, p.poly);

@@ -49,10 +49,24 @@ inline constexpr double kMaxCellProjection = 1.5;
 /// start from: it keeps the slice passes).
 [[nodiscard]] bool cellSchemeApplies(const PssParams& params, const PssVolume& volume);
 
+/// How far a low-pass filter of per-axis variance `variance` (mm^2) moved the iso-surface that
+/// `poly` fits, along poly.n (mm): a step profile symmetric about the iso (f'' = 0 there) under
+/// the filter obeys df/dt = 1/2 tr(Sigma Hess f), so its level set moves along n by
+/// 1/2 tr(S_T Hess h) = A u'Su + B w'Sw + C u'Sw, with Hess h = [[2A, C], [C, 2B]] the height's
+/// Hessian in the frame (u, w) and S = diag(variance): towards the centre of curvature
+/// (mean curvature flow; a sphere of radius R under variance s^2 shrinks by s^2 / R). Bounded by
+/// kMaxPrefilterShift of the finest spacing, where the first-order rule stops holding (a structure
+/// about as thin as the filter).
+[[nodiscard]] double prefilterShrink(const LocalPolynomial& poly, const glm::dvec3& variance);
+/// The largest shrink prefilterShrink corrects, in the finest spacing.
+inline constexpr double kMaxPrefilterShift = 0.25;
+
 /// Projects the centre of every cell the iso-surface crosses (pssProject with params), in parallel;
 /// progress gets the fraction done. For a gradient surface (what `extract --gradient` samples; the
 /// renderer keeps the slice passes for those) the cells with a corner whose feature passes the
-/// threshold are projected.
+/// threshold are projected. Where volume.prefilterVariance is non-zero each fit is moved back by
+/// the shrink the filter caused (prefilterShrink), so the blend stands where the unfiltered surface
+/// does while its noise is the filtered volume's.
 [[nodiscard]] CellFitTable buildCellFits(const PssVolume& volume, const PssParams& params, const ProgressFn& progress = {});
 
 /// The zero of the fits' blend on the ray nearest its trilinear crossing at ray parameter tSeed,

@@ -246,23 +246,27 @@ double maxGradientNorm(const std::vector<glm::vec3>& gradient) {
   return double(std::sqrt(best));
 }
 
-Grid binomialSmooth(const Grid& grid) {
+Grid binomialSmooth(const Grid& grid, SmoothBorder border) {
   Grid out = grid;
   std::vector<float> tmp(grid.values.size());
   const float w[3] = {0.25f, 0.5f, 0.25f};
   const glm::ivec3 n = grid.dims;
   for (int axis = 0; axis < 3; ++axis) {
-    const std::vector<float>& src = axis == 0 ? grid.values : out.values;
+    const std::vector<float>& src = out.values;  // the input's copy, or the axes filtered so far
     tbb::parallel_for(0, n.z, [&](int k) {
       for (int j = 0; j < n.y; ++j)
         for (int i = 0; i < n.x; ++i) {
-          float s = 0;
-          for (int d = -1; d <= 1; ++d) {
-            glm::ivec3 v(i, j, k);
-            v[axis] = std::clamp(v[axis] + d, 0, n[axis] - 1);
-            s += w[d + 1] * src[grid.index(v.x, v.y, v.z)];
-          }
-          tmp[grid.index(i, j, k)] = s;
+          const glm::ivec3 v(i, j, k);
+          auto at = [&](int d) {
+            glm::ivec3 o = v;
+            o[axis] += d;
+            if (o[axis] >= 0 && o[axis] < n[axis]) return src[grid.index(o.x, o.y, o.z)];
+            glm::ivec3 inner = v;  // the border voxel v and its neighbour inside
+            inner[axis] = std::clamp(v[axis] - d, 0, n[axis] - 1);
+            const float f0 = src[grid.index(v.x, v.y, v.z)];
+            return border == SmoothBorder::Linear ? 2.0f * f0 - src[grid.index(inner.x, inner.y, inner.z)] : f0;
+          };
+          tmp[grid.index(i, j, k)] = w[0] * at(-1) + w[1] * at(0) + w[2] * at(1);
         }
     });
     out.values.swap(tmp);

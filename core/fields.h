@@ -86,7 +86,13 @@ class GradientView {
 
 /// The volume smoothed by the 3x3x3 binomial filter ([1 2 1]/4 per axis, borders clamp): the fair
 /// ray-cast competitor on noisy data (`--smooth`, any method).
-[[nodiscard]] Grid binomialSmooth(const Grid& grid);
+/// How binomialSmooth treats the missing neighbour past a border voxel: `Clamp` repeats the border
+/// value (`--smooth`), `Linear` extrapolates 2 f(0) - f(1), which leaves fields linear across the
+/// border unchanged, so a surface the box cuts keeps its place there (the smoothed fits).
+enum class SmoothBorder { Clamp, Linear };
+[[nodiscard]] Grid binomialSmooth(const Grid& grid, SmoothBorder border = SmoothBorder::Clamp);
+/// The binomial filter's variance per axis, in voxels^2 ([1 2 1]/4: (1 + 1) / 4).
+inline constexpr double kBinomialVariance = 0.5;
 
 /// Otsu's threshold of the finite values' 256-bin histogram (the value between the two classes
 /// that maximises the between-class variance: air against tissue on CT); the minimum for a

@@ -35,7 +35,7 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Grid&
 
 ImageError measureError(const HitImage& image, const Camera& camera, const Bounds& box, double unit, const Shape& truth) {
   const std::size_t n = std::size_t(image.width) * image.height;
-  std::vector<double> dist(n, -1.0), angle(n, 0.0);
+  std::vector<double> dist(n, -1.0), angle(n, 0.0), side(n, 0.0);
   std::vector<char> truthHit(n, 0);
   tbb::parallel_for(0, image.height, [&](int y) {
     for (int x = 0; x < image.width; ++x) {
@@ -47,6 +47,7 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Bound
       if (image.position[id].w > 0.5f) {
         glm::dvec3 p(image.position[id]);
         dist[id] = truth.distance(p) / unit;
+        side[id] = truth.signedField(p) < 0.0 ? -1.0 : 1.0;
         double c = std::abs(glm::dot(glm::dvec3(image.normal[id]), truth.normal(p)));
         angle[id] = std::acos(std::min(c, 1.0)) * 180.0 / 3.14159265358979323846;
       }
@@ -54,13 +55,14 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Bound
   });
   ImageError e;
   std::vector<double> hits;
-  double sumSq = 0, sumAngle = 0;
+  double sumSq = 0, sumAngle = 0, sumSigned = 0;
   std::size_t covered = 0;
   for (std::size_t id = 0; id < n; ++id) {
     e.truthPixels += truthHit[id];
     if (dist[id] < 0) continue;
     hits.push_back(dist[id]);
     sumSq += dist[id] * dist[id];
+    sumSigned += side[id] * dist[id];
     sumAngle += angle[id];
     e.maxVox = std::max(e.maxVox, dist[id]);
     if (truthHit[id]) ++covered;
@@ -69,6 +71,7 @@ ImageError measureError(const HitImage& image, const Camera& camera, const Bound
   e.hitPixels = hits.size();
   if (!hits.empty()) {
     e.rmsVox = std::sqrt(sumSq / hits.size());
+    e.biasVox = sumSigned / hits.size();
     e.normalMeanDeg = sumAngle / hits.size();
     std::size_t k = std::min(hits.size() - 1, std::size_t(std::ceil(0.95 * hits.size())) - 1);
     std::nth_element(hits.begin(), hits.begin() + k, hits.end());

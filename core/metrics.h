@@ -15,6 +15,7 @@ namespace isopoint {
 /// volumes, mm for point clouds).
 struct ImageError {
   double rmsVox = 0, p95Vox = 0, maxVox = 0;
+  double biasVox = 0;  ///< mean signed distance (positive outside the truth): the systematic part of rmsVox
   double normalMeanDeg = 0;
   double coverage = 0;      ///< pixels whose ray meets the true surface in the box that also have a hit
   double falseHitRate = 0;  ///< hits more than one voxel from the true surface, or on a ray that misses it

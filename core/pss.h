@@ -74,6 +74,9 @@ struct PssVolume {
   GradientView gradient;
   double maxGradient;
   SurfaceSpec surface;
+  /// Per-axis variance (mm^2) of the low-pass filter the grid went through before the fits, zero
+  /// when none: the cell fits correct the iso-surface's shrink by it (core/cell_fits.h).
+  glm::dvec3 prefilterVariance{0.0};
 };
 
 /// Whether the renderer's trilinear fallback runs: on iso-surfaces of a volume that has a gradient

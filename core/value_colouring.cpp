@@ -21,23 +21,28 @@ std::int64_t labelAt(const Grid& labels, const glm::dvec3& p) {
   if (!inside(labels, p)) return 0;
   const glm::dvec3 idx = labels.toIndex(p);
   const glm::ivec3 lo(glm::floor(idx));
-  std::array<std::int64_t, 8> found{};
-  std::array<int, 8> votes{};
-  int kinds = 0;
-  for (int c = 0; c < 8; ++c) {
-    const float v = labels.atClamped(lo.x + (c & 1), lo.y + ((c >> 1) & 1), lo.z + ((c >> 2) & 1));
-    if (!std::isfinite(v) || std::abs(v) > 9.0e15f) continue;
-    const std::int64_t label = std::llround(double(v));
-    if (label == 0) continue;
-    int k = 0;
-    while (k < kinds && found[k] != label) ++k;
-    if (k == kinds) found[kinds++] = label;
-    ++votes[k];
-  }
-  int best = -1;
-  for (int k = 0; k < kinds; ++k)
-    if (best < 0 || votes[k] > votes[best]) best = k;
-  return best < 0 ? 0 : found[best];
+  // The majority over the block of side `side` whose corner voxel is `first`.
+  auto majority = [&labels](const glm::ivec3& first, int side) -> std::int64_t {
+    std::array<std::int64_t, 64> found{};
+    std::array<int, 64> votes{};
+    int kinds = 0;
+    for (int c = 0; c < side * side * side; ++c) {
+      const float v = labels.atClamped(first.x + c % side, first.y + c / side % side, first.z + c / (side * side));
+      if (!std::isfinite(v) || std::abs(v) > 9.0e15f) continue;
+      const std::int64_t label = std::llround(double(v));
+      if (label == 0) continue;
+      int k = 0;
+      while (k < kinds && found[std::size_t(k)] != label) ++k;
+      if (k == kinds) found[std::size_t(kinds++)] = label;
+      ++votes[std::size_t(k)];
+    }
+    int best = -1;
+    for (int k = 0; k < kinds; ++k)
+      if (best < 0 || votes[std::size_t(k)] > votes[std::size_t(best)]) best = k;
+    return best < 0 ? 0 : found[std::size_t(best)];
+  };
+  const std::int64_t near = majority(lo, 2);
+  return near != 0 ? near : majority(lo - 1, 4);
 }
 
 std::vector<double> hitValues(const HitImage& hits, const Camera& camera, const ValueColouring& c) {

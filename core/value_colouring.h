@@ -43,8 +43,10 @@ struct ValueColouring {
                                                       const glm::vec3& fallback);
 
 /// The label at a scene position of a label volume: the most frequent non-zero rounded value among
-/// the 8 voxels around it (so a surface between a label and the background takes the label); 0
-/// when all are 0 or the point lies outside the grid.
+/// the 8 voxels around it (so a surface between a label and the background takes the label), or,
+/// where all 8 are 0, among the 64 of the 4^3 block around them (a fitted surface may stand a
+/// fraction of a voxel outside the label's own voxels: a binary label's edge lies anywhere between
+/// two of them); 0 when those are all 0 or the point lies outside the grid.
 [[nodiscard]] std::int64_t labelAt(const Grid& labels, const glm::dvec3& p);
 
 }  // namespace isopoint

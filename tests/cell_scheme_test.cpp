@@ -43,6 +43,17 @@ bool crosses(const Grid& g, int x, int y, int z, double iso) {
   return below > 0 && below < 8;
 }
 
+// The message of the VolumeError a render must refuse with (empty, and a failure, if it ran).
+std::string refusalOf(const RenderSettings& s) {
+  try {
+    (void)runRender(s);
+  } catch (const VolumeError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "a render over the budget ran";
+  return {};
+}
+
 }  // namespace
 
 TEST(CellFits, TableHoldsEveryCrossingCellAndOnlyThoseWithFitsOnTheSphere) {
@@ -160,11 +171,15 @@ TEST(CellScheme, SphereAndTorusAreNearerTheTruthThanTheRayCasterAndTheSlices) {
 }
 
 TEST(CellScheme, GpuDrawsWhatTheCpuDraws) {
-  for (const char* spec : {"synthetic:sphere,n=40", "synthetic:torus,n=40,R=12,r=5,noise=0.05"}) {
+  // The noisy inputs take the smoothed fits (one pass at 0.05, two at 0.10); on 5:1 voxels Newton
+  // often fails from the crossing and the scan along the ray finds the zero.
+  for (const char* spec : {"synthetic:sphere,n=40", "synthetic:torus,n=40,R=12,r=5,noise=0.05", "synthetic:sphere,n=40,noise=0.1",
+                           "synthetic:sphere,n=40,radius=8,sx=0.5,sy=0.5,sz=2.5"}) {
     Grid grid = makeSynthetic(spec);
+    const int size = grid.spacing.z > 2.0 * grid.spacing.x ? 200 : 80;  // the long 5:1 box leaves the sphere small
     for (const char* m : {"predictor", "pss", "raycast"}) {  // the march they seed from is the ray caster's
-      RenderRun g = renderGrid(grid, settings(80, m, "gpu", PssScheme::Cells), &context());
-      RenderRun c = renderGrid(grid, settings(80, m, "cpu", PssScheme::Cells));
+      RenderRun g = renderGrid(grid, settings(size, m, "gpu", PssScheme::Cells), &context());
+      RenderRun c = renderGrid(grid, settings(size, m, "cpu", PssScheme::Cells));
       int differ = 0, both = 0, flagDiffers = 0, apart = 0;
       double worstPos = 0, worstAngle = 0;
       for (int y = 0; y < g.hits.height; ++y)
@@ -203,6 +218,26 @@ TEST(CellScheme, GpuDrawsWhatTheCpuDraws) {
       EXPECT_LT(worstAngle, 0.05) << spec << " " << m;
       EXPECT_EQ(g.nanPixels, 0u);
     }
+  }
+}
+
+// Newton from the trilinear crossing fails on 5:1 voxels and at grazing silhouettes (it left the
+// fallback 1.5-3.6 % of the 5:1 sphere's pixels and 1.4 % of the noisy sphere's: README "A scan
+// where Newton fails"); the scan along the ray finds the blend's zero there, nearer the truth than
+// the crossing it replaces.
+TEST(CellScheme, TheScanFindsTheBlendWhereNewtonFails) {
+  for (const char* spec : {"synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=2.5", "synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=0.5,noise=0.1"}) {
+    RenderSettings s = settings(256, "pss", "cpu", PssScheme::Cells);
+    s.camera.view = ViewPreset::Orbit;
+    s.camera.distance = 3;
+    const RenderRun cells = renderGrid(makeSynthetic(spec), s);
+    RenderSettings ray = s;
+    ray.method = "raycast";
+    const RenderRun plain = renderGrid(makeSynthetic(spec), ray);
+    ASSERT_TRUE(cells.error && plain.error) << spec;
+    EXPECT_LE(double(cells.counter("fallback")), 0.004 * double(cells.hitPixels)) << spec;
+    EXPECT_LT(cells.error->rmsVox, plain.error->rmsVox) << spec;
+    EXPECT_GE(cells.error->coverage, plain.error->coverage - 1e-4) << spec;
   }
 }
 
@@ -324,17 +359,19 @@ TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {
   s.width = s.height = 32;
   s.output = out;
   s.load.maxMemory = std::uint64_t(45) << 20;
-  try {
-    (void)runRender(s);
-    FAIL() << "a render over the budget ran";
-  } catch (const VolumeError& e) {
-    const std::string msg = e.what();
+  {
+    const std::string msg = refusalOf(s);
     EXPECT_NE(msg.find(s.input), std::string::npos) << msg;
     EXPECT_NE(msg.find("of them the gradient near the surface"), std::string::npos) << msg;
     EXPECT_NE(msg.find("memory budget of 45.0 MiB"), std::string::npos) << msg;
   }
   EXPECT_FALSE(std::filesystem::exists(out));
-  s.load.maxMemory = std::uint64_t(64) << 20;  // and with room for it the same render runs
+  // At this noise the fits see a smoothed copy (8 MiB and its own 24 MiB gradient): 64 MiB is too
+  // little for it, and the refusal says so ...
+  s.load.maxMemory = std::uint64_t(64) << 20;
+  EXPECT_NE(refusalOf(s).find("the smoothed copy the fits see"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  s.fitSmooth = FitSmooth::Off;  // ... and without the copy the same render runs
   EXPECT_GT(runRender(s).hitPixels, 0u);
   EXPECT_TRUE(std::filesystem::exists(out));
   std::filesystem::remove(out);

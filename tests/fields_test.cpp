@@ -260,6 +260,25 @@ TEST(NoiseEstimate, EqualsTheSerialStridedScan) {
   }
 }
 
+TEST(NoiseEstimate, TheNeighbourDifferencesTellWhiteNoiseFromFineDetail) {
+  // Added white noise: the differences agree with the residual, and the white deviation is it.
+  for (const char* spec : {"synthetic:sphere,n=48,noise=0.02", "synthetic:torus,n=48,noise=0.1",
+                           "synthetic:sphere,n=48,noise=0.05,sx=0.5,sy=0.5,sz=2.5"}) {
+    const NoiseEstimate e = estimateNoiseAndStructure(makeSynthetic(spec));
+    EXPECT_NEAR(e.differenceDeviation / e.deviation, 1.0, 0.1) << spec;
+    EXPECT_EQ(e.whiteDeviation(), e.deviation) << spec;
+  }
+  // Marschner-Lobb's ripples, a few voxels long, read as 3-6 % noise to the residual alone; the
+  // differences along an axis see they are not, and nothing is white.
+  for (const char* spec : {"synthetic:ml,n=41", "synthetic:ml,n=64"}) {
+    const NoiseEstimate e = estimateNoiseAndStructure(makeSynthetic(spec));
+    EXPECT_GT(e.deviation, 0.02) << spec;
+    EXPECT_GT(e.differenceDeviation, kWhiteNoiseRatio * e.deviation) << spec;
+    EXPECT_EQ(e.whiteDeviation(), 0.0) << spec;
+  }
+  EXPECT_EQ(estimateNoiseAndStructure(makeSynthetic("synthetic:sphere,n=48")).whiteDeviation(), 0.0);
+}
+
 TEST(NoiseEstimate, TheAutoWindowIsTheBoxOnlyOnNoisyNearlyIsotropicVoxels) {
   // The estimate on anisotropic voxels still finds the added noise, and the rule takes the box
   // there only below 2:1 (README, hard cases: at 3:1 and 5:1 the smooth window won under noise).

@@ -486,11 +486,14 @@ TEST(ColourByLabel, ThreeLabelsGiveThreeColoursFromThePaletteOrTheTable) {
 }
 
 TEST(ColourByLabel, LabelAtTakesTheMostCommonNonZeroNeighbour) {
-  Grid g = test::gridFrom(glm::ivec3(4, 4, 4), glm::dvec3(1.0), [](const glm::dvec3& p) { return p.x < 1.5 ? 0.0 : p.y < 1.5 ? 7.0 : 9.0; });
-  EXPECT_EQ(labelAt(g, glm::dvec3(1.5, 0.5, 0.5)), 7);  // between background and 7
-  EXPECT_EQ(labelAt(g, glm::dvec3(2.5, 1.2, 0.5)), 7);  // 7 7 9 9 in y: a tie goes to the first found
-  EXPECT_EQ(labelAt(g, glm::dvec3(2.5, 2.5, 2.5)), 9);
-  EXPECT_EQ(labelAt(g, glm::dvec3(0.2, 0.2, 0.2)), 0);
+  Grid g = test::gridFrom(glm::ivec3(8, 4, 4), glm::dvec3(1.0), [](const glm::dvec3& p) { return p.x < 4.5 ? 0.0 : p.y < 1.5 ? 7.0 : 9.0; });
+  EXPECT_EQ(labelAt(g, glm::dvec3(4.5, 0.5, 0.5)), 7);  // between background and 7
+  EXPECT_EQ(labelAt(g, glm::dvec3(5.5, 1.2, 0.5)), 7);  // 7 7 9 9 in y: a tie goes to the first found
+  EXPECT_EQ(labelAt(g, glm::dvec3(5.5, 2.5, 2.5)), 9);
+  // In a cell of background voxels within a voxel of a label (a fitted surface just outside it),
+  // the 4^3 block finds the label; two voxels away there is none.
+  EXPECT_EQ(labelAt(g, glm::dvec3(3.6, 0.2, 0.2)), 7);
+  EXPECT_EQ(labelAt(g, glm::dvec3(1.2, 0.2, 0.2)), 0);
   EXPECT_EQ(labelAt(g, glm::dvec3(-3, 0, 0)), 0);  // outside
 }
 

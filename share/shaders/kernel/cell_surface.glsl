@@ -60,11 +60,82 @@ CellBlend cellBlendAt(vec3 x) {
   return b;
 }
 
-// The zero of F on the ray o + t d (d unit) nearest its trilinear crossing at tSeed, by Newton:
-// CELL_HIT with the hit and the unit normal facing the ray; CELL_NO_FITS where no fit covers the
-// crossing itself (the fits hold no surface there: a noise blob the PSS smooths away); CELL_FAILED
-// where the ray grazes the blend, leaves the fits, or its zero lies further than uCellMaxShift from
-// the crossing across the surface (or CELL_MAX_ALONG times that along the ray).
+// Where Newton fails from the crossing (a ray grazing the blend at a silhouette, where F along the
+// ray is nearly quadratic and a step overshoots, or a step that leaves the fits): the first sign
+// change of F along the ray within the shift bounds around the crossing, sampled every
+// CELL_SCAN_STEP of the largest shift and refined by bisection. A sign change across a jump of the
+// blend (where corners without fits drop out) leaves |F| large at its end: no surface there. A ray
+// that passes within CELL_GRAZE of the blend without crossing it (a silhouette) gets the surface
+// point beside its closest approach.
+int cellScanHit(vec3 seed, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
+  CellBlend at = cellBlendAt(seed);
+  real reach = CELL_MAX_ALONG * uCellMaxShift;
+  if (at.W >= CELL_WEIGHT_FLOOR && length(at.G) > 0.0) {
+    real cosine = abs(dot(at.G, d)) / length(at.G);
+    if (cosine * reach > uCellMaxShift) reach = uCellMaxShift / cosine;
+  }
+  int steps = min(int(ceil(2.0 * reach / (CELL_SCAN_STEP * uCellMaxShift))), CELL_SCAN_STEPS);
+  real step = 2.0 * reach / real(steps);
+  bool have = false;
+  real sPrev = 0.0, fPrev = 0.0;
+  real sNear = 0.0, dNear = 1e30;
+  for (int k = 0; k <= CELL_SCAN_STEPS; ++k) {
+    if (k > steps) break;
+    real s = -reach + real(k) * step;
+    CellBlend b = cellBlendAt(seed + s * d);
+    if (!(b.W >= CELL_WEIGHT_FLOOR)) {
+      have = false;
+      continue;
+    }
+    real gl = length(b.G);
+    if (gl > 0.0 && abs(b.F) / gl < dNear) {
+      dNear = abs(b.F) / gl;
+      sNear = s;
+    }
+    if (have && ((fPrev < 0.0) != (b.F < 0.0))) {
+      real lo = sPrev, hi = s, fLo = fPrev;
+      for (int i = 0; i < CELL_SCAN_BISECTIONS; ++i) {
+        real mid = 0.5 * (lo + hi);
+        CellBlend m = cellBlendAt(seed + mid * d);
+        if ((m.F < 0.0) == (fLo < 0.0)) {
+          lo = mid;
+          fLo = m.F;
+        } else {
+          hi = mid;
+        }
+      }
+      real sHit = 0.5 * (lo + hi);
+      CellBlend e = cellBlendAt(seed + sHit * d);
+      if (e.W >= CELL_WEIGHT_FLOOR && length(e.G) > 0.0 && abs(e.F) <= CELL_SCAN_RESIDUAL * uCellMaxShift &&
+          abs(sHit) * abs(dot(e.G, d)) / length(e.G) <= uCellMaxShift) {
+        hit = seed + sHit * d;
+        normal = normalize(e.G);
+        if (dot(normal, d) > 0.0) normal = -normal;
+        return CELL_HIT;
+      }
+    }
+    have = true;
+    sPrev = s;
+    fPrev = b.F;
+  }
+  if (dNear <= CELL_GRAZE * uCellMaxShift) {
+    // The closest approach, stepped onto the blend's surface across it: the pixel shows the
+    // surface point beside the ray, not a point in the air.
+    vec3 x = seed + sNear * d;
+    CellBlend e = cellBlendAt(x);
+    hit = x - (e.F / dot(e.G, e.G)) * e.G;
+    normal = normalize(e.G);
+    if (dot(normal, d) > 0.0) normal = -normal;
+    return CELL_HIT;
+  }
+  return CELL_FAILED;
+}
+
+// The zero of F on the ray o + t d (d unit) nearest its trilinear crossing at tSeed, by Newton, and
+// where Newton fails by a scan along the ray (cellScanHit): CELL_HIT with the hit and the unit
+// normal facing the ray; CELL_NO_FITS where no fit covers the crossing itself (the fits hold no
+// surface there: a noise blob the PSS smooths away); CELL_FAILED where F has no zero within
+// uCellMaxShift of the crossing across the surface (and CELL_MAX_ALONG times that along the ray).
 int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) {
   // Newton runs on the offset s from the crossing, not on t: t is the distance from the eye, and
   // in float at a metre from it a step of 1e-4 mm is below its resolution (the iteration then never
@@ -75,25 +146,28 @@ int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) 
   real s = 0.0;
   for (int it = 0; it < CELL_NEWTON_ITERATIONS; ++it) {
     CellBlend b = cellBlendAt(seed + s * d);
-    if (!(b.W >= CELL_WEIGHT_FLOOR)) return it == 0 ? CELL_NO_FITS : CELL_FAILED;
+    if (!(b.W >= CELL_WEIGHT_FLOOR)) {
+      if (it == 0) return CELL_NO_FITS;
+      break;
+    }
     real slope = dot(b.G, d);
-    if (!(abs(slope) > CELL_MIN_SLOPE * length(b.G))) return CELL_FAILED;
+    if (!(abs(slope) > CELL_MIN_SLOPE * length(b.G))) break;
     real ds = -b.F / slope;
     s += ds;
     // The shift is bounded across the surface, not along the ray: a ray that meets the surface at
     // a grazing angle runs far along it for a small offset between the two surfaces.
     real across = abs(s) * abs(slope) / length(b.G);
-    if (!(across <= uCellMaxShift) || !(abs(s) <= CELL_MAX_ALONG * uCellMaxShift)) return CELL_FAILED;
+    if (!(across <= uCellMaxShift) || !(abs(s) <= CELL_MAX_ALONG * uCellMaxShift)) break;
     // Converged when the step moves the point less than the tolerance across the surface (at a
     // grazing angle float resolves the step along the ray no better than its noise / cos).
     if (abs(ds) * abs(slope) / length(b.G) <= uCellTolerance) {
       CellBlend at = cellBlendAt(seed + s * d);
-      if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) return CELL_FAILED;
+      if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) break;
       hit = seed + s * d;
       normal = normalize(at.G);
       if (dot(normal, d) > 0.0) normal = -normal;
       return CELL_HIT;
     }
   }
-  return CELL_FAILED;
+  return cellScanHit(seed, d, hit, normal);
 }
