@@ -100,6 +100,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--point-pss", pointPss, "points, --method pss on the GL backend: grid (default: one pass over a uniform grid) | passes (the paper's multi-pass discs)")
       ->check(CLI::IsMember({"grid", "passes"}));
   cmd.add_flag("--shadows", s.shadows, "points, --method pss: hard shadows of a directional light (--light; default 40,40)");
+  CLI::Option* reflect = cmd.add_flag("--reflect", s.reflect, "points, --method pss: one mirror bounce from every hit, mixed in by --reflectivity");
+  cmd.add_option("--reflectivity", s.reflectivity, "with --reflect: the mirror's share of a hit's colour, 0..1 (default 0.35)")
+      ->check(CLI::Range(0.0, 1.0))->check(kFinite)->needs(reflect);
   cmd.add_option("--point-radius", s.pointRadius, "points: splat radius in mean point spacings (default 1.5)")
       ->check(CLI::Range(0.1, 20.0))->check(kFinite);
   cmd.add_option("--budget", s.budget, "spline: points per frame (default 90000)")->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 31));

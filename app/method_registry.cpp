@@ -39,7 +39,7 @@ std::vector<std::string> pssCounterNames() {
   // The PSS of a point cloud (core/point_pss.h): the points with and without an initial quadric,
   // and on the CPU the rays by outcome (kernel::POINT_*).
   for (const char* n : {"point_fits", "points_unfitted", "rays_converged", "rays_unsettled", "rays_initial", "rays_missed",
-                        "rays_budget", "shadowed"})
+                        "rays_budget", "shadowed", "reflected"})
     names.emplace_back(n);
   return names;
 }
@@ -109,9 +109,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
       const PointPssModel model = timedPointPss(p, s, run);
       if (s.pointPasses) {
         if (s.shadows) throw UsageError("--shadows: the grid version traces shadow rays (--point-pss grid), the multi-pass one cannot");
+        if (s.reflect) throw UsageError("--reflect: the grid version traces mirror rays (--point-pss grid), the multi-pass one cannot");
         return std::make_unique<gpu::PointPssPassesMethod>(model, pointBuildCounters(model));
       }
-      return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model), s.shadows, s.shading);
+      return std::make_unique<gpu::PointPssMethod>(model, pointBuildCounters(model), s.shadows, s.reflect, s.shading);
     }
     PssParams params = run.pss;
     params.method = which;
@@ -128,9 +129,10 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
       const PointPssModel model = timedPointPss(p, s, run);
       PointPssStats stats;
       const glm::dvec3 light = s.shadows ? glm::dvec3(lightDirection(s.shading, camera)) : glm::dvec3(0.0);
-      HitImage hits = renderPointPssCpu(model, camera, stats, progress, light);
+      HitImage hits = renderPointPssCpu(model, camera, stats, progress, light, s.reflect);
       run.counters = pointBuildCounters(model);
       if (s.shadows) run.counters.emplace_back("shadowed", stats.shadowed);
+      if (s.reflect) run.counters.emplace_back("reflected", stats.reflected);
       const char* names[] = {"rays_converged", "rays_unsettled", "rays_initial", "rays_missed", "rays_budget"};
       for (int o = 0; o < kernel::POINT_STATUS_COUNT; ++o) run.counters.emplace_back(names[o], stats.outcomes[std::size_t(o)]);
       run.counted = true;

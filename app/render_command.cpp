@@ -205,6 +205,7 @@ Camera PreparedScene::camera(const CameraSpec& spec, int width, int height) cons
 
 ShadingOptions shadingFor(const RenderSettings& s, const PreparedScene& scene) {
   ShadingOptions o = s.shading;
+  o.reflectivity = s.reflect ? s.reflectivity : 0.0;
   o.curvatureScale = 4.0 * (scene.kind == SceneKind::Volume ? scene.volume->grid.minSpacing() : scene.pointSpacing);
   return o;
 }
@@ -219,6 +220,8 @@ std::unique_ptr<PreparedScene> prepareScene(Scene scene, const RenderSettings& s
   const MethodEntry& method = resolveMethod(s.method, scene.kind());
   if (s.shadows && !(scene.kind() == SceneKind::Points && method.name == "pss"))
     throw UsageError("--shadows: shadow rays are traced by the point PSS only (--method pss on a point cloud)");
+  if (s.reflect && !(scene.kind() == SceneKind::Points && method.name == "pss"))
+    throw UsageError("--reflect: mirror rays are traced by the point PSS only (--method pss on a point cloud)");
   run.method = method.name;
   run.sceneKind = scene.kind();
   if (s.backend == "cpu" && !method.hasCpuTwin())

@@ -92,6 +92,8 @@ struct RenderSettings {
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit
+  bool reflect = false;       ///< --reflect: the point PSS traces a mirror ray from every hit
+  double reflectivity = kDefaultReflectivity;  ///< --reflectivity: the mirror's share (shadingFor)
   bool pointPasses = false;   ///< --point-pss passes: the paper's multi-pass GL version (else the grid's one pass)
   std::uint64_t budget = 90000;  ///< --budget: spline points per frame (paper 000's C)
   double d0 = 0;              ///< --d0: the pre-sampling's largest covering radius (0: defaultD0 of the set)

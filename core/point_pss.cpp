@@ -211,10 +211,20 @@ bool pointInShadow(const PointPssModel& model, const glm::dvec3& hit, const glm:
   return k.pointInShadow(hit, n, l);
 }
 
+bool pointMirrorHit(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& d,
+                    glm::dvec3& reflected, glm::dvec3& reflectedNormal) {
+  kernel::PointSurface k = surfaceOf(model);
+  return k.pointMirrorHit(hit, n, d, reflected, reflectedNormal);
+}
+
 HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats, const ProgressFn& progress,
-                           const glm::dvec3& shadowLight) {
+                           const glm::dvec3& shadowLight, bool reflect) {
   const bool shadows = glm::dot(shadowLight, shadowLight) > 0.0;
   HitImage img = HitImage::empty(camera.width(), camera.height());
+  if (reflect) {
+    img.reflectedPosition.assign(img.position.size(), glm::vec4(0.0f));
+    img.reflectedNormal.assign(img.position.size(), glm::vec4(0.0f));
+  }
   const kernel::PointSurface k = surfaceOf(model);
   std::mutex merge;
   std::atomic<int> rowsDone{0};
@@ -233,11 +243,20 @@ HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, Poi
         const bool dark = shadows && local.pointInShadow(hit, n, shadowLight);
         mine.shadowed += dark;
         img.normal[i] = glm::vec4(glm::vec3(n), dark ? kShadowFlag : 0.0f);
+        glm::dvec3 q, nq;
+        if (reflect && local.pointMirrorHit(hit, n, ray.dir, q, nq)) {
+          ++mine.reflected;
+          // The mirrored point's shadow: the same light test from where the mirror ray met it.
+          const bool qDark = shadows && local.pointInShadow(q, nq, shadowLight);
+          img.reflectedPosition[i] = glm::vec4(glm::vec3(q), 1.0f);
+          img.reflectedNormal[i] = glm::vec4(glm::vec3(nq), qDark ? kShadowFlag : 0.0f);
+        }
       }
     }
     std::lock_guard<std::mutex> lock(merge);
     for (std::size_t o = 0; o < mine.outcomes.size(); ++o) stats.outcomes[o] += mine.outcomes[o];
     stats.shadowed += mine.shadowed;
+    stats.reflected += mine.reflected;
     rowsDone += rows.size();
     if (progress) progress(double(rowsDone) / double(img.height));
   });

@@ -78,14 +78,23 @@ struct PointPssModel {
 /// The rays of a frame by outcome.
 struct PointPssStats {
   std::array<std::uint64_t, kernel::POINT_STATUS_COUNT> outcomes{};
-  std::uint64_t shadowed = 0;  ///< hits in shadow (with a light)
+  std::uint64_t shadowed = 0;   ///< hits in shadow (with a light)
+  std::uint64_t reflected = 0;  ///< hits whose mirror ray met the surface (with reflect)
 };
 
 /// Every pixel's ray (parallel over rows). With a light direction (unit, towards a directional
 /// light; zero: none) every hit also traces its shadow ray, and a hit in shadow gets normal.w = -1
-/// (kShadowFlag, what the shading pass reads).
+/// (kShadowFlag, what the shading pass reads). With reflect every hit also traces its mirror ray
+/// (pointMirrorHit), and the image holds the reflected hits (HitImage::reflectedPosition), each
+/// with its own shadow ray when there is a light.
 [[nodiscard]] HitImage renderPointPssCpu(const PointPssModel& model, const Camera& camera, PointPssStats& stats,
-                                         const ProgressFn& progress = {}, const glm::dvec3& shadowLight = glm::dvec3(0.0));
+                                         const ProgressFn& progress = {}, const glm::dvec3& shadowLight = glm::dvec3(0.0),
+                                         bool reflect = false);
+
+/// One mirror bounce: where the ray from a hit (unit normal n facing the ray) along the incoming
+/// unit direction d reflected about n meets the surface again, with the normal there facing it.
+[[nodiscard]] bool pointMirrorHit(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& d,
+                                  glm::dvec3& reflected, glm::dvec3& reflectedNormal);
 
 /// Whether the surface lies between a hit (unit normal n) and a directional light l.
 [[nodiscard]] bool pointInShadow(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& l);

@@ -41,6 +41,11 @@ struct HitImage {
   int width = 0, height = 0;
   std::vector<glm::vec4> position;  ///< xyz world mm of the hit, w = 1 where there is a hit
   std::vector<glm::vec4> normal;    ///< xyz unit normal facing the viewer, w = 0
+  /// Where the method traced mirror rays (the point PSS's --reflect), each hit's reflected hit as
+  /// position and normal are (w = 1 where the mirror ray met the surface; normal.w = kShadowFlag
+  /// where that point lies in shadow); empty otherwise.
+  std::vector<glm::vec4> reflectedPosition, reflectedNormal;
+  [[nodiscard]] bool hasReflection() const { return !reflectedPosition.empty(); }
   [[nodiscard]] bool hit(int x, int y) const { return position[std::size_t(y) * width + x].w > 0.5f; }
   [[nodiscard]] std::size_t hitCount() const;
   /// An image of the camera's size without hits.

@@ -47,6 +47,13 @@ std::vector<std::uint8_t> shadeCpu(const HitImage& hits, const Camera& camera, c
                   : hits.normal[i].w < -0.5f ? kAmbient * base  // in shadow
                   : l == glm::vec3(0.0f)     ? phongHeadLight(p, n, eye, fwd, camera.ortho(), base)
                                              : phongDirectional(p, n, l, eye, fwd, camera.ortho(), base);
+    if (hit && hits.hasReflection() && options.reflectivity > 0.0) {
+      const glm::vec4& q = hits.reflectedPosition[i];
+      const glm::vec3 mirror = q.w > 0.5f ? mirrorColour(p, glm::vec3(q), glm::vec3(hits.reflectedNormal[i]), hits.reflectedNormal[i].w,
+                                                         l, eye, fwd, camera.ortho(), options.baseColour)
+                                          : kBackground;
+      c = glm::mix(c, mirror, float(options.reflectivity));
+    }
     for (int a = 0; a < 3; ++a) rgba[4 * i + a] = std::uint8_t(std::lround(glm::clamp(c[a], 0.0f, 1.0f) * 255.0f));
     rgba[4 * i + 3] = hit ? 255 : 0;
   }

@@ -51,7 +51,13 @@ struct ShadingOptions {
   glm::vec3 baseColour = kBaseColour;
   /// Curvature that saturates the map: |H| * curvatureScale = 1 (mm; the caller sets 4 voxels).
   double curvatureScale = 4.0;
+  /// The share of a hit's colour its mirror reflection takes, where the method traced one (the
+  /// point PSS's --reflect; a mirror ray that leaves the surface reflects the background); 0: none.
+  double reflectivity = 0.0;
 };
+
+/// --reflect's share when --reflectivity does not say.
+inline constexpr double kDefaultReflectivity = 0.35;
 
 /// Unit vector towards a directional light, or zero for the head light.
 [[nodiscard]] glm::vec3 lightDirection(const ShadingOptions& options, const Camera& camera);
@@ -66,6 +72,17 @@ struct ShadingOptions {
   glm::vec3 r = 2.0f * glm::dot(nf, l) * nf - l;
   float specular = diffuse > 0 ? std::pow(std::max(glm::dot(r, v), 0.0f), 48.0f) : 0.0f;
   return glm::min(base * (0.12f + 0.78f * diffuse) + glm::vec3(0.22f * specular), glm::vec3(1.0f));
+}
+
+/// The colour a mirror ray brings back: its hit q (normal nq) lit as the frame is, by the
+/// directional light l or (l = 0) the head light at the eye, and seen from the point p the mirror
+/// ray left; a q in shadow (nqFlag = kShadowFlag) gets the ambient term only.
+[[nodiscard]] inline glm::vec3 mirrorColour(const glm::vec3& p, const glm::vec3& q, const glm::vec3& nq, float nqFlag,
+                                            const glm::vec3& l, const glm::vec3& eye, const glm::vec3& forward, bool ortho,
+                                            const glm::vec3& base) {
+  if (nqFlag < -0.5f) return kAmbient * base;
+  const glm::vec3 light = l != glm::vec3(0.0f) ? l : ortho ? -forward : glm::normalize(eye - q);
+  return phongDirectional(q, nq, light, p, forward, false, base);
 }
 
 /// Mean curvature (1/mm, positive where the surface bulges towards the viewer) at pixel (x, y),

@@ -23,6 +23,7 @@ FrameTargets::FrameTargets(int width, int height)
       accumPosition_(renderTarget2D(GL_RGBA32F, width, height)),
       accumNormal_(renderTarget2D(GL_RGBA32F, width, height)),
       extract_(Framebuffer::create()),
+      extractReflect_(Framebuffer::create()),
       shade_(Framebuffer::create()),
       accumulate_(Framebuffer::create()),
       depthOnly_(Framebuffer::create()) {
@@ -31,6 +32,13 @@ FrameTargets::FrameTargets(int width, int height)
   glNamedFramebufferTexture(extract_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
   const GLenum bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
   glNamedFramebufferDrawBuffers(extract_.id(), 2, bufs);
+  glNamedFramebufferTexture(extractReflect_.id(), GL_COLOR_ATTACHMENT0, position_.id(), 0);
+  glNamedFramebufferTexture(extractReflect_.id(), GL_COLOR_ATTACHMENT1, normal_.id(), 0);
+  glNamedFramebufferTexture(extractReflect_.id(), GL_COLOR_ATTACHMENT2, accumPosition_.id(), 0);
+  glNamedFramebufferTexture(extractReflect_.id(), GL_COLOR_ATTACHMENT3, accumNormal_.id(), 0);
+  glNamedFramebufferTexture(extractReflect_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+  const GLenum four[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
+  glNamedFramebufferDrawBuffers(extractReflect_.id(), 4, four);
   glNamedFramebufferTexture(shade_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
   glNamedFramebufferDrawBuffer(shade_.id(), GL_COLOR_ATTACHMENT0);
   glNamedFramebufferTexture(accumulate_.id(), GL_COLOR_ATTACHMENT0, accumPosition_.id(), 0);
@@ -39,7 +47,7 @@ FrameTargets::FrameTargets(int width, int height)
   glNamedFramebufferDrawBuffers(accumulate_.id(), 2, bufs);
   glNamedFramebufferTexture(depthOnly_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
   glNamedFramebufferDrawBuffer(depthOnly_.id(), GL_NONE);
-  for (GLuint fb : {extract_.id(), shade_.id(), accumulate_.id(), depthOnly_.id()})
+  for (GLuint fb : {extract_.id(), extractReflect_.id(), shade_.id(), accumulate_.id(), depthOnly_.id()})
     if (glCheckNamedFramebufferStatus(fb, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("render targets are incomplete (framebuffer status check failed)");
   checkGlError("render targets");
@@ -56,6 +64,11 @@ void FrameTargets::beginExtraction() const {
 
 void FrameTargets::bindExtraction() const {
   glBindFramebuffer(GL_FRAMEBUFFER, extract_.id());
+  glViewport(0, 0, width_, height_);
+}
+
+void FrameTargets::bindExtractionWithReflection() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, extractReflect_.id());
   glViewport(0, 0, width_, height_);
 }
 
@@ -80,7 +93,7 @@ void FrameTargets::bindDepthOnly() const {
   glViewport(0, 0, width_, height_);
 }
 
-HitImage FrameTargets::readHits() const {
+HitImage FrameTargets::readHits(bool withReflection) const {
   HitImage img;
   img.width = width_;
   img.height = height_;
@@ -91,6 +104,14 @@ HitImage FrameTargets::readHits() const {
   glGetTextureImage(normal_.id(), 0, GL_RGBA, GL_FLOAT, bytes, img.normal.data());
   flipRows(img.position, width_, height_, 1);
   flipRows(img.normal, width_, height_, 1);
+  if (withReflection) {
+    img.reflectedPosition.resize(img.position.size());
+    img.reflectedNormal.resize(img.position.size());
+    glGetTextureImage(accumPosition_.id(), 0, GL_RGBA, GL_FLOAT, bytes, img.reflectedPosition.data());
+    glGetTextureImage(accumNormal_.id(), 0, GL_RGBA, GL_FLOAT, bytes, img.reflectedNormal.data());
+    flipRows(img.reflectedPosition, width_, height_, 1);
+    flipRows(img.reflectedNormal, width_, height_, 1);
+  }
   checkGlError("reading hit targets");
   return img;
 }

@@ -2,12 +2,13 @@
 
 namespace isopoint::gpu {
 
-PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bool shadows, const ShadingOptions& shading)
+PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bool shadows, bool reflect,
+                               const ShadingOptions& shading)
     : program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER,
                  {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
                   "point_grid.glsl", "kernel/point_pss.glsl", "point_pss.frag"}}},
-               {}, {"uPgOrigin", "uPgCell", "uPgDims", "uPointH", "uPointBall", "uPointIterations", "uShadowLight"}),
+               {}, {"uPgOrigin", "uPgCell", "uPgDims", "uPointH", "uPointBall", "uPointIterations", "uShadowLight", "uReflect"}),
       vao_(VertexArray::create()),
       points_(Buffer::create()),
       cellStart_(Buffer::create()),
@@ -16,8 +17,10 @@ PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bo
       fits_(Buffer::create()),
       counters_(std::move(counters)),
       shadows_(shadows),
+      reflect_(reflect),
       shading_(shading) {
   program_.set("uShadowLight", glm::vec3(0.0f));
+  program_.set("uReflect", reflect_ ? 1 : 0);
   // Float positions on the GPU: the grid's origin and cell as the CPU has them.
   program_.set("uPgOrigin", glm::vec3(model.grid.origin));
   program_.set("uPgCell", float(model.grid.cell));
@@ -37,7 +40,8 @@ void PointPssMethod::prepareFrame(const Camera& camera) {
   program_.set("uShadowLight", shadows_ ? lightDirection(shading_, camera) : glm::vec3(0.0f));
 }
 
-void PointPssMethod::draw(const FrameTargets&) {
+void PointPssMethod::draw(const FrameTargets& targets) {
+  if (reflect_) targets.bindExtractionWithReflection();  // the renderer bound the two-target one
   program_.validate();
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, points_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, cellStart_.id());

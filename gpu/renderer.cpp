@@ -19,7 +19,9 @@ FrameResult Renderer::render(SceneMethod& method, const Camera& camera, const Pr
 
 void Renderer::clear(const std::vector<SceneMethod*>& layers) {
   targets_.beginExtraction();
-  if (std::any_of(layers.begin(), layers.end(), [](const SceneMethod* m) { return m->blends(); }))
+  // Mirror rays write their hits only where the primary ray hit; the rest must read as none.
+  reflecting_ = std::any_of(layers.begin(), layers.end(), [](const SceneMethod* m) { return m->reflects(); });
+  if (reflecting_ || std::any_of(layers.begin(), layers.end(), [](const SceneMethod* m) { return m->blends(); }))
     targets_.clearAccumulation();
 }
 
@@ -93,7 +95,7 @@ FrameResult Renderer::render(const std::vector<SceneMethod*>& layers, const Came
   out.extractMs = msSince(t0);
   checkGlError("frame extraction");
   out.shadeMs = reshade(camera);
-  out.hits = targets_.readHits();
+  out.hits = targets_.readHits(reflecting_);
   out.rgba = targets_.readColour();
   return out;
 }
@@ -129,7 +131,7 @@ double Renderer::finishTiles(SceneMethod& method, const Camera& camera) {
 double Renderer::reshade(const Camera& camera) {
   auto t0 = std::chrono::steady_clock::now();
   camera_.update(camera);
-  shading_.run(targets_, camera);
+  shading_.run(targets_, camera, reflecting_);
   return msSince(t0);
 }
 

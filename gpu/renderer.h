@@ -63,6 +63,7 @@ class Renderer {
 
   FrameTargets targets_;
   ShadingPass shading_;
+  bool reflecting_ = false;  ///< the frame's methods traced mirror rays (the shading pass reads them)
   CameraUniforms camera_;
   std::unique_ptr<NormalisePass> normalise_;
   std::unique_ptr<DepthResolvePass> resolve_;

@@ -29,6 +29,8 @@ class SceneMethod {
   virtual void draw(const FrameTargets& targets) = 0;
   /// True when draw() accumulates (splatting, SLIM's second stage).
   [[nodiscard]] virtual bool blends() const { return false; }
+  /// True when draw() also traces mirror rays into the reflection targets (never with blends()).
+  [[nodiscard]] virtual bool reflects() const { return false; }
   /// True when the depth draw() writes is the hit's own; false when it is only near it (the PSS
   /// writes its slice's depth), and the renderer then resolves depth from the hit positions.
   [[nodiscard]] virtual bool exactDepth() const { return true; }

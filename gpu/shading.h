@@ -11,8 +11,9 @@ namespace isopoint::gpu {
 class ShadingPass {
  public:
   ShadingPass();
-  /// Shades targets' hits into their colour target and waits for the GPU.
-  void run(const FrameTargets& targets, const Camera& camera);
+  /// Shades targets' hits into their colour target and waits for the GPU; with reflecting, the
+  /// options' reflectivity mixes in the reflection targets' mirror hits.
+  void run(const FrameTargets& targets, const Camera& camera, bool reflecting = false);
   void setOptions(const ShadingOptions& options) { options_ = options; }
 
  private:

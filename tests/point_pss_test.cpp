@@ -208,21 +208,31 @@ TEST(PointPss, DegenerateCloudsRenderWhatTheyCanOrSayWhy) {
   EXPECT_NE(e.output.find("empty.xyz"), std::string::npos) << e.output;
 }
 
-// A ball of points over a plane of points, lit from above at an angle: the plane's hits in
-// shadow are those whose ray towards the light meets the true sphere (analytic), on both backends.
-TEST(PointPss, ShadowsFallWhereTheLightRayMeetsTheSphere) {
-  (void)context();
+// A ball of points (centre kBallCentre, radius kBallRadius) over a plane of points at z = 0
+// spanning [0, kPlaneSide]^2.
+const glm::dvec3 kBallCentre(20.0, 20.0, 6.0);
+constexpr double kBallRadius = 4.0, kPlaneSide = 39.6;
+
+PointCloud ballOverPlane() {
   PointCloud cloud;
   for (int i = 0; i < 100; ++i)
     for (int j = 0; j < 100; ++j) cloud.positions.emplace_back(0.4f * float(i), 0.4f * float(j), 0.0f);
-  const glm::dvec3 centre(20.0, 20.0, 6.0);
-  const double radius = 4.0;
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0.0, 1.0);
   for (int k = 0; k < 6000; ++k) {
     const glm::dvec3 v = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
-    cloud.positions.emplace_back(centre + radius * v);
+    cloud.positions.emplace_back(kBallCentre + kBallRadius * v);
   }
+  return cloud;
+}
+
+// The ball over the plane, lit from above at an angle: the plane's hits in shadow are those whose
+// ray towards the light meets the true sphere (analytic), on both backends.
+TEST(PointPss, ShadowsFallWhereTheLightRayMeetsTheSphere) {
+  (void)context();
+  const PointCloud cloud = ballOverPlane();
+  const glm::dvec3 centre = kBallCentre;
+  const double radius = kBallRadius;
   RenderSettings s = pssSettings(160, "cpu");
   s.shadows = true;
   s.shading.lightAzimuthDeg = 40.0;
@@ -260,6 +270,123 @@ TEST(PointPss, ShadowsFallWhereTheLightRayMeetsTheSphere) {
   EXPECT_LE(double(wrong), 0.005 * double(plane - boundary)) << wrong << " of " << plane - boundary;
   EXPECT_GE(cpu.counter("shadowed"), shadowTruth);  // and the sphere's own side away from the light
   EXPECT_LE(double(flagsApart), 0.01 * double(both)) << "GPU and CPU shadow flags";
+}
+
+// The first intersection t > 0 of the ray o + t d (d unit) with the true sphere, or -1.
+double sphereEntry(const glm::dvec3& o, const glm::dvec3& d) {
+  const glm::dvec3 oc = o - kBallCentre;
+  const double b = glm::dot(oc, d), c = glm::dot(oc, oc) - kBallRadius * kBallRadius, disc = b * b - c;
+  if (disc < 0.0) return -1.0;
+  const double t = -b - std::sqrt(disc);
+  return t > 0.0 ? t : -1.0;
+}
+
+// One mirror bounce, against the analytic scene: the plane's mirror rays meet the true sphere
+// where they should and the sphere's meet the plane where they should, on both backends; a mirror
+// ray that leaves the scene mixes in the background by exactly the reflectivity.
+TEST(PointPss, MirrorRaysMeetTheTrueSceneAndMixByTheReflectivity) {
+  (void)context();
+  const PointCloud cloud = ballOverPlane();
+  RenderSettings s = pssSettings(160, "cpu");
+  s.camera.elevationDeg = 35.0;
+  s.reflect = true;
+  s.reflectivity = 0.4;
+  RenderRun prep;
+  const auto prepared = prepareScene(Scene::points(cloud), s, prep);
+  const Camera camera = prepared->camera(s.camera, s.width, s.height);
+  RenderRun cpu = renderScene(Scene::points(cloud), s);
+  s.backend = "gpu";
+  RenderRun gpu = renderScene(Scene::points(cloud), s, &context());
+  ASSERT_TRUE(cpu.hits.hasReflection());
+  ASSERT_TRUE(gpu.hits.hasReflection());
+  std::size_t judged = 0, wrong = 0, offTruth = 0, planeInBall = 0, ballInPlane = 0, both = 0, apart = 0;
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      const std::size_t i = std::size_t(y) * s.width + x;
+      const glm::vec4 p = cpu.hits.position[i];
+      if (!(p.w > 0.5f)) continue;
+      const bool cpuMirror = cpu.hits.reflectedPosition[i].w > 0.5f;
+      if (gpu.hits.position[i].w > 0.5f) {
+        ++both;
+        const bool gpuMirror = gpu.hits.reflectedPosition[i].w > 0.5f;
+        apart += gpuMirror != cpuMirror ||
+                 (cpuMirror && glm::distance(glm::vec3(gpu.hits.reflectedPosition[i]), glm::vec3(cpu.hits.reflectedPosition[i])) > 0.1f);
+      }
+      // The truth: the analytic mirror ray off the analytic surface through this hit.
+      const glm::dvec3 x0(p), d = camera.ray(x, y).dir;
+      const bool onPlane = std::abs(x0.z) < 0.05;
+      const bool onBall = std::abs(glm::distance(x0, kBallCentre) - kBallRadius) < 0.1;
+      if (!onPlane && !onBall) continue;  // where the ball meets its own shadow line on the plane
+      const glm::dvec3 n = onPlane ? glm::dvec3(0, 0, 1) : glm::normalize(x0 - kBallCentre);
+      const glm::dvec3 r = d - 2.0 * glm::dot(d, n) * n;
+      glm::dvec3 truth;
+      bool meets = false, edge = false;
+      if (onPlane) {
+        const double t = sphereEntry(x0, r);
+        meets = t > 0.0;
+        truth = x0 + t * r;
+        // Grazing the ball's outline: either answer is right.
+        const glm::dvec3 toC = kBallCentre - x0;
+        edge = std::abs(glm::length(toC - glm::dot(toC, r) * r) - kBallRadius) < 0.3;
+        planeInBall += meets;
+      } else if (r.z < 0.0) {
+        const double t = -x0.z / r.z;
+        truth = x0 + t * r;
+        meets = truth.x > 0.0 && truth.y > 0.0 && truth.x < kPlaneSide && truth.y < kPlaneSide;
+        edge = std::min({truth.x, truth.y, kPlaneSide - truth.x, kPlaneSide - truth.y}) < 1.0 || std::abs(r.z) < 0.1;
+        ballInPlane += meets;
+      }
+      if (edge) continue;
+      ++judged;
+      wrong += meets != cpuMirror;
+      if (meets && cpuMirror) offTruth += glm::distance(glm::dvec3(cpu.hits.reflectedPosition[i]), truth) > 0.1;
+    }
+  EXPECT_GT(planeInBall, 300u);
+  EXPECT_GT(ballInPlane, 100u);
+  ASSERT_GT(judged, 5000u);
+  EXPECT_LE(double(wrong), 0.005 * double(judged)) << wrong << " of " << judged;
+  EXPECT_LE(double(offTruth), 0.005 * double(planeInBall + ballInPlane)) << offTruth;
+  EXPECT_EQ(cpu.counter("reflected"),
+            std::size_t(std::count_if(cpu.hits.reflectedPosition.begin(), cpu.hits.reflectedPosition.end(),
+                                      [](const glm::vec4& q) { return q.w > 0.5f; })));
+  EXPECT_LE(double(apart), 0.01 * double(both)) << "GPU and CPU mirror hits: " << apart << " of " << both;
+
+  // The mix: where the mirror ray leaves the scene the colour is (1 - rho) lit + rho background,
+  // against the same hits rendered without mirror rays (one count of rounding either way).
+  for (const std::string& backend : {"cpu", "gpu"}) {
+    s.backend = backend;
+    s.reflect = true;
+    const RenderRun mirrored = renderScene(Scene::points(cloud), s, &context());
+    s.reflect = false;
+    const RenderRun plain = renderScene(Scene::points(cloud), s, &context());
+    std::size_t open = 0, off = 0;
+    for (std::size_t i = 0; i < mirrored.hits.position.size(); ++i) {
+      if (!(mirrored.hits.position[i].w > 0.5f) || mirrored.hits.reflectedPosition[i].w > 0.5f) continue;
+      if (glm::distance(glm::vec3(mirrored.hits.position[i]), glm::vec3(plain.hits.position[i])) > 1e-4f) continue;
+      ++open;
+      for (int a = 0; a < 3; ++a) {
+        const double expected = (1.0 - s.reflectivity) * plain.rgba[4 * i + a] + s.reflectivity * 255.0 * kBackground[a];
+        off += std::abs(double(mirrored.rgba[4 * i + a]) - expected) > 1.01;
+      }
+    }
+    EXPECT_GT(open, 5000u) << backend;
+    EXPECT_EQ(off, 0u) << backend;
+  }
+}
+
+TEST(PointPss, MirrorRaysAreRefusedWhereNoneAreTraced) {
+  RenderSettings s = pssSettings(32, "cpu");
+  s.reflect = true;
+  s.method = "points";
+  const PointCloud cloud = makeSyntheticPoints("synthetic-points:sphere,count=500");
+  EXPECT_THROW((void)renderScene(Scene::points(cloud), s), UsageError);
+  s.method = "pss";
+  s.backend = "gpu";
+  s.pointPasses = true;
+  EXPECT_THROW((void)renderScene(Scene::points(cloud), s, &context()), UsageError);
+  const test::CliResult r = test::runIsopoint("render synthetic-points:sphere,count=500 --reflectivity 0.5 -o /dev/null");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--reflect"), std::string::npos) << r.output;
 }
 
 TEST(PointPss, ShadowsAreRefusedWhereNoShadowRaysAreTraced) {

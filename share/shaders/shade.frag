@@ -2,6 +2,9 @@
 // tinted by screen-space mean curvature. GLSL twin of core/shading.h (same names and constants).
 layout(binding = 0) uniform sampler2D uPosition;
 layout(binding = 1) uniform sampler2D uNormal;
+layout(binding = 2) uniform sampler2D uReflectedPosition;  // the mirror rays' hits, read when uReflectivity > 0
+layout(binding = 3) uniform sampler2D uReflectedNormal;
+uniform float uReflectivity;    // core/shading.h ShadingOptions::reflectivity; 0: no mirror rays traced
 uniform vec3 uBaseColour;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;         // towards the light; zero: the head light
@@ -23,6 +26,13 @@ vec3 phongDirectional(vec3 p, vec3 n, vec3 l, vec3 eye, vec3 forward, bool ortho
   vec3 r = 2.0 * dot(nf, l) * nf - l;
   float specular = diffuse > 0.0 ? pow(max(dot(r, v), 0.0), 48.0) : 0.0;
   return min(base * (0.12 + 0.78 * diffuse) + vec3(0.22 * specular), vec3(1.0));
+}
+
+// core/shading.h mirrorColour.
+vec3 mirrorColour(vec3 p, vec3 q, vec3 nq, float nqFlag, vec3 l, vec3 eye, vec3 forward, bool ortho, vec3 base) {
+  if (nqFlag < -0.5) return 0.12 * base;
+  vec3 light = l != vec3(0.0) ? l : ortho ? -forward : normalize(eye - q);
+  return phongDirectional(q, nq, light, p, forward, false, base);
 }
 
 float screenCurvature(ivec2 px) {
@@ -68,5 +78,12 @@ void main() {
   vec3 c = normal.w < -0.5 ? 0.12 * base  // in shadow (core/shading.h kShadowFlag, kAmbient)
           : uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
                                    : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
+  if (uReflectivity > 0.0) {
+    vec4 q = texelFetch(uReflectedPosition, px, 0);
+    vec4 nq = texelFetch(uReflectedNormal, px, 0);
+    vec3 mirror = q.w > 0.5 ? mirrorColour(p.xyz, q.xyz, nq.xyz, nq.w, uLightDir, uEye, uForward, uOrtho != 0, uBaseColour)
+                            : uBackground;
+    c = mix(c, mirror, uReflectivity);
+  }
   outColour = vec4(c, 1.0);
 }
