@@ -312,12 +312,12 @@ TEST(PointPss, MirrorRaysMeetTheTrueSceneAndMixByTheReflectivity) {
         apart += gpuMirror != cpuMirror ||
                  (cpuMirror && glm::distance(glm::vec3(gpu.hits.reflectedPosition[i]), glm::vec3(cpu.hits.reflectedPosition[i])) > 0.1f);
       }
-      // The truth: the analytic mirror ray off the analytic surface through this hit.
-      const glm::dvec3 x0(p), d = camera.ray(x, y).dir;
+      // The truth: the mirror ray about the hit's normal (whose own error, tested above, would
+      // swing a reflection many millimetres away by twice its angle) met with the true scene.
+      const glm::dvec3 x0(p), d = camera.ray(x, y).dir, n(cpu.hits.normal[i]);
       const bool onPlane = std::abs(x0.z) < 0.05;
       const bool onBall = std::abs(glm::distance(x0, kBallCentre) - kBallRadius) < 0.1;
-      if (!onPlane && !onBall) continue;  // where the ball meets its own shadow line on the plane
-      const glm::dvec3 n = onPlane ? glm::dvec3(0, 0, 1) : glm::normalize(x0 - kBallCentre);
+      if (!onPlane && !onBall) continue;  // where the ball meets the plane
       const glm::dvec3 r = d - 2.0 * glm::dot(d, n) * n;
       glm::dvec3 truth;
       bool meets = false, edge = false;

@@ -243,10 +243,18 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   return POINT_UNSETTLED;
 }
 
+// Where a secondary ray from a hit (unit normal n) along the unit direction e (<e, n> > 0) starts:
+// on that ray itself, far enough along it to stand POINT_SECONDARY_OFFSET balls off the surface, so
+// the quadrics through the hit are not met again; moving the start along n instead would trace a
+// parallel ray 2b to the side, which misplaces shadows and mirror images by as much. The distance
+// is capped where e grazes the surface (<e, n> below 1/4).
+vec3 secondaryOrigin(vec3 hit, vec3 n, vec3 e) {
+  return hit + (POINT_SECONDARY_OFFSET * uPointBall / max(dot(e, n), 0.25)) * e;
+}
+
 // A hard shadow (beyond the paper, which cast shadow rays by brute force): whether the ray from a
-// hit towards a directional light l (unit) meets the surface. It starts POINT_SECONDARY_OFFSET balls
-// off the surface on the light's side, so the quadrics through the hit itself are not taken for
-// an occluder; a side turned away from the light is in its own shadow (unlit by Phong anyway).
+// hit towards a directional light l (unit) meets the surface (starting at secondaryOrigin). A side
+// turned away from the light is in its own shadow (unlit by Phong anyway).
 bool pointInShadow(vec3 hit, vec3 n, vec3 l) {
   real facing = dot(n, l);
   if (!(facing > 0.0)) return true;
@@ -254,15 +262,15 @@ bool pointInShadow(vec3 hit, vec3 n, vec3 l) {
   real t;
   int slot;
   bool onQuadric;
-  return pointFirstIntersection(hit + POINT_SECONDARY_OFFSET * uPointBall * n, l, t, slot, onQuadric, budget) && onQuadric;
+  return pointFirstIntersection(secondaryOrigin(hit, n, l), l, t, slot, onQuadric, budget) && onQuadric;
 }
 
 // One mirror bounce (beyond the paper, which traced none): the ray from a hit along the incoming
 // direction d (unit) reflected about the hit's unit normal n (facing d's origin), r = d - 2<d, n> n,
-// started POINT_SECONDARY_OFFSET balls off the surface on the viewer's side as the shadow ray is.
-// The reflected hit and its normal facing the mirror ray, or false where that ray leaves the surface.
+// from secondaryOrigin. The reflected hit and its normal facing the mirror ray, or false where
+// that ray leaves the surface.
 bool pointMirrorHit(vec3 hit, vec3 n, vec3 d, OUT(vec3) reflected, OUT(vec3) reflectedNormal) {
   vec3 r = d - 2.0 * dot(d, n) * n;
-  int outcome = pointSurfaceHit(hit + POINT_SECONDARY_OFFSET * uPointBall * n, r, reflected, reflectedNormal);
+  int outcome = pointSurfaceHit(secondaryOrigin(hit, n, r), r, reflected, reflectedNormal);
   return outcome != POINT_MISSED && outcome != POINT_BUDGET;
 }
