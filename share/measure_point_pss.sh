@@ -26,6 +26,10 @@ for r in "${inputs[@]}"; do
   for it in 1 2 3; do
     "$exe" render --view orbit --camera distance=3 "$input" --method pss --point-pss passes --point-iterations $it --size 512x512 --frames 3 --report "$out/$key.passes.$it.json" > /dev/null 2>&1
   done
+  for sec in plain shadows reflect shadows-reflect; do  # secondary rays at 2 projections
+    opts=(); [[ $sec == *shadows* ]] && opts+=(--shadows); [[ $sec == *reflect* ]] && opts+=(--reflect)
+    "$exe" render --view orbit --camera distance=3 "$input" --method pss "${opts[@]}" --size 512x512 --frames 3 --report "$out/$key.secondary.$sec.json" > /dev/null 2>&1
+  done
   for m in slim points; do
     "$exe" render --view orbit --camera distance=3 "$input" --method $m --size 512x512 --frames 3 --report "$out/$key.$m.json" > /dev/null 2>&1
   done
@@ -58,4 +62,15 @@ for key in ["sphere", "bunny", "tooth-points"]:
     for m in ("slim", "points"):
         r = load(f"{key}.{m}.json")
         if r: row(key, f"{m} GL", "", r)
+print()
+print("| input | secondary rays (GL, 2 projections) | frame (ms) | fps | against none |")
+print("|---|---|--:|--:|--:|")
+for key in ["sphere", "bunny", "tooth-points"]:
+    base = load(f"{key}.secondary.plain.json")
+    if not base: continue
+    for sec in ("plain", "shadows", "reflect", "shadows-reflect"):
+        r = load(f"{key}.secondary.{sec}.json")
+        ms = r["timings_ms"]["extract"]
+        label = {"plain": "none", "shadows": "--shadows", "reflect": "--reflect", "shadows-reflect": "--shadows --reflect"}[sec]
+        print(f"| {key} | {label} | {ms:.0f} | {1000/ms:.1f} | {ms / base['timings_ms']['extract']:.2f}x |")
 PY
