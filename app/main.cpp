@@ -41,6 +41,8 @@ struct LoadText {
   std::string dims, spacing, crop, maxMemory;
 };
 
+const char* kSlabsHelp = "build the SLIM in N slabs across the longest axis, one after another (default 0: as many as the memory budget needs)";
+
 void addLoadOptions(CLI::App& cmd, LoadOptions& o, LoadText& t) {
   cmd.add_option("--dims", t.dims, "raw input: X,Y,Z");
   cmd.add_option("--type", o.type, "raw input: u8 | i8 | u16 | i16 | u32 | i32 | f32 | f64");
@@ -90,6 +92,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   std::string methodHelp = "rendering method (default: pss for volumes, points for point clouds, slim for .slim models):";
   for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
   cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
+  cmd.add_option("--slabs", s.slimSlabs, std::string("slim: ") + kSlabsHelp)->check(CLI::Range(0, 64));
   cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   cmd.add_option("--t-err", s.slim.tErr, "slim: T_err of the MDL radius choice in mm (default 0: 3 mean point spacings)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
@@ -221,6 +224,7 @@ int main(int argc, char** argv) {
   slimBuildCmd->add_option("-o,--output", slimBuild.output, "the model: a .slim file")->required();
   slimBuildCmd->add_option("--degree", slimBuild.render.slim.degree, "degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   slimBuildCmd->add_option("--t-err", slimBuild.render.slim.tErr, "T_err in mm (default 0: 3 mean point spacings)")->check(CLI::NonNegativeNumber)->check(kFinite);
+  slimBuildCmd->add_option("--slabs", slimBuild.render.slimSlabs, kSlabsHelp)->check(CLI::Range(0, 64));
   slimBuildCmd->add_option("--registration", slimBuild.registration, "a Stanford .conf: bmesh FILE tx ty tz qx qy qz qw moves each input (matched by file name)");
   slimBuildCmd->add_option("--iso", slimBuild.render.iso, "volumes: the iso-value (default: the input's suggestion, else Otsu's threshold)")->check(kFinite);
   addLoadOptions(*slimBuildCmd, slimBuild.render.load, slimLoad);

@@ -187,17 +187,26 @@ PointCloud slimInputPoints(const PreparedScene& p, RenderRun& run, const std::st
   return orientedSamples(buildCellFits(fitVolume, params), fitVolume);
 }
 
+int slimSlabs(const RenderSettings& s, std::size_t points) {
+  if (s.slimSlabs > 0) return s.slimSlabs;
+  const double budget = double(s.load.maxMemory ? s.load.maxMemory : defaultMemoryBudget());
+  return slimSlabsFor(points, budget - double(points) * renderBytesPerPoint(s));
+}
+
 SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {
   auto t0 = std::chrono::steady_clock::now();
   const PointCloud points = slimInputPoints(p, run, s.input);
   SlimModel model;
+  SlimFitParams params = s.slim;
+  params.slabs = slimSlabs(s, points.size());
   try {
-    model = buildSlim(points, s.slim);
+    model = buildSlim(points, params);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(s.input + ": no SLIM model: " + e.what());
   }
   run.timingsMs["build"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  run.counters = {{"slim_points", points.size()}, {"surfels", model.size()}, {"leaves", model.leafCount()}};
+  run.counters = {{"slim_points", points.size()}, {"surfels", model.size()}, {"leaves", model.leafCount()},
+                  {"slabs", std::uint64_t(params.slabs)}};
   run.counted = true;
   return model;
 }
@@ -272,7 +281,7 @@ std::vector<MethodEntry> makeRegistry() {
     e.name = "slim";
     e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), drawn in its two stages: first hits, then blended";
     e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
-    e.counters = {"slim_points", "surfels", "leaves", "drawn"};
+    e.counters = {"slim_points", "surfels", "leaves", "slabs", "drawn"};
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.

@@ -48,6 +48,9 @@ struct MethodEntry {
 /// (core/normal_estimation.h; the run's notes say how many could not be oriented), or a volume's
 /// PSS samples, one per surface-crossing cell (core/slim_sampler.h).
 [[nodiscard]] PointCloud slimInputPoints(const PreparedScene& p, RenderRun& run, const std::string& input);
+/// The slabs a SLIM build of `points` oriented points runs in: --slabs, or (0) what the memory
+/// budget leaves once the points are held (core/slim_fit.h slimSlabsFor).
+[[nodiscard]] int slimSlabs(const RenderSettings& s, std::size_t points);
 /// The SLIM model of a prepared scene for --method slim and `slim build` (its oriented points:
 /// the cloud's, or a volume's PSS samples), timed as the "build" stage with its counts.
 [[nodiscard]] SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run);

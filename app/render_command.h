@@ -89,6 +89,7 @@ struct RenderSettings {
   FitSmooth fitSmooth = FitSmooth::Auto;
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
+  int slimSlabs = 0;          ///< --slabs: the SLIM build's slabs (0: from the memory budget)
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit

@@ -41,15 +41,18 @@ int runSlimBuild(const SlimBuildSettings& s, std::ostream& out) {
     merged.normals.insert(merged.normals.end(), points.normals.begin(), points.normals.end());
   }
   SlimModel model;
+  SlimFitParams params = s.render.slim;
+  params.slabs = slimSlabs(s.render, merged.size());
   try {
-    model = buildSlim(merged, s.render.slim);
+    model = buildSlim(merged, params);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error((s.inputs.size() == 1 ? s.inputs[0] : std::string("the inputs")) + ": no SLIM model: " + e.what());
   }
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   writeSlim(model, s.output);
   out << "slim degree " << model.degree << ": " << model.size() << " surfels (" << model.leafCount() << " leaves) from "
-      << merged.size() << " points in " << ms << " ms -> " << s.output << "\n";
+      << merged.size() << " points in " << ms << " ms" << (params.slabs > 1 ? " (" + std::to_string(params.slabs) + " slabs)" : "")
+      << " -> " << s.output << "\n";
   return 0;
 }
 

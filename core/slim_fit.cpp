@@ -140,21 +140,38 @@ struct CentreFit {
   bool leaf = false;
 };
 
+/// What a build takes from the whole cloud, whether it runs at once or in slabs.
+struct SlimGlobals {
+  double diagonal = 0.0, r0 = 0.0, lambda = 0.0, tErr = 0.0;
+};
+
+SlimGlobals globalsOf(const Bounds& box, const SlimNeighbourhood& near, const SlimFitParams& params) {
+  SlimGlobals g;
+  g.diagonal = glm::length(box.hi - box.lo);
+  g.r0 = g.diagonal / 10.0;  // paper 002 section 2: r0 = L / 10
+  g.lambda = near.lambda;
+  // Three spacings: the smallest T_err whose penalty outweighs the noise a fit of a few dozen
+  // points absorbs (measured on noisy spheres), so E(r) has an essential minimum above the
+  // sampling limit.
+  g.tErr = params.tErr > 0.0 ? params.tErr : 3.0 * near.spacing;
+  return g;
+}
+
 class Builder {
  public:
-  Builder(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress)
-      : cloud_(cloud), params_(params), progress_(progress), tree_(cloud.positions) {
-    diagonal_ = glm::length(cloud.bounds().hi - cloud.bounds().lo);
-    r0_ = diagonal_ / 10.0;  // paper 002 section 2: r0 = L / 10
-    const SlimNeighbourhood near = slimNeighbourhood(cloud, tree_);
-    lambda_ = near.lambda;
-    // Three spacings: the smallest T_err whose penalty outweighs the noise a fit of a few dozen
-    // points absorbs (measured on noisy spheres), so E(r) has an essential minimum above the
-    // sampling limit.
-    tErr_ = params.tErr > 0.0 ? params.tErr : 3.0 * near.spacing;
+  /// A build over `cloud`; `own` (one flag a point, or null for all) holds the points whose
+  /// coverage it answers for and among which it picks centres, the rest only lend their samples
+  /// to the fits (a slab's overlap). Without `globals` they come from this cloud.
+  Builder(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress,
+          const SlimGlobals* globals = nullptr, const std::vector<char>* own = nullptr)
+      : cloud_(cloud), params_(params), progress_(progress), own_(own), tree_(cloud.positions) {
+    const SlimGlobals g = globals ? *globals : globalsOf(cloud.bounds(), slimNeighbourhood(cloud, tree_), params);
+    diagonal_ = g.diagonal, r0_ = g.r0, lambda_ = g.lambda, tErr_ = g.tErr;
   }
 
-  SlimModel run();
+  /// The surfels of levels 1 and below, not yet linked into a tree.
+  std::vector<Surfel> run();
+  [[nodiscard]] double tErr() const { return tErr_; }
 
  private:
   double energy(const SlimLocalFit& f) const {
@@ -162,11 +179,11 @@ class Builder {
   }
   CentreFit fitCentre(const glm::dvec3& c, int level) const;
   void addOverlap(const Surfel& s, std::vector<double>& overlap, std::vector<std::uint32_t>& scratch) const;
-  void link(SlimModel& model) const;
 
   const PointCloud& cloud_;
   const SlimFitParams& params_;
   const SlimProgress& progress_;
+  const std::vector<char>* own_;
   KdTree tree_;
   double diagonal_ = 0.0, r0_ = 0.0, lambda_ = 0.0, tErr_ = 0.0;
 };
@@ -235,12 +252,8 @@ void Builder::addOverlap(const Surfel& s, std::vector<double>& overlap, std::vec
   for (std::uint32_t i : scratch) overlap[i] += slimWeight(glm::length(glm::dvec3(cloud_.positions[i]) - s.centre), support);
 }
 
-SlimModel Builder::run() {
+std::vector<Surfel> Builder::run() {
   const std::size_t n = cloud_.size();
-  SlimModel model;
-  model.degree = params_.degree;
-  model.tErr = tErr_;
-  model.alpha = kSlimAlpha;
   std::vector<Surfel> surfels;
   std::vector<double> leafOverlap(n, 0.0), levelOverlap(n, 0.0);
   std::vector<std::uint32_t> scratch, order;
@@ -251,7 +264,7 @@ SlimModel Builder::run() {
     // Level k covers what the leaves of levels 1..k-1 left uncovered (section 2).
     order.clear();
     for (std::uint32_t i = 0; i < n; ++i)
-      if (leafOverlap[i] < kSlimGamma) order.push_back(i);
+      if (leafOverlap[i] < kSlimGamma && (!own_ || (*own_)[i])) order.push_back(i);
     if (order.empty()) break;
     std::shuffle(order.begin(), order.end(), rng);
     std::fill(levelOverlap.begin(), levelOverlap.end(), 0.0);
@@ -282,22 +295,21 @@ SlimModel Builder::run() {
         surfels.push_back(s);
       }
       if (progress_) {
-        std::size_t coveredCount = 0;
-        for (std::size_t i = 0; i < n; ++i) coveredCount += leafOverlap[i] >= kSlimGamma;
-        progress_(double(coveredCount) / double(n));
+        std::size_t coveredCount = 0, counted = 0;
+        for (std::size_t i = 0; i < n; ++i)
+          if (!own_ || (*own_)[i]) coveredCount += leafOverlap[i] >= kSlimGamma, ++counted;
+        progress_(double(coveredCount) / double(std::max<std::size_t>(counted, 1)));
       }
     }
   }
-  model.surfels = std::move(surfels);
-  link(model);
-  return model;
+  return surfels;
 }
 
-void Builder::link(SlimModel& model) const {
-  std::vector<Surfel>& s = model.surfels;
+/// Links levels 1.. of `s` into the model's tree under a root centred at `rootCentre`.
+void linkTree(SlimModel& model, std::vector<Surfel> s, const glm::dvec3& rootCentre) {
   // The root: a ball around the box centre enclosing every surfel ball, with no surface of its own.
   Surfel root;
-  root.centre = cloud_.bounds().centre();
+  root.centre = rootCentre;
   for (const Surfel& x : s) root.radius = std::max(root.radius, glm::length(x.centre - root.centre) + x.radius);
   root.level = 0;
   root.leaf = false;
@@ -342,8 +354,66 @@ void Builder::link(SlimModel& model) const {
     Surfel& p = sorted[std::size_t(sorted[k].parent)];
     if (p.childCount++ == 0) p.firstChild = std::int32_t(k);
   }
-  s = std::move(sorted);
+  model.surfels = std::move(sorted);
   model.root = 0;
+}
+
+/// The build in slabs across the longest axis (buildSlim's contract).
+SlimModel buildInSlabs(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress) {
+  const Bounds box = cloud.bounds();
+  const glm::dvec3 extent = box.hi - box.lo;
+  const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+  const double lo = box.lo[axis], width = extent[axis] / params.slabs;
+  const double overlap = glm::length(extent) / 10.0;  // r0: the triplets' largest ball
+  auto slabOf = [&](double x) { return std::clamp(int((x - lo) / width), 0, params.slabs - 1); };
+  // One slab's points: its own and those within the overlap of it, copied, flagged as own or not.
+  auto cut = [&](int k, PointCloud& part, std::vector<char>& own) {
+    part = PointCloud{};
+    own.clear();
+    const double a = lo + k * width - overlap, b = lo + (k + 1) * width + overlap;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      const double x = cloud.positions[i][axis];
+      if (x < a || x > b) continue;
+      part.positions.push_back(cloud.positions[i]);
+      part.normals.push_back(cloud.normals[i]);
+      own.push_back(char(slabOf(x) == k));
+    }
+  };
+  // The whole cloud's lambda and spacing, each slab's own points' sums added in order.
+  PointCloud part;
+  std::vector<char> own;
+  SlimNeighbourhood whole;
+  double lambdaSum = 0.0, spacingSum = 0.0;
+  for (int k = 0; k < params.slabs; ++k) {
+    cut(k, part, own);
+    if (part.size() < 11) continue;
+    const SlimNeighbourhood near = slimNeighbourhood(part, KdTree(part.positions), &own);
+    lambdaSum += near.lambda * double(near.points), spacingSum += near.spacing * double(near.points);
+    whole.points += near.points;
+  }
+  if (whole.points == 0) throw std::invalid_argument("SLIM fit: no slab of " + std::to_string(params.slabs) +
+                                                    " holds the 11 points lambda needs (fewer slabs)");
+  whole.lambda = lambdaSum / double(whole.points);
+  whole.spacing = spacingSum / double(whole.points);
+  const SlimGlobals globals = globalsOf(box, whole, params);
+  std::vector<Surfel> surfels;
+  for (int k = 0; k < params.slabs; ++k) {
+    cut(k, part, own);
+    if (std::find(own.begin(), own.end(), char(1)) == own.end()) continue;  // an empty slab
+    SlimFitParams slabParams = params;
+    slabParams.seed = params.seed + unsigned(k);
+    const SlimProgress slabProgress = [&](double f) {
+      if (progress) progress((double(k) + f) / double(params.slabs));
+    };
+    std::vector<Surfel> mine = Builder(part, slabParams, slabProgress, &globals, &own).run();
+    surfels.insert(surfels.end(), mine.begin(), mine.end());
+  }
+  SlimModel model;
+  model.degree = params.degree;
+  model.tErr = globals.tErr;
+  model.alpha = kSlimAlpha;
+  linkTree(model, std::move(surfels), box.centre());
+  return model;
 }
 
 }  // namespace
@@ -405,10 +475,18 @@ SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const gl
   return out;
 }
 
-SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree) {
+int slimSlabsFor(std::size_t points, double bytesFree) {
+  const double need = double(points) * (kSlimBuildBytesPerPoint + 24.0);  // + the slab's copy of its points
+  if (!(bytesFree > 0.0)) return 64;
+  // A slab's overlap adds up to 2 r0 of a box 10 r0 across: a fifth more points in the worst case.
+  return std::clamp(int(std::ceil(1.2 * need / bytesFree)), 1, 64);
+}
+
+SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree, const std::vector<char>* counted) {
   const std::size_t n = cloud.size();
   std::vector<double> eigen(n, 0.0), spacing(n, 0.0);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    if (counted && !(*counted)[i]) return;
     std::vector<std::uint32_t> near;
     const glm::dvec3 p(cloud.positions[i]);
     tree.nearest(p, 11, near);  // the point and its ten nearest neighbours, nearest (itself) first
@@ -426,9 +504,12 @@ SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree)
   });
   // Summed in index order so the answer does not depend on the thread schedule.
   SlimNeighbourhood out;
-  if (n) {
-    out.lambda = std::accumulate(eigen.begin(), eigen.end(), 0.0) / double(n);
-    out.spacing = std::accumulate(spacing.begin(), spacing.end(), 0.0) / double(n);
+  double lambdaSum = 0.0, spacingSum = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!counted || (*counted)[i]) lambdaSum += eigen[i], spacingSum += spacing[i], ++out.points;
+  if (out.points) {
+    out.lambda = lambdaSum / double(out.points);
+    out.spacing = spacingSum / double(out.points);
   }
   return out;
 }
@@ -439,6 +520,7 @@ SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params, const 
   if (!(params.tErr >= 0.0) || !std::isfinite(params.tErr))
     throw std::invalid_argument("SLIM fit: T_err " + std::to_string(params.tErr) + " is not a finite length >= 0");
   if (params.levels < 1) throw std::invalid_argument("SLIM fit: levels " + std::to_string(params.levels) + " < 1");
+  if (params.slabs > 64) throw std::invalid_argument("SLIM fit: " + std::to_string(params.slabs) + " slabs; at most 64");
   if (cloud.size() < 11)
     throw std::invalid_argument("SLIM fit: " + std::to_string(cloud.size()) +
                                 " points; lambda of eq. 3 needs each point and ten neighbours (at least 11 points)");
@@ -446,7 +528,14 @@ SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params, const 
   validatePointCloud(cloud);
   const Bounds b = cloud.bounds();
   if (!(glm::length(b.hi - b.lo) > 0.0)) throw std::invalid_argument("SLIM fit: all points coincide (zero bounding box)");
-  return Builder(cloud, params, progress).run();
+  if (params.slabs > 1) return buildInSlabs(cloud, params, progress);
+  Builder builder(cloud, params, progress);
+  SlimModel model;
+  model.degree = params.degree;
+  model.tErr = builder.tErr();
+  model.alpha = kSlimAlpha;
+  linkTree(model, builder.run(), b.centre());
+  return model;
 }
 
 }  // namespace isopoint

@@ -35,7 +35,21 @@ struct SlimFitParams {
   double tErr = 0.0;
   int levels = 12;      ///< at most this many levels; the last one makes every surfel a leaf
   unsigned seed = 1;    ///< of the random choice of centres among uncovered points
+  /// Slabs along the bounding box's longest axis the build runs in one after another (paper 002's
+  /// David statue, whose points did not fit in memory at once); 1: the whole cloud at once; 0:
+  /// chosen by the caller from the memory budget (slimSlabsFor), read by buildSlim as 1.
+  int slabs = 1;
 };
+
+/// What the build holds per input point beyond the cloud itself: the k-d tree, the two overlap
+/// measures, the batch marks and orders (measured: `slim build` peak RSS against the point count,
+/// 99 B a point with the cloud's 24).
+constexpr double kSlimBuildBytesPerPoint = 80.0;
+
+/// The slabs a build of `points` needs to stay within `bytesFree` (what the budget leaves once
+/// the cloud is loaded): each slab holds its share of the points plus its overlap, copied, with
+/// its build's own structures; at least 1, at most 64.
+[[nodiscard]] int slimSlabsFor(std::size_t points, double bytesFree);
 
 /// Called after each batch of surfels with the fraction of input points covered by leaves so far.
 using SlimProgress = std::function<void(double coveredFraction)>;
@@ -64,17 +78,26 @@ struct SlimNeighbourhood {
   /// The mean distance of a point to its six nearest others (mm): the average spacing that
   /// meanPointSpacing estimates, here exact over every point.
   double spacing = 0.0;
+  std::size_t points = 0;  ///< how many points the means are over
 };
 
-/// The neighbourhood statistics of a cloud of at least 11 points (tree built on its positions).
-[[nodiscard]] SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree);
+/// The neighbourhood statistics of a cloud of at least 11 points (tree built on its positions),
+/// over every point or, given `counted` (one flag a point), over the flagged ones only (a slab's
+/// own points, whose neighbours may lie in its overlap).
+[[nodiscard]] SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree,
+                                                  const std::vector<char>* counted = nullptr);
 
 /// The MDL energy E(r) = e(r)^2 + lambda (T_err / r)^2 of paper 002, eq. 3.
 [[nodiscard]] inline double slimEnergy(double e, double lambda, double tErr, double r) {
   return e * e + lambda * (tErr / r) * (tErr / r);
 }
 
-/// Builds the SLIM model of an oriented point cloud (positions and unit normals). Throws
+/// Builds the SLIM model of an oriented point cloud (positions and unit normals). With
+/// params.slabs > 1 the cloud is cut across its longest axis into that many slabs of equal
+/// width, each built alone from its own points and those within r0 = L / 10 of it (the overlap
+/// its balls reach into), its centres and coverage among its own points only; lambda and T_err
+/// are the whole cloud's (summed over the slabs' own points first), and one tree links the
+/// slabs' surfels under one root. Throws
 /// std::invalid_argument for a cloud without normals, with non-finite values, with fewer than 11
 /// points (lambda needs ten neighbours), with a zero bounding-box diagonal (all points coincident), or
 /// for a degree outside 1-3, a negative T_err or levels < 1. Deterministic for a given seed.

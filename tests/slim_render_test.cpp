@@ -155,6 +155,31 @@ TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
   EXPECT_NE(info.output.find("degree       3"), std::string::npos) << info.output;
 }
 
+// A budget too small for the whole build makes `slim build` run in slabs (and say how many), and
+// the model it writes is still the sphere.
+TEST(SlimMethod, SlimBuildRunsInSlabsWithinTheMemoryBudget) {
+  test::TempFolder dir("slim_slabs");
+  const std::string model = dir.path("sphere.slim");
+  // 200 000 points: 10 MB held as a cloud, about 21 MB for the whole build; 24 MB leaves 14.
+  const test::CliResult built =
+      test::runIsopoint("slim build synthetic-points:sphere,n=64,radius=20,count=200000,sigma=0.05 --max-memory 24M -o " + model);
+  ASSERT_EQ(built.code, 0) << built.output;
+  const double held = 200000.0 * (12 + 12 + 4 + 24);  // render_command.cpp renderBytesPerPoint
+  const int expected = int(std::ceil(1.2 * 200000.0 * (kSlimBuildBytesPerPoint + 24.0) / (24.0 * 1024 * 1024 - held)));
+  ASSERT_GT(expected, 1);
+  EXPECT_NE(built.output.find("(" + std::to_string(expected) + " slabs)"), std::string::npos) << built.output;
+  const SlimModel m = loadSlim(model, 0);
+  double worstCentre = 0;
+  for (const Surfel& s : m.surfels)
+    if (s.leaf) worstCentre = std::max(worstCentre, std::abs(glm::length(s.centre - glm::dvec3(31.5)) - 20.0));
+  EXPECT_LT(worstCentre, 0.3);
+  // --slabs says it outright.
+  const test::CliResult three =
+      test::runIsopoint("slim build synthetic-points:sphere,n=64,radius=20,count=5000 --slabs 3 -o " + model);
+  ASSERT_EQ(three.code, 0) << three.output;
+  EXPECT_NE(three.output.find("(3 slabs)"), std::string::npos) << three.output;
+}
+
 TEST(SlimMethod, BadRequestsAreRefusedAndWriteNothing) {
   test::TempFolder dir("slim_refusals");
   const std::string model = dir.path("m.slim");

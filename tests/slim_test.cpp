@@ -354,8 +354,9 @@ TEST_P(SlimSphere, RaysHitTheSphere) {  // (c)
   }
 }
 
-TEST_P(SlimSphere, HierarchyIsOrderedLinkedAndEnclosed) {  // (e)
-  const SlimModel& m = sphereModel(GetParam(), 0.1).model;
+/// The tree's invariants: one root first, parents before children, children contiguous and
+/// one level down, a child's centre in its parent's ball, every ball inside the root's.
+void expectAWellFormedTree(const SlimModel& m) {
   ASSERT_EQ(m.root, 0);
   ASSERT_GT(m.size(), 1u);
   const Surfel& root = m.surfels[0];
@@ -386,6 +387,10 @@ TEST_P(SlimSphere, HierarchyIsOrderedLinkedAndEnclosed) {  // (e)
     linked += std::size_t(s.childCount);
   }
   EXPECT_EQ(linked, m.size() - 1);  // every surfel but the root is exactly one surfel's child
+}
+
+TEST_P(SlimSphere, HierarchyIsOrderedLinkedAndEnclosed) {  // (e)
+  expectAWellFormedTree(sphereModel(GetParam(), 0.1).model);
 }
 
 INSTANTIATE_TEST_SUITE_P(Degrees, SlimSphere, ::testing::Values(1, 2, 3));
@@ -453,6 +458,64 @@ TEST(SlimBuild, DefaultTErrIsThreePointSpacings) {
   const PointCloud cloud = sampleSphere(3000, 0.0, 9);
   const SlimModel m = buildSlim(cloud, {});
   EXPECT_NEAR(m.tErr, 3.0 * meanPointSpacing(cloud), 0.03 * m.tErr);  // that one samples 2000 of the points
+}
+
+// The paper's David statue was built in slabs because its points did not fit in memory at once.
+// In 4 slabs across x the sphere keeps every property of the whole build: lambda and T_err are
+// the whole cloud's, every point is covered, the rays meet the sphere as closely, also where they
+// cross a seam (x = -10, 0, 10), and the slabs' leaves link into one tree.
+TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
+  const PointCloud cloud = sampleSphere(20000, 0.1, 11);
+  SlimFitParams params;  // T_err from the spacing, so the slabs' sums are what decides it
+  const SlimModel whole = buildSlim(cloud, params);
+  params.slabs = 4;
+  const SlimModel slabs = buildSlim(cloud, params);
+  EXPECT_NEAR(slabs.tErr, whole.tErr, 1e-9 * whole.tErr);
+  expectAWellFormedTree(slabs);
+  std::printf("[slim] whole: %zu leaves; 4 slabs: %zu leaves\n", whole.leafCount(), slabs.leafCount());
+  // The seams add the leaves whose balls a slab could not share with its neighbour, not more.
+  EXPECT_GE(double(slabs.leafCount()), 0.8 * double(whole.leafCount()));
+  EXPECT_LE(double(slabs.leafCount()), 1.5 * double(whole.leafCount()));
+  int uncovered = 0;
+  for (const glm::vec3& p : cloud.positions) {
+    double o = 0.0;
+    for (const Surfel& s : slabs.surfels)
+      if (s.leaf) o += slimWeight(glm::length(glm::dvec3(p) - s.centre), kSlimAlpha * s.radius);
+    uncovered += o < kSlimGamma;
+  }
+  EXPECT_EQ(uncovered, 0);
+  const RayStats a = castRays(whole, 2000, 21), b = castRays(slabs, 2000, 21);
+  std::printf("[slim] radial RMS whole %.5f, slabs %.5f; normals %.3f / %.3f deg\n", a.rmsRadial, b.rmsRadial, a.meanNormalDeg,
+              b.meanNormalDeg);
+  EXPECT_EQ(b.hits, b.trueHits);
+  EXPECT_LT(b.rmsRadial, 1e-3 * kR);
+  EXPECT_LT(b.meanNormalDeg, 1.0);
+  EXPECT_NEAR(b.meanH, 1.0 / kR, 0.02 / kR);
+  // Rays at the seams: aimed at the centre through points of the sphere on the planes x = -10, 0, 10.
+  const SlimIndex index(slabs);
+  double seam2 = 0.0;
+  int seamRays = 0, seamHits = 0;
+  for (double x : {-10.0, 0.0, 10.0})
+    for (int k = 0; k < 60; ++k) {
+      const double phi = 2.0 * M_PI * k / 60.0, rho = std::sqrt(kR * kR - x * x);
+      const glm::dvec3 on(x, rho * std::cos(phi), rho * std::sin(phi));
+      const Ray ray{2.0 * on, -glm::normalize(on)};
+      ++seamRays;
+      glm::dvec3 hit, normal;
+      if (!slimRayHit(slabs, index, ray, hit, normal)) continue;
+      ++seamHits;
+      seam2 += (glm::length(hit) - kR) * (glm::length(hit) - kR);
+    }
+  EXPECT_EQ(seamHits, seamRays);
+  EXPECT_LT(std::sqrt(seam2 / std::max(seamHits, 1)), 1e-3 * kR);
+}
+
+TEST(SlimBuild, SlabsForAMemoryBudget) {
+  EXPECT_EQ(slimSlabsFor(1000, 1e9), 1);
+  // 10 M points need about 1 GB: two slabs in 700 MB, and never more than 64.
+  EXPECT_EQ(slimSlabsFor(10'000'000, 7e8), int(std::ceil(1.2 * 1e7 * (kSlimBuildBytesPerPoint + 24.0) / 7e8)));
+  EXPECT_EQ(slimSlabsFor(10'000'000, 1e3), 64);
+  EXPECT_EQ(slimSlabsFor(10'000'000, -5.0), 64);  // the cloud alone is over the budget
 }
 
 TEST(SlimNeighbourhood, LambdaAndSpacingOfAPlanarGrid) {
