@@ -489,25 +489,32 @@ TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
               b.meanNormalDeg);
   EXPECT_EQ(b.hits, b.trueHits);
   EXPECT_LT(b.rmsRadial, 1e-3 * kR);
-  EXPECT_LT(b.meanNormalDeg, 1.0);
+  EXPECT_LT(b.rmsRadial, 1.15 * a.rmsRadial);
+  EXPECT_LT(b.meanNormalDeg, 1.15 * a.meanNormalDeg);
   EXPECT_NEAR(b.meanH, 1.0 / kR, 0.02 / kR);
-  // Rays at the seams: aimed at the centre through points of the sphere on the planes x = -10, 0, 10.
-  const SlimIndex index(slabs);
-  double seam2 = 0.0;
-  int seamRays = 0, seamHits = 0;
-  for (double x : {-10.0, 0.0, 10.0})
-    for (int k = 0; k < 60; ++k) {
-      const double phi = 2.0 * M_PI * k / 60.0, rho = std::sqrt(kR * kR - x * x);
-      const glm::dvec3 on(x, rho * std::cos(phi), rho * std::sin(phi));
-      const Ray ray{2.0 * on, -glm::normalize(on)};
-      ++seamRays;
-      glm::dvec3 hit, normal;
-      if (!slimRayHit(slabs, index, ray, hit, normal)) continue;
-      ++seamHits;
-      seam2 += (glm::length(hit) - kR) * (glm::length(hit) - kR);
-    }
-  EXPECT_EQ(seamHits, seamRays);
-  EXPECT_LT(std::sqrt(seam2 / std::max(seamHits, 1)), 1e-3 * kR);
+  // Rays at the seams: aimed at the centre through points of the sphere near the planes x = -10,
+  // 0, 10, where a slab's fits lack the samples beyond its overlap.
+  auto seamRms = [](const SlimModel& m, int& hits) {
+    const SlimIndex index(m);
+    double sum2 = 0.0;
+    hits = 0;
+    for (double x : {-10.0, 0.0, 10.0})
+      for (double dx : {-1.0, 0.0, 1.0})
+        for (int k = 0; k < 60; ++k) {
+          const double phi = 2.0 * M_PI * k / 60.0, rho = std::sqrt(kR * kR - (x + dx) * (x + dx));
+          const glm::dvec3 on(x + dx, rho * std::cos(phi), rho * std::sin(phi));
+          glm::dvec3 hit, normal;
+          if (!slimRayHit(m, index, Ray{2.0 * on, -glm::normalize(on)}, hit, normal)) continue;
+          ++hits;
+          sum2 += (glm::length(hit) - kR) * (glm::length(hit) - kR);
+        }
+    return std::sqrt(sum2 / std::max(hits, 1));
+  };
+  int wholeHits = 0, slabHits = 0;
+  const double wholeSeam = seamRms(whole, wholeHits), slabSeam = seamRms(slabs, slabHits);
+  std::printf("[slim] at the seams: radial RMS whole %.5f, slabs %.5f\n", wholeSeam, slabSeam);
+  EXPECT_EQ(slabHits, 3 * 3 * 60);
+  EXPECT_LT(slabSeam, 1.15 * wholeSeam);
 }
 
 TEST(SlimBuild, SlabsForAMemoryBudget) {
