@@ -47,7 +47,9 @@ void validatePointCloud(const PointCloud& cloud);
 
 /// The cloud's average spacing as CGAL defines it: each point's mean distance to its k nearest
 /// other points, averaged over the points (estimated on an even sample of at most `samples` of
-/// them, exactly for each through a k-d tree); 0 for fewer than two points. The
+/// them, exactly for each, holding about 50 bytes a sampled point and none a cloud point: a k-d
+/// tree over a subsample bounds each sample's neighbours, one pass over the cloud finds them);
+/// 0 for fewer than two points. The
 /// natural unit of a splat radius and of a smoothing length: nearest-neighbour distances alone
 /// understate the gaps of randomly placed points.
 [[nodiscard]] double meanPointSpacing(const PointCloud& cloud, int k = 6, std::size_t samples = 2000);

@@ -58,16 +58,20 @@ RenderSettings pointSettings(int size) {
 namespace {
 
 // Each point's mean distance to its six nearest others, averaged over the points, over every pair.
-double bruteForceSpacing(const PointCloud& cloud) {
+/// The mean over every `stride`-th point of its mean distance to its six nearest others, by
+/// brute force over every pair.
+double bruteForceSpacing(const PointCloud& cloud, std::size_t stride = 1) {
   double sum = 0;
-  for (const glm::vec3& p : cloud.positions) {
+  std::size_t queries = 0;
+  for (std::size_t i = 0; i < cloud.size(); i += stride) {
     std::vector<double> d;
-    for (const glm::vec3& q : cloud.positions)
-      if (&p != &q) d.push_back(glm::length(glm::dvec3(p) - glm::dvec3(q)));
+    for (std::size_t j = 0; j < cloud.size(); ++j)
+      if (j != i) d.push_back(glm::length(glm::dvec3(cloud.positions[i]) - glm::dvec3(cloud.positions[j])));
     std::partial_sort(d.begin(), d.begin() + 6, d.end());
-    sum += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6 / double(cloud.size());
+    sum += (d[0] + d[1] + d[2] + d[3] + d[4] + d[5]) / 6;
+    ++queries;
   }
-  return sum;
+  return sum / double(queries);
 }
 
 }  // namespace
@@ -99,6 +103,25 @@ TEST(PointScene, BoundsAreThePointsBoxAndDefaultsGiveTheirSpacing) {
   EXPECT_NEAR(meanPointSpacing(line, 6, std::size_t(1) << 20), lineExpected, 1e-9);
   EXPECT_NEAR(lineExpected, 1.0, 0.002);  // inside: 0.5, 0.5, 1, 1, 1.5, 1.5
   EXPECT_THROW((void)s.grid(), std::logic_error);
+}
+
+// Past 65 536 points the spacing's neighbours are bounded through a subsample and found in one
+// pass over the cloud: still exact, on a noisy sphere with a dense cluster, exact duplicates
+// (a scanner's repeated returns) and far outliers.
+TEST(PointScene, SpacingOfALargeCloudIsExactWithDuplicatesAndOutliers) {
+  PointCloud cloud;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int i = 0; i < 150000; ++i) {
+    const glm::dvec3 d = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
+    cloud.positions.emplace_back(d * (30.0 + 0.2 * g(rng)));
+  }
+  for (int i = 0; i < 20000; ++i) cloud.positions.emplace_back(30.0 + 0.05 * g(rng), 0.05 * g(rng), 0.05 * g(rng));
+  for (int i = 0; i < 20000; ++i) cloud.positions.push_back(cloud.positions[std::size_t(i) * 7]);
+  for (int i = 0; i < 50; ++i) cloud.positions.emplace_back(500.0 + 40.0 * i, -300.0, 90.0 * (i % 3));
+  std::shuffle(cloud.positions.begin(), cloud.positions.end(), rng);
+  const std::size_t stride = cloud.size() / 2000;
+  EXPECT_NEAR(meanPointSpacing(cloud), bruteForceSpacing(cloud, stride), 1e-9);
 }
 
 TEST(PointSplats, OrientedDiscsCoverTheSphereAndLieOnIt) {
