@@ -37,6 +37,12 @@ int runSlimBuild(const SlimBuildSettings& s, std::ostream& out) {
       applyTransform(points, it->second);
     }
     out << input << ": " << points.size() << " oriented points\n";
+    if (merged.size() == 0) {
+      merged = std::move(points);  // one input: no second copy of its points
+      merged.values = {};           // the fit reads positions and normals only
+      merged.valueName.clear();
+      continue;
+    }
     merged.positions.insert(merged.positions.end(), points.positions.begin(), points.positions.end());
     merged.normals.insert(merged.normals.end(), points.normals.begin(), points.normals.end());
   }

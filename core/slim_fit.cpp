@@ -369,8 +369,11 @@ SlimModel buildInSlabs(const PointCloud& cloud, const SlimFitParams& params, con
   // One slab's points: its own and those within the overlap of it, copied, flagged as own or not.
   auto cut = [&](int k, PointCloud& part, std::vector<char>& own) {
     part = PointCloud{};
-    own.clear();
+    own = std::vector<char>{};
     const double a = lo + k * width - overlap, b = lo + (k + 1) * width + overlap;
+    std::size_t count = 0;
+    for (const glm::vec3& p : cloud.positions) count += p[axis] >= a && p[axis] <= b;
+    part.positions.reserve(count), part.normals.reserve(count), own.reserve(count);  // no growth slack
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       const double x = cloud.positions[i][axis];
       if (x < a || x > b) continue;

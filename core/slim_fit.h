@@ -42,9 +42,9 @@ struct SlimFitParams {
 };
 
 /// What the build holds per input point beyond the cloud itself: the k-d tree, the two overlap
-/// measures, the batch marks and orders (measured: `slim build` peak RSS against the point count,
-/// 99 B a point with the cloud's 24).
-constexpr double kSlimBuildBytesPerPoint = 80.0;
+/// measures, the batch marks and orders (measured: `slim build` of 2 M points rose 109 MB above
+/// its resident size at the build's start).
+constexpr double kSlimBuildBytesPerPoint = 56.0;
 
 /// The slabs a build of `points` needs to stay within `bytesFree` (what the budget leaves once
 /// the cloud is loaded): each slab holds its share of the points plus its overlap, copied, with
