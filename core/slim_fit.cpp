@@ -162,9 +162,11 @@ class Builder {
   /// A build over `cloud`; `own` (one flag a point, or null for all) holds the points whose
   /// coverage it answers for and among which it picks centres, the rest only lend their samples
   /// to the fits (a slab's overlap). Without `globals` they come from this cloud.
+  /// `prior`: leaves already fitted (the previous slab's) whose coverage of these points counts.
   Builder(const PointCloud& cloud, const SlimFitParams& params, const SlimProgress& progress,
-          const SlimGlobals* globals = nullptr, const std::vector<char>* own = nullptr)
-      : cloud_(cloud), params_(params), progress_(progress), own_(own), tree_(cloud.positions) {
+          const SlimGlobals* globals = nullptr, const std::vector<char>* own = nullptr,
+          const std::vector<Surfel>* prior = nullptr)
+      : cloud_(cloud), params_(params), progress_(progress), own_(own), prior_(prior), tree_(cloud.positions) {
     const SlimGlobals g = globals ? *globals : globalsOf(cloud.bounds(), slimNeighbourhood(cloud, tree_), params);
     diagonal_ = g.diagonal, r0_ = g.r0, lambda_ = g.lambda, tErr_ = g.tErr;
   }
@@ -184,6 +186,7 @@ class Builder {
   const SlimFitParams& params_;
   const SlimProgress& progress_;
   const std::vector<char>* own_;
+  const std::vector<Surfel>* prior_;
   KdTree tree_;
   double diagonal_ = 0.0, r0_ = 0.0, lambda_ = 0.0, tErr_ = 0.0;
 };
@@ -260,6 +263,9 @@ std::vector<Surfel> Builder::run() {
   std::vector<std::uint32_t> blocked(n, 0);
   std::uint32_t batchStamp = 0;
   std::mt19937 rng(params_.seed);
+  if (prior_)
+    for (const Surfel& s : *prior_)
+      if (s.leaf) addOverlap(s, leafOverlap, scratch);
   for (int level = 1; level <= params_.levels; ++level) {
     // Level k covers what the leaves of levels 1..k-1 left uncovered (section 2).
     order.clear();
@@ -399,7 +405,7 @@ SlimModel buildInSlabs(const PointCloud& cloud, const SlimFitParams& params, con
   whole.lambda = lambdaSum / double(whole.points);
   whole.spacing = spacingSum / double(whole.points);
   const SlimGlobals globals = globalsOf(box, whole, params);
-  std::vector<Surfel> surfels;
+  std::vector<Surfel> surfels, previous;
   for (int k = 0; k < params.slabs; ++k) {
     cut(k, part, own);
     if (std::find(own.begin(), own.end(), char(1)) == own.end()) continue;  // an empty slab
@@ -408,8 +414,10 @@ SlimModel buildInSlabs(const PointCloud& cloud, const SlimFitParams& params, con
     const SlimProgress slabProgress = [&](double f) {
       if (progress) progress((double(k) + f) / double(params.slabs));
     };
-    std::vector<Surfel> mine = Builder(part, slabParams, slabProgress, &globals, &own).run();
+    // The previous slab's leaves cover this one's points in the overlap, as one build would.
+    std::vector<Surfel> mine = Builder(part, slabParams, slabProgress, &globals, &own, &previous).run();
     surfels.insert(surfels.end(), mine.begin(), mine.end());
+    previous = std::move(mine);
   }
   SlimModel model;
   model.degree = params.degree;

@@ -94,10 +94,11 @@ struct SlimNeighbourhood {
 
 /// Builds the SLIM model of an oriented point cloud (positions and unit normals). With
 /// params.slabs > 1 the cloud is cut across its longest axis into that many slabs of equal
-/// width, each built alone from its own points and those within r0 = L / 10 of it (the overlap
-/// its balls reach into), its centres and coverage among its own points only; lambda and T_err
-/// are the whole cloud's (summed over the slabs' own points first), and one tree links the
-/// slabs' surfels under one root. Throws
+/// width, built one after another, each from its own points and those within r0 = L / 10 of it
+/// (the overlap its balls reach into), its centres and coverage among its own points only and
+/// the previous slab's leaves counted in that coverage; lambda and T_err are the whole cloud's
+/// (summed over the slabs' own points first), and one tree links the slabs' surfels under one
+/// root. Throws
 /// std::invalid_argument for a cloud without normals, with non-finite values, with fewer than 11
 /// points (lambda needs ten neighbours), with a zero bounding-box diagonal (all points coincident), or
 /// for a degree outside 1-3, a negative T_err or levels < 1. Deterministic for a given seed.

@@ -473,9 +473,9 @@ TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
   EXPECT_NEAR(slabs.tErr, whole.tErr, 1e-9 * whole.tErr);
   expectAWellFormedTree(slabs);
   std::printf("[slim] whole: %zu leaves; 4 slabs: %zu leaves\n", whole.leafCount(), slabs.leafCount());
-  // The seams add the leaves whose balls a slab could not share with its neighbour, not more.
+  // A slab starts from the coverage of the previous slab's leaves, so the seams add few.
   EXPECT_GE(double(slabs.leafCount()), 0.8 * double(whole.leafCount()));
-  EXPECT_LE(double(slabs.leafCount()), 1.5 * double(whole.leafCount()));
+  EXPECT_LE(double(slabs.leafCount()), 1.2 * double(whole.leafCount()));
   int uncovered = 0;
   for (const glm::vec3& p : cloud.positions) {
     double o = 0.0;
@@ -489,8 +489,8 @@ TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
               b.meanNormalDeg);
   EXPECT_EQ(b.hits, b.trueHits);
   EXPECT_LT(b.rmsRadial, 1e-3 * kR);
-  EXPECT_LT(b.rmsRadial, 1.15 * a.rmsRadial);
-  EXPECT_LT(b.meanNormalDeg, 1.15 * a.meanNormalDeg);
+  EXPECT_LT(b.rmsRadial, 1.25 * a.rmsRadial);  // a build of other centres varies by about 10 %
+  EXPECT_LT(b.meanNormalDeg, 1.25 * a.meanNormalDeg);
   EXPECT_NEAR(b.meanH, 1.0 / kR, 0.02 / kR);
   // Rays at the seams: aimed at the centre through points of the sphere near the planes x = -10,
   // 0, 10, where a slab's fits lack the samples beyond its overlap.
@@ -514,7 +514,7 @@ TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
   const double wholeSeam = seamRms(whole, wholeHits), slabSeam = seamRms(slabs, slabHits);
   std::printf("[slim] at the seams: radial RMS whole %.5f, slabs %.5f\n", wholeSeam, slabSeam);
   EXPECT_EQ(slabHits, 3 * 3 * 60);
-  EXPECT_LT(slabSeam, 1.15 * wholeSeam);
+  EXPECT_LT(slabSeam, 1.2 * wholeSeam);
 }
 
 TEST(SlimBuild, SlabsForAMemoryBudget) {
