@@ -487,10 +487,12 @@ SlimLocalFit fitSlimSurfel(const PointCloud& cloud, const KdTree& tree, const gl
 }
 
 int slimSlabsFor(std::size_t points, double bytesFree) {
-  const double need = double(points) * (kSlimBuildBytesPerPoint + 24.0);  // + the slab's copy of its points
-  if (!(bytesFree > 0.0)) return 64;
-  // A slab's overlap adds up to 2 r0 of a box 10 r0 across: a fifth more points in the worst case.
-  return std::clamp(int(std::ceil(1.2 * need / bytesFree)), 1, 64);
+  if (double(points) * kSlimBuildBytesPerPoint <= bytesFree) return 1;
+  // A slab of K holds 1/K of the points and those within r0 = L / 10 on either side of it (at most
+  // a fifth of the cloud's length), copied (24 bytes a point) with its own build's structures.
+  const double share = bytesFree / (double(points) * (kSlimBuildBytesPerPoint + 24.0)) - 0.2;
+  if (!(share > 0.0)) return 64;
+  return std::clamp(int(std::ceil(1.0 / share)), 2, 64);
 }
 
 SlimNeighbourhood slimNeighbourhood(const PointCloud& cloud, const KdTree& tree, const std::vector<char>* counted) {

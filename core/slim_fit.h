@@ -47,8 +47,8 @@ struct SlimFitParams {
 constexpr double kSlimBuildBytesPerPoint = 56.0;
 
 /// The slabs a build of `points` needs to stay within `bytesFree` (what the budget leaves once
-/// the cloud is loaded): each slab holds its share of the points plus its overlap, copied, with
-/// its build's own structures; at least 1, at most 64.
+/// the cloud is loaded): 1 when the whole build fits, else enough that a slab's share of the
+/// points plus its overlap, copied, with its own build's structures fits; at most 64.
 [[nodiscard]] int slimSlabsFor(std::size_t points, double bytesFree);
 
 /// Called after each batch of surfels with the fraction of input points covered by leaves so far.

@@ -160,13 +160,13 @@ TEST(SlimMethod, SlimBuildWritesAModelThatInfoAndTheReaderOpen) {
 TEST(SlimMethod, SlimBuildRunsInSlabsWithinTheMemoryBudget) {
   test::TempFolder dir("slim_slabs");
   const std::string model = dir.path("sphere.slim");
-  // 200 000 points: 10 MB held as a cloud, about 21 MB for the whole build; 24 MB leaves 14.
+  // 200 000 points: 10.4 MB held as a cloud (52 B a point, render_command.cpp renderBytesPerPoint)
+  // and 11.2 MB for the whole build; 17 MB leaves 7.4, where a slab may take 0.46 - 0.2 of the
+  // 16 MB it needs with its copy: 4 slabs (core/slim_fit.h slimSlabsFor).
   const test::CliResult built =
-      test::runIsopoint("slim build synthetic-points:sphere,n=64,radius=20,count=200000,sigma=0.05 --max-memory 24M -o " + model);
+      test::runIsopoint("slim build synthetic-points:sphere,n=64,radius=20,count=200000,sigma=0.05 --max-memory 17M -o " + model);
   ASSERT_EQ(built.code, 0) << built.output;
-  const double held = 200000.0 * (12 + 12 + 4 + 24);  // render_command.cpp renderBytesPerPoint
-  const int expected = int(std::ceil(1.2 * 200000.0 * (kSlimBuildBytesPerPoint + 24.0) / (24.0 * 1024 * 1024 - held)));
-  ASSERT_GT(expected, 1);
+  const int expected = 4;
   EXPECT_NE(built.output.find("(" + std::to_string(expected) + " slabs)"), std::string::npos) << built.output;
   const SlimModel m = loadSlim(model, 0);
   double worstCentre = 0;

@@ -519,9 +519,11 @@ TEST(SlimBuild, SlabsAcrossTheLongestAxisKeepTheWholeBuildsSurface) {
 
 TEST(SlimBuild, SlabsForAMemoryBudget) {
   EXPECT_EQ(slimSlabsFor(1000, 1e9), 1);
-  // 10 M points need about 1 GB: two slabs in 700 MB, and never more than 64.
-  EXPECT_EQ(slimSlabsFor(10'000'000, 7e8), int(std::ceil(1.2 * 1e7 * (kSlimBuildBytesPerPoint + 24.0) / 7e8)));
-  EXPECT_EQ(slimSlabsFor(10'000'000, 1e3), 64);
+  // 10 M points: the whole build (56 B a point) fits in 600 MB. In 400 MB a slab may hold half
+  // of the 80 B a point it needs with its copy, less the overlap's fifth: 0.3, so 4 slabs.
+  EXPECT_EQ(slimSlabsFor(10'000'000, 6e8), 1);
+  EXPECT_EQ(slimSlabsFor(10'000'000, 4e8), 4);
+  EXPECT_EQ(slimSlabsFor(10'000'000, 1e8), 64);   // not even the overlap fits: the most there are
   EXPECT_EQ(slimSlabsFor(10'000'000, -5.0), 64);  // the cloud alone is over the budget
 }
 
