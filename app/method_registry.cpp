@@ -1,5 +1,7 @@
 #include "app/method_registry.h"
 
+#include "core/slim_lod.h"
+
 #include <algorithm>
 #include <chrono>
 
@@ -287,11 +289,12 @@ std::vector<MethodEntry> makeRegistry() {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.
       if (p.kind == SceneKind::Slim) {
         run.slimModel = p.slim;
-        return std::make_unique<gpu::SlimMethod>(*p.slim, gpu::Counters{{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}});
+        return std::make_unique<gpu::SlimMethod>(*p.slim, gpu::Counters{{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}},
+                                                 s.slimLod);
       }
       auto model = std::make_shared<const SlimModel>(buildSlimModel(p, s, run));
       run.slimModel = model;
-      return std::make_unique<gpu::SlimMethod>(*model, run.counters);
+      return std::make_unique<gpu::SlimMethod>(*model, run.counters, s.slimLod);
     };
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                   const ProgressFn& progress) {
@@ -299,9 +302,12 @@ std::vector<MethodEntry> makeRegistry() {
       if (p.kind != SceneKind::Slim) run.slimModel = std::make_shared<const SlimModel>(buildSlimModel(p, s, run));
       else run.slimModel = p.slim, run.counters = {{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}}, run.counted = true;
       const SlimModel& model = *run.slimModel;
-      const SlimIndex index(model);
+      const std::vector<int> cut = slimLodCut(model, camera, s.slimLod);  // what the GL method draws
+      const std::size_t drawn = cut.size();
+      const SlimIndex index(model, cut);
       SlimFrameStats stats;
       HitImage hits = renderSlimCpu(model, index, camera, stats, progress);
+      run.counters.emplace_back("drawn", drawn);
       if (stats.hits) run.curvatureMeans = glm::dvec2(stats.meanCurvatureSum, stats.gaussianCurvatureSum) / double(stats.hits);
       return hits;
     };

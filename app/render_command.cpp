@@ -1,5 +1,7 @@
 #include "app/render_command.h"
 
+#include "core/slim_lod.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -346,7 +348,7 @@ std::vector<std::uint8_t> shadeBySlimCurvature(const HitImage& hits, const Camer
   const ColourMap map = s.shading.colourMap;
   const SlimCurvature which = map == ColourMap::MeanCurvature ? SlimCurvature::Mean
                               : map == ColourMap::GaussianCurvature ? SlimCurvature::Gaussian : SlimCurvature::Max;
-  const SlimIndex index(model);
+  const SlimIndex index(model, slimLodCut(model, camera, s.slimLod));  // the surfels the frame drew
   const std::vector<double> c = slimPixelCurvature(model, index, camera, hits, which);
   glm::dvec2 range;
   if (s.colour.range) {

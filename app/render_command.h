@@ -27,6 +27,7 @@
 #include "gpu/scene_method.h"
 #include "gpu/volume_textures.h"
 #include "core/slim_fit.h"
+#include "core/slim_lod.h"
 #include "volumes/load.h"
 
 namespace isopoint {
@@ -90,6 +91,7 @@ struct RenderSettings {
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   int slimSlabs = 0;          ///< --slabs: the SLIM build's slabs (0: from the memory budget)
+  double slimLod = kSlimLodPixels;  ///< --lod: a SLIM cover stands for its subtree below this projected radius (px)
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
   bool shadows = false;       ///< --shadows: the point PSS traces a shadow ray from every hit

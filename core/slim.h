@@ -36,6 +36,9 @@ struct Surfel {
   std::int32_t parent = -1;                       ///< index of the parent surfel, -1 for the root
   std::int32_t firstChild = -1, childCount = 0;   ///< children are surfels[firstChild, firstChild + childCount)
   bool leaf = true;                               ///< a leaf surfel (its radius is an essential minimum of E(r))
+  /// An internal surfel of a level-of-detail cover (core/slim_fit.h): its surface stands for its
+  /// subtree's where it projects small enough (core/slim_lod.h). Never set on a leaf or the root.
+  bool cover = false;
 };
 
 /// A SLIM model: surfels ordered by level (parents before children), the polynomial degree they

@@ -87,6 +87,11 @@ SlimIndex::SlimIndex(const SlimModel& model) {
   if (!items_.empty()) build(model, 0, int(items_.size()));
 }
 
+SlimIndex::SlimIndex(const SlimModel& model, std::vector<int> surfels) : items_(std::move(surfels)) {
+  nodes_.reserve(2 * items_.size() / kLeafItems + 1);
+  if (!items_.empty()) build(model, 0, int(items_.size()));
+}
+
 int SlimIndex::build(const SlimModel& model, int first, int count) {
   const int id = int(nodes_.size());
   nodes_.push_back({});

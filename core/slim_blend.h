@@ -23,6 +23,8 @@ class SlimIndex {
  public:
   /// Indexes the leaf surfels of `model`; it keeps indices only, so queries take the same model.
   explicit SlimIndex(const SlimModel& model);
+  /// Indexes the given surfels of `model` (a level-of-detail cut, core/slim_lod.h) in place of its leaves.
+  SlimIndex(const SlimModel& model, std::vector<int> surfels);
 
   /// Clears `out` and fills it with the leaves whose ball of radius scale r_i the ray meets at t >= 0.
   void alongRay(const SlimModel& model, const Ray& ray, double scale, std::vector<int>& out) const;

@@ -1,7 +1,8 @@
 // Building a SLIM model from oriented points (paper 002 section 2): local polynomial fits in a
 // surfel frame, the radius of each surfel by the MDL energy E(r) (eq. 3) over sliding golden
-// triplets (eq. 4-5), gamma-coverage of the input by the overlap measure, and the multi-level
-// tree of leaf and internal surfels under one enclosing root ball.
+// triplets (eq. 4-5), gamma-coverage of the input by the overlap measure over the paper's levels
+// of ever finer triplets, and a tree of the leaves under coarse covers under one enclosing root
+// ball.
 //
 // Where this goes beyond the paper: (1) when E still falls at a triplet's largest radius, its
 // minimum lies above the triplet, where the ever finer triplets of later levels cannot reach it;
@@ -11,7 +12,11 @@
 // none of the batch could have covered another's centre and the result is that of picking them
 // one by one (a leaf that followed E above r_r may overlap its batch neighbours more). (3) Internal surfels of a level count in
 // that level's coverage, so a level ends when each point is covered by leaves or by the level's
-// internal surfels; the next level starts from the points leaves leave uncovered.
+// internal surfels; the next level starts from the points leaves leave uncovered. (4) Those
+// internal surfels are not covers of the surface (most leaves sit directly under the root), so
+// they do not go into the model: above the leaves stand coarse covers fitted bottom-up, each a
+// build over the centres and normals of the level below (core/slim_fit.cpp leavesUnderCovers),
+// which level of detail can draw in place of their subtrees (core/slim_lod.h).
 //
 // Sign convention: a surfel's implicit function is f(x) = w - poly(u, v) with (u, v, w) the
 // coordinates of x in the surfel frame; n (the w axis) follows the input normals, so f > 0 on the
@@ -40,6 +45,9 @@ struct SlimFitParams {
   /// chosen by the caller from the memory budget (slimSlabsFor), read by buildSlim as 1.
   int slabs = 1;
 };
+
+/// Level-of-detail covers above the leaves stop at this many surfels (core/slim_fit.cpp).
+constexpr std::size_t kSlimTopCover = 16;
 
 /// What the build holds per input point beyond the cloud itself: the k-d tree, the two overlap
 /// measures, the batch marks and orders (measured: `slim build` of 2 M points rose 109 MB above

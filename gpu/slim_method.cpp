@@ -1,5 +1,7 @@
 #include "gpu/slim_method.h"
 
+#include "core/slim_lod.h"
+
 #include "core/camera.h"
 
 #include <algorithm>
@@ -26,13 +28,14 @@ Program stageProgram(int stage) {
 
 }  // namespace
 
-SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
+SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixels)
     : stage1_(stageProgram(1)),
       stage2_(stageProgram(2)),
       vao_(VertexArray::create()),
       surfels_(Buffer::create()),
       order_(Buffer::create()),
-      counters_(std::move(counters)) {
+      counters_(std::move(counters)),
+      lodPixels_(lodPixels) {
   // Every surfel with a surface (all but the root), in the model's order: parents before their
   // contiguous children, so children stay contiguous here.
   std::vector<int> uploaded(model.surfels.size(), -1);
@@ -56,6 +59,7 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters)
     node.centre = s.centre;
     node.radius = node.subtreeRadius = s.radius;
     node.leaf = s.leaf;
+    node.cover = s.cover;
     nodes_.push_back(node);
   }
   for (std::size_t k = 0; k < model.surfels.size(); ++k) {
@@ -113,8 +117,12 @@ void SlimMethod::prepareFrame(const Camera& camera) {
     stack.pop_back();
     const Node& n = nodes_[std::size_t(i)];
     if (!ballInView(camera, n.centre, n.subtreeRadius)) continue;
+    // core/slim_lod.h's cut (the CPU reference draws the same), culled to the frustum.
+    if (n.leaf || (n.cover && slimCoverStands(camera, n.centre, n.radius, lodPixels_))) {
+      if (ballInView(camera, n.centre, n.radius)) chosen.push_back(i);
+      continue;
+    }
     for (int c = n.firstChild + n.childCount; c-- > n.firstChild;) stack.push_back(c);
-    if (n.leaf && ballInView(camera, n.centre, n.radius)) chosen.push_back(i);
   }
   std::vector<std::pair<float, int>> depth(chosen.size());
   for (std::size_t k = 0; k < chosen.size(); ++k) depth[k] = {float(camera.depth(nodes_[std::size_t(chosen[k])].centre)), chosen[k]};

@@ -15,12 +15,15 @@ class SlimMethod final : public SceneMethod {
  public:
   /// Uploads the model's surfels (the root, which has no surface, aside); `counters` are reported
   /// as the frame's counts (the build's) with the frame's "drawn".
-  SlimMethod(const SlimModel& model, Counters counters);
+  /// `lodPixels`: a cover surfel whose ball projects to at most this many pixels stands for its
+  /// subtree (core/slim_lod.h); 0 draws every leaf.
+  SlimMethod(const SlimModel& model, Counters counters, double lodPixels = 0.0);
   [[nodiscard]] const char* name() const override { return "slim"; }
-  /// Chooses the frame's leaves and sorts them front to back (the depth test then rejects hidden
+  /// Chooses the frame's surfels and sorts them front to back (the depth test then rejects hidden
   /// quads early): down the tree from the root's children, a subtree whose bounding ball misses
-  /// the view frustum is skipped, as is a leaf whose ball does. The image is every leaf's image
-  /// exactly (a ball outside the frustum draws no fragment).
+  /// the view frustum is skipped, a cover that projects small enough is drawn in place of its
+  /// subtree (core/slim_lod.h), and a leaf is drawn where its ball meets the frustum. Culling
+  /// changes no pixel (a ball outside the frustum draws no fragment).
   void prepareFrame(const Camera& camera) override;
   /// Surfels drawn by the last prepareFrame.
   [[nodiscard]] std::size_t drawnCount() const { return std::size_t(count_); }
@@ -35,13 +38,14 @@ class SlimMethod final : public SceneMethod {
   struct Node {
     glm::dvec3 centre;
     double radius = 0, subtreeRadius = 0;  ///< the surfel's ball; the ball about centre holding every ball below
-    bool leaf = true;
+    bool leaf = true, cover = false;
     int firstChild = -1, childCount = 0;   ///< into nodes_ (children are contiguous)
   };
   std::vector<Node> nodes_;   ///< as uploaded: surfels_[i] is nodes_[i]
   std::vector<int> tops_;     ///< the cut's start: the root's children, or every surfel of a flat model
   GLsizei count_ = 0;
   Counters counters_;
+  double lodPixels_;
 };
 
 }  // namespace isopoint::gpu

@@ -77,6 +77,7 @@ SlimModel makeModel(int degree) {
     s.firstChild = firsts[i];
     s.childCount = counts[i];
     s.leaf = counts[i] == 0;
+    s.cover = i == 1;  // one internal surfel a level-of-detail cover, the other not
     m.surfels.push_back(s);
   }
   return m;
@@ -103,6 +104,7 @@ void expectSameModel(const SlimModel& a, const SlimModel& b) {
     EXPECT_EQ(s.firstChild, t.firstChild);
     EXPECT_EQ(s.childCount, t.childCount);
     EXPECT_EQ(s.leaf, t.leaf);
+    EXPECT_EQ(s.cover, t.cover);
   }
 }
 
@@ -180,6 +182,16 @@ TEST_F(SlimFileTest, RoundTripsEveryDegreeBitForBit) {
   }
 }
 
+TEST_F(SlimFileTest, ReadsVersionOneFilesWithoutCovers) {
+  SlimModel m = makeModel(2);
+  for (Surfel& s : m.surfels) s.cover = false;
+  std::string b = encodeSlim(m);
+  patchU32(b, 8, 1);
+  reseal(b);
+  expectSameModel(m, loadSlim(file("v1.slim", b), kBudget));
+  EXPECT_EQ(inspectSlim(path("v1.slim"), kBudget).version, 1u);
+}
+
 TEST_F(SlimFileTest, RoundTripsAFlatModel) {
   SlimModel m;
   m.degree = 1;
@@ -201,7 +213,7 @@ TEST_F(SlimFileTest, BytesAreTheDocumentedLittleEndianLayout) {
   const std::string b = encodeSlim(m);
   ASSERT_EQ(b.size(), 48u + 6 * 208 + 4);
   EXPECT_EQ(b.substr(0, 8), std::string("ISOSLIM\0", 8));
-  EXPECT_EQ(b.substr(8, 4), std::string("\x01\0\0\0", 4));  // version 1
+  EXPECT_EQ(b.substr(8, 4), std::string("\x02\0\0\0", 4));  // version 2
   EXPECT_EQ(readU32(b, 12), 48u);                           // header size
   EXPECT_EQ(readU32(b, 16), 3u);                            // degree
   EXPECT_EQ(readU32(b, 20), 0u);                            // root
@@ -226,14 +238,16 @@ TEST_F(SlimFileTest, BytesAreTheDocumentedLittleEndianLayout) {
   EXPECT_EQ(readU32(b, at(3, 192, 3)), 0xffffffffu);  // first child -1
   EXPECT_EQ(readU32(b, at(3, 196, 3)), 0u);           // child count
   EXPECT_EQ(readU32(b, at(3, 200, 3)), 1u);           // leaf
-  EXPECT_EQ(readU32(b, at(3, 204, 3)), 0u);           // reserved
+  EXPECT_EQ(readU32(b, at(3, 204, 3)), 0u);           // flags: a leaf is no cover
+  EXPECT_EQ(readU32(b, at(1, 204, 3)), 1u);           // surfel 1 is a cover
+  EXPECT_EQ(readU32(b, at(2, 204, 3)), 0u);
   EXPECT_EQ(readU32(b, b.size() - 4), std::uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(b.data()), uInt(b.size() - 4))));
 }
 
 TEST_F(SlimFileTest, InspectSumsTheModelUp) {
   writeSlim(makeModel(3), path("m.slim"));
   const SlimFileInfo info = inspectSlim(path("m.slim"), kBudget);
-  EXPECT_EQ(info.version, 1u);
+  EXPECT_EQ(info.version, 2u);
   EXPECT_EQ(info.degree, 3);
   EXPECT_EQ(info.surfels, 6u);
   EXPECT_EQ(info.leaves, 3u);
@@ -274,7 +288,7 @@ TEST_F(SlimFileTest, EveryTruncationIsRefusedNamingTheFile) {
 TEST_F(SlimFileTest, RefusesABadHeader) {
   expectRefused(edited([](std::string& b) { b[0] = 'X'; }), "magic");
   expectRefused(std::string("ISOSLAM", 7), "magic");
-  expectRefused(edited([](std::string& b) { patchU32(b, 8, 2); }), "unsupported .slim version 2 (this build reads version 1)");
+  expectRefused(edited([](std::string& b) { patchU32(b, 8, 3); }), "unsupported .slim version 3 (this build reads versions 1 and 2)");
   expectRefused(edited([](std::string& b) { patchU32(b, 12, 64); }), "header size 64");
   expectRefused(edited([](std::string& b) { patchU32(b, 16, 4); }), "degree 4 is not 1, 2 or 3");
   expectRefused(edited([](std::string& b) { patchU32(b, 16, 0); }), "degree 0 is not 1, 2 or 3");
@@ -369,7 +383,10 @@ TEST_F(SlimFileTest, RefusesInconsistentLinks) {
   expectRefused(edited([](std::string& b) { patchU32(b, at(3, kFirstChild), 4); }), "surfel 3: no children but first child 4");
   expectRefused(edited([](std::string& b) { patchU32(b, at(0, kLeaf), 1); }), "surfel 0: it is marked a leaf but has 2 children");
   expectRefused(edited([](std::string& b) { patchU32(b, at(0, kLeaf), 2); }), "surfel 0: leaf flag 2 is not 0 or 1");
-  expectRefused(edited([](std::string& b) { patchU32(b, at(5, kReserved), 7); }), "surfel 5: reserved field 7 is not 0");
+  expectRefused(edited([](std::string& b) { patchU32(b, at(5, kReserved), 7); }), "surfel 5: flags 7 has bits other than the cover flag");
+  expectRefused(edited([](std::string& b) { patchU32(b, at(5, kReserved), 1); }), "surfel 5: it is marked both a leaf and a cover");
+  // Version 1 files: the same layout, its flags word reserved (0), no covers.
+  expectRefused(edited([](std::string& b) { patchU32(b, 8, 1); }), "surfel 1: reserved field 1 is not 0");
   expectRefused(edited([](std::string& b) { patchU32(b, at(3, kParent), 0xffffffff); }), "surfel 3: no parent, but the model's root is surfel 0");
 }
 

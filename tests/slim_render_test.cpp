@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "app/render_command.h"
+#include "core/slim_lod.h"
 #include "fixtures.h"
 #include "volumes/slim_file.h"
 
@@ -254,6 +255,7 @@ TEST(SlimMethod, FrustumCullingDrawsFewerSurfelsAndKeepsTheImage) {
   // and the image is still the CPU reference's (which casts every pixel against every leaf).
   RenderSettings s = slimSettings("synthetic:phantom,n=64");
   s.camera.distance = 1.3;
+  s.slimLod = 0;  // culling alone: every leaf in view is drawn
   s.backend = "gpu";
   const RenderRun g = runRender(s);
   s.backend = "cpu";
@@ -271,4 +273,42 @@ TEST(SlimMethod, FrustumCullingDrawsFewerSurfelsAndKeepsTheImage) {
   s.camera.distance = 4;
   const RenderRun far = runRender(s);
   EXPECT_EQ(far.counter("drawn"), far.counter("leaves"));
+}
+
+// Level of detail (paper 002 section 3's per-frame cut): from afar the coarse covers stand for
+// their leaves, far fewer surfels are drawn, and the image keeps the leaves' pixels and the true
+// sphere; the CPU reference draws the same cut.
+TEST(SlimMethod, LevelOfDetailDrawsCoversFromAfarAndKeepsTheSurface) {
+  RenderSettings s = slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1");
+  s.camera.distance = 6;
+  s.backend = "gpu";
+  s.slimLod = 0;
+  const RenderRun leaves = runRender(s);
+  s.slimLod = kSlimLodPixels;
+  const RenderRun lod = runRender(s);
+  s.backend = "cpu";
+  const RenderRun cpu = runRender(s);
+  std::printf("[slim lod] drawn %llu of %llu leaves; rms %.4f against %.4f voxel, normals %.2f against %.2f deg\n",
+              static_cast<unsigned long long>(lod.counter("drawn")), static_cast<unsigned long long>(leaves.counter("drawn")),
+              lod.error->rmsVox, leaves.error->rmsVox, lod.error->normalMeanDeg, leaves.error->normalMeanDeg);
+  EXPECT_EQ(leaves.counter("drawn"), leaves.counter("leaves"));
+  EXPECT_LT(lod.counter("drawn"), leaves.counter("drawn") / 2);
+  EXPECT_EQ(cpu.counter("drawn"), lod.counter("drawn"));  // every ball is in view from afar
+  auto agree = [](const RenderRun& a, const RenderRun& b, std::size_t& both) {
+    std::size_t either = 0;
+    both = 0;
+    for (std::size_t i = 0; i < a.hits.position.size(); ++i) {
+      const bool ha = a.hits.position[i].w > 0.5f, hb = b.hits.position[i].w > 0.5f;
+      either += ha || hb, both += ha && hb;
+    }
+    return double(both) / double(std::max<std::size_t>(either, 1));
+  };
+  std::size_t both = 0;
+  EXPECT_GE(agree(leaves, lod, both), 0.995) << "the covers close the surface the leaves close";
+  EXPECT_GT(both, 1000u);
+  EXPECT_GE(agree(lod, cpu, both), 0.99) << "GL and CPU draw the same cut";
+  ASSERT_TRUE(lod.error && leaves.error);
+  EXPECT_GE(lod.error->coverage, 0.995);
+  EXPECT_LT(lod.error->rmsVox, 0.1);
+  EXPECT_LT(lod.error->normalMeanDeg, 2.0);
 }

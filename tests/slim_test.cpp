@@ -395,6 +395,41 @@ TEST_P(SlimSphere, HierarchyIsOrderedLinkedAndEnclosed) {  // (e)
 
 INSTANTIATE_TEST_SUITE_P(Degrees, SlimSphere, ::testing::Values(1, 2, 3));
 
+// The levels above the leaves are coarse covers (for level of detail): each level is a third
+// smaller or more than the one below, every input point lies in a ball of every level, and the
+// covers' surfaces lie on the sphere within a small share of their radius.
+TEST_P(SlimSphere, CoarseCoversStandAboveTheLeaves) {
+  const Built& b = sphereModel(GetParam(), 0.1);
+  const SlimModel& m = b.model;
+  int deepest = 0;
+  for (const Surfel& s : m.surfels) deepest = std::max(deepest, s.level);
+  std::vector<std::vector<const Surfel*>> byLevel(std::size_t(deepest) + 1);
+  for (const Surfel& s : m.surfels) byLevel[std::size_t(s.level)].push_back(&s);
+  for (const Surfel* s : byLevel[std::size_t(deepest)]) EXPECT_TRUE(s->leaf && !s->cover);
+  ASSERT_GE(deepest, 2) << "at least one cover above the leaves";
+  std::printf("[slim] degree %d levels:", GetParam());
+  for (int level = 1; level <= deepest; ++level) std::printf(" %zu", byLevel[std::size_t(level)].size());
+  std::printf("\n");
+  for (int level = 1; level < deepest; ++level) {
+    const auto& cover = byLevel[std::size_t(level)];
+    EXPECT_LE(3 * cover.size(), 2 * byLevel[std::size_t(level) + 1].size());
+    double worst = 0.0;
+    for (const Surfel* s : cover) {
+      EXPECT_TRUE(s->cover && !s->leaf);
+      worst = std::max(worst, std::abs(glm::length(s->centre + s->coefficients[0] * s->n) - kR) / s->radius);
+    }
+    // A plane sags below the sphere by r^2 / (2R) over its ball.
+    EXPECT_LT(worst, GetParam() == 1 ? 0.15 : 0.05) << "level " << level;
+    int outside = 0;
+    for (const glm::vec3& p : b.cloud.positions) {
+      bool in = false;
+      for (const Surfel* s : cover) in = in || glm::length(glm::dvec3(p) - s->centre) < s->radius;
+      outside += !in;
+    }
+    EXPECT_EQ(outside, 0) << "level " << level;
+  }
+}
+
 TEST(SlimBuild, LinearNeedsSeveralTimesMoreSurfelsThanQuadraticAndCubicAboutAsMany) {  // (d)
   const std::size_t linear = sphereModel(1, 0.1).model.leafCount(), quadratic = sphereModel(2, 0.1).model.leafCount(),
                     cubic = sphereModel(3, 0.1).model.leafCount();
@@ -442,8 +477,11 @@ TEST(SlimBuild, OneLevelMakesEveryFittedSurfelALeafAndStillCovers) {
   params.levels = 1;
   const SlimModel m = buildSlim(cloud, params);
   ASSERT_GT(m.size(), 1u);
-  EXPECT_EQ(m.leafCount(), m.size() - 1);
-  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_EQ(m.surfels[i].level, 1);
+  // Below the root only covers (for level of detail) and, on the deepest level, the leaves.
+  int deepest = 0;
+  for (const Surfel& s : m.surfels) deepest = std::max(deepest, s.level);
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_EQ(m.surfels[i].leaf, m.surfels[i].level == deepest);
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_EQ(m.surfels[i].cover, !m.surfels[i].leaf);
   int uncovered = 0;
   for (const glm::vec3& p : cloud.positions) {
     double o = 0.0;

@@ -106,6 +106,7 @@ std::string surfelProblem(const Surfel& s, int degree) {
   if (s.level < 0) return "level " + std::to_string(s.level) + " is negative";
   if (s.childCount < 0) return "child count " + std::to_string(s.childCount) + " is negative";
   if (s.leaf && s.childCount > 0) return "it is marked a leaf but has " + std::to_string(s.childCount) + " children";
+  if (s.cover && s.leaf) return "it is marked both a leaf and a cover";
   return "";
 }
 
@@ -186,12 +187,12 @@ SlimHeader readHeader(const std::uint8_t* head, std::size_t headSize, std::uint6
     throw VolumeError(name, "truncated: " + std::to_string(size) + " bytes, the header alone has " + std::to_string(kSlimHeaderBytes));
   SlimHeader h;
   h.version = getU32(head + kVersionAt);
-  if (h.version != kSlimFormatVersion)
-    throw VolumeError(name, "unsupported .slim version " + std::to_string(h.version) + " (this build reads version " +
+  if (h.version != 1 && h.version != kSlimFormatVersion)
+    throw VolumeError(name, "unsupported .slim version " + std::to_string(h.version) + " (this build reads versions 1 and " +
                                 std::to_string(kSlimFormatVersion) + ")");
   const std::uint32_t headerSize = getU32(head + kHeaderSizeAt);
   if (headerSize != kSlimHeaderBytes)
-    throw VolumeError(name, "header size " + std::to_string(headerSize) + ", but version 1 has " + std::to_string(kSlimHeaderBytes));
+    throw VolumeError(name, "header size " + std::to_string(headerSize) + ", but versions 1 and 2 have " + std::to_string(kSlimHeaderBytes));
   const std::uint32_t degree = getU32(head + kDegreeAt);
   if (degree < 1 || degree > 3) throw VolumeError(name, "degree " + std::to_string(degree) + " is not 1, 2 or 3");
   h.degree = int(degree);
@@ -222,7 +223,7 @@ SlimHeader readHeader(const std::uint8_t* head, std::size_t headSize, std::uint6
 }
 
 /// Decodes record `p` of a model of `degree`; the flags that exist only on disk are checked here.
-Surfel decodeSurfel(const std::uint8_t* p, int degree, std::uint64_t index, const std::string& name) {
+Surfel decodeSurfel(const std::uint8_t* p, int degree, std::uint32_t version, std::uint64_t index, const std::string& name) {
   Surfel s;
   s.centre = getVec(p);
   s.u = getVec(p + 24);
@@ -236,11 +237,14 @@ Surfel decodeSurfel(const std::uint8_t* p, int degree, std::uint64_t index, cons
   s.parent = getI32(q + 4);
   s.firstChild = getI32(q + 8);
   s.childCount = getI32(q + 12);
-  const std::uint32_t leaf = getU32(q + 16), reserved = getU32(q + 20);
+  const std::uint32_t leaf = getU32(q + 16), flags = getU32(q + 20);
   if (leaf > 1) throw VolumeError(name, "surfel " + std::to_string(index) + ": leaf flag " + std::to_string(leaf) + " is not 0 or 1");
-  if (reserved != 0)
-    throw VolumeError(name, "surfel " + std::to_string(index) + ": reserved field " + std::to_string(reserved) + " is not 0");
+  // Version 1's reserved word is 0; version 2's holds the flags, bit 0 the cover flag.
+  if (flags > (version >= 2 ? 1u : 0u))
+    throw VolumeError(name, "surfel " + std::to_string(index) + ": " + (version >= 2 ? "flags " : "reserved field ") +
+                                std::to_string(flags) + (version >= 2 ? " has bits other than the cover flag" : " is not 0"));
   s.leaf = leaf == 1;
+  s.cover = flags == 1;
   return s;
 }
 
@@ -288,7 +292,7 @@ std::string encodeSlim(const SlimModel& model) {
     putU32(out, std::uint32_t(s.firstChild));
     putU32(out, std::uint32_t(s.childCount));
     putU32(out, s.leaf ? 1 : 0);
-    putU32(out, 0);
+    putU32(out, s.cover ? 1 : 0);  // the flags
   }
   putU32(out, checksum(reinterpret_cast<const std::uint8_t*>(out.data()), out.size()));
   return out;
@@ -325,7 +329,7 @@ SlimModel parseSlim(const std::uint8_t* data, std::size_t size, const std::strin
   }
   const std::size_t record = slimRecordBytes(h.degree);
   for (std::uint64_t i = 0; i < h.count; ++i)
-    m.surfels.push_back(decodeSurfel(data + kSlimHeaderBytes + std::size_t(i) * record, h.degree, i, name));
+    m.surfels.push_back(decodeSurfel(data + kSlimHeaderBytes + std::size_t(i) * record, h.degree, h.version, i, name));
   const std::string problem = modelProblem(m);
   if (!problem.empty()) throw VolumeError(name, problem);
   return m;
@@ -352,7 +356,10 @@ SlimModel loadSlim(const std::string& path, std::uint64_t maxMemory) {
 SlimFileInfo inspectSlim(const std::string& path, std::uint64_t maxMemory) {
   const SlimModel m = loadSlim(path, maxMemory);
   SlimFileInfo info;
-  info.version = kSlimFormatVersion;
+  std::uint8_t head[kVersionAt + 4] = {};
+  std::ifstream in(path, std::ios::binary);
+  in.read(reinterpret_cast<char*>(head), sizeof head);  // the reader checked it: 1 or 2
+  info.version = getU32(head + kVersionAt);
   info.degree = m.degree;
   info.surfels = m.size();
   info.leaves = m.leafCount();

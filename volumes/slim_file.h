@@ -15,7 +15,7 @@
 namespace isopoint {
 
 /// The version this build writes and the only one it reads.
-constexpr std::uint32_t kSlimFormatVersion = 1;
+constexpr std::uint32_t kSlimFormatVersion = 2;  ///< written; version 1 (no cover flags) is read too
 /// Bytes before the first surfel record (the fixed header of version 1).
 constexpr std::size_t kSlimHeaderBytes = 48;
 /// Bytes of the CRC-32 that ends the file.
