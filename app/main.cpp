@@ -93,7 +93,7 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   for (const MethodEntry& e : methodRegistry()) methodHelp += "\n  " + e.name + ": " + e.summary;
   cmd.add_option("--method", method, methodHelp)->check(CLI::IsMember(methodNames()));
   cmd.add_option("--slabs", s.slimSlabs, std::string("slim: ") + kSlabsHelp)->check(CLI::Range(0, 64));
-  cmd.add_option("--lod", s.slimLod, "slim: a coarse cover surfel stands for its subtree where its ball projects to at most PX pixels (default 4; 0: every leaf)")
+  cmd.add_option("--lod", s.slimLod, "slim: a coarse cover surfel stands for its subtree where it departs from its leaves by at most PX pixels on screen (default 0.5; 0: every leaf)")
       ->check(CLI::Range(0.0, 1000.0))->check(kFinite);
   cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   cmd.add_option("--t-err", s.slim.tErr, "slim: T_err of the MDL radius choice in mm (default 0: 3 mean point spacings)")

@@ -302,7 +302,7 @@ std::vector<MethodEntry> makeRegistry() {
       if (p.kind != SceneKind::Slim) run.slimModel = std::make_shared<const SlimModel>(buildSlimModel(p, s, run));
       else run.slimModel = p.slim, run.counters = {{"surfels", p.slim->size()}, {"leaves", p.slim->leafCount()}}, run.counted = true;
       const SlimModel& model = *run.slimModel;
-      const std::vector<int> cut = slimLodCut(model, camera, s.slimLod);  // what the GL method draws
+      const std::vector<int> cut = slimLodCut(model, slimCoverDeviations(model), camera, s.slimLod);  // what the GL method draws
       const std::size_t drawn = cut.size();
       const SlimIndex index(model, cut);
       SlimFrameStats stats;

@@ -348,7 +348,7 @@ std::vector<std::uint8_t> shadeBySlimCurvature(const HitImage& hits, const Camer
   const ColourMap map = s.shading.colourMap;
   const SlimCurvature which = map == ColourMap::MeanCurvature ? SlimCurvature::Mean
                               : map == ColourMap::GaussianCurvature ? SlimCurvature::Gaussian : SlimCurvature::Max;
-  const SlimIndex index(model, slimLodCut(model, camera, s.slimLod));  // the surfels the frame drew
+  const SlimIndex index(model, slimLodCut(model, slimCoverDeviations(model), camera, s.slimLod));  // the surfels the frame drew
   const std::vector<double> c = slimPixelCurvature(model, index, camera, hits, which);
   glm::dvec2 range;
   if (s.colour.range) {

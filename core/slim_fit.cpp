@@ -1,5 +1,7 @@
 #include "core/slim_fit.h"
 
+#include "core/slim_lod.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -311,6 +313,109 @@ std::vector<Surfel> Builder::run() {
   return surfels;
 }
 
+/// A level of surfels with the leaves each stands for (indices into the leaves).
+struct CoverLevel {
+  std::vector<Surfel> surfels;
+  std::vector<std::vector<std::uint32_t>> leaves;
+};
+
+/// One coarse cover above `below` (a level that covers the surface): greedy clusters of the
+/// level's centres within kSlimCoverSpread of its median radius whose normals agree with the
+/// cluster's first (so two sheets of a thin wall are never one surfel), in an order drawn from
+/// `seed`. Each cluster's surfel is centred on its first member, with the least radius whose
+/// alpha-ball holds every member's alpha-ball (drawn in their place it covers what they covered),
+/// and its polynomial fitted by weighted least squares to the samples of the leaves it stands for
+/// only. A cluster whose samples hold no fit keeps its members, copied, as covers of themselves.
+CoverLevel coverAbove(const CoverLevel& below, const PointCloud& samples, int degree, unsigned seed) {
+  const std::vector<Surfel>& b = below.surfels;
+  std::vector<double> radii;
+  std::vector<glm::dvec3> centres;
+  for (const Surfel& x : b) radii.push_back(x.radius), centres.push_back(x.centre);
+  std::nth_element(radii.begin(), radii.begin() + long(radii.size() / 2), radii.end());
+  const double spread = kSlimCoverSpread * radii[radii.size() / 2];
+  const KdTree tree(centres);
+  std::vector<std::uint32_t> order(b.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::shuffle(order.begin(), order.end(), std::mt19937(seed));
+  std::vector<char> taken(b.size(), 0);
+  std::vector<std::vector<std::uint32_t>> clusters;
+  std::vector<std::uint32_t> near;
+  for (std::uint32_t i : order) {
+    if (taken[i]) continue;
+    tree.radius(b[i].centre, spread, near);
+    clusters.push_back({i});
+    taken[i] = 1;
+    for (std::uint32_t j : near)
+      if (!taken[j] && glm::dot(b[j].n, b[i].n) >= kSlimCoverNormalAgreement) taken[j] = 1, clusters.back().push_back(j);
+  }
+  std::vector<CoverLevel> parts(clusters.size());
+  tbb::parallel_for(std::size_t(0), clusters.size(), [&](std::size_t k) {
+    const std::vector<std::uint32_t>& members = clusters[k];
+    const glm::dvec3 c = b[members[0]].centre;
+    double r = 0.0;
+    std::vector<std::uint32_t> leaves;
+    for (std::uint32_t j : members) {
+      r = std::max(r, glm::length(b[j].centre - c) / kSlimAlpha + b[j].radius);
+      leaves.insert(leaves.end(), below.leaves[j].begin(), below.leaves[j].end());
+    }
+    PointCloud own;
+    for (std::uint32_t leaf : leaves)
+      for (std::uint32_t q = kSlimLeafSamples * leaf; q < kSlimLeafSamples * (leaf + 1); ++q) own.positions.push_back(samples.positions[q]), own.normals.push_back(samples.normals[q]);
+    const KdTree ownTree(own.positions);
+    std::vector<std::uint32_t> scratch;
+    for (int grow = 0; grow < 4; ++grow, r /= kGolden) {
+      SlimLocalFit f = fitSlimSurfel(own, ownTree, c, r, degree, scratch);
+      if (f.status != FitStatus::Ok) continue;
+      f.surfel.leaf = false;
+      f.surfel.cover = true;
+      parts[k].surfels = {f.surfel};
+      parts[k].leaves = {std::move(leaves)};
+      return;
+    }
+    for (std::uint32_t j : members) {  // no fit: the members stand for themselves
+      Surfel copy = b[j];
+      copy.leaf = false;
+      copy.cover = true;
+      parts[k].surfels.push_back(copy);
+      parts[k].leaves.push_back(below.leaves[j]);
+    }
+  });
+  CoverLevel out;
+  for (CoverLevel& p : parts) {
+    for (Surfel& x : p.surfels) out.surfels.push_back(x);
+    for (auto& l : p.leaves) out.leaves.push_back(std::move(l));
+  }
+  return out;
+}
+
+/// The leaves of a build under coarse covers for level of detail (coverAbove, bottom-up from the
+/// leaves), fitted to samples of the leaves' own surfaces. Covers stop at kSlimTopCover surfels,
+/// or where a cover would not be a third smaller than the level below. Levels: the coarsest cover
+/// 1, ..., the leaves last. The build's internal surfels (fits whose E(r) had no minimum in their
+/// triplet) are not covers, and are dropped.
+std::vector<Surfel> leavesUnderCovers(const std::vector<Surfel>& built, const SlimFitParams& params) {
+  std::vector<CoverLevel> levels(1);  // finest first: the leaves
+  PointCloud samples;
+  for (const Surfel& x : built)
+    if (x.leaf) {
+      levels[0].leaves.push_back({std::uint32_t(levels[0].surfels.size())});
+      levels[0].surfels.push_back(x);
+      sampleSlimLeaf(x, samples);
+    }
+  while (levels.back().surfels.size() > kSlimTopCover) {
+    CoverLevel cover = coverAbove(levels.back(), samples, params.degree, params.seed + unsigned(levels.size()));
+    if (3 * cover.surfels.size() > 2 * levels.back().surfels.size()) break;
+    levels.push_back(std::move(cover));
+  }
+  std::vector<Surfel> out;
+  for (std::size_t k = levels.size(); k-- > 0;)
+    for (Surfel& x : levels[k].surfels) {
+      x.level = int(levels.size() - k);
+      out.push_back(x);
+    }
+  return out;
+}
+
 /// Links levels 1.. of `s` into the model's tree under a root centred at `rootCentre`.
 void linkTree(SlimModel& model, std::vector<Surfel> s, const glm::dvec3& rootCentre) {
   // The root: a ball around the box centre enclosing every surfel ball, with no surface of its own.
@@ -320,8 +425,9 @@ void linkTree(SlimModel& model, std::vector<Surfel> s, const glm::dvec3& rootCen
   root.level = 0;
   root.leaf = false;
   s.insert(s.begin(), root);
-  // Parent of a level k+1 surfel: the level-k internal surfel nearest to its centre (internal
-  // surfels of one level share r_r, so the nearest centre's ball contains it if any does).
+  // Parent of a level k+1 surfel: the level-k surfel whose weight G(|x - c| / (alpha r)) is the
+  // largest at its centre (the cover whose alpha-ball holds it most deeply; its own cluster's
+  // holds it), among the 8 nearest centres; the nearest where none weighs it.
   int maxLevel = 0;
   for (const Surfel& x : s) maxLevel = std::max(maxLevel, x.level);
   std::vector<std::int32_t> parentOf(s.size(), -1);
@@ -334,8 +440,19 @@ void linkTree(SlimModel& model, std::vector<Surfel> s, const glm::dvec3& rootCen
     std::vector<std::uint32_t> nearest;
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (s[i].level != level) continue;
-      parentTree.nearest(s[i].centre, 1, nearest);
-      parentOf[i] = nearest.empty() ? 0 : parents[nearest[0]];
+      parentTree.nearest(s[i].centre, 8, nearest);
+      if (nearest.empty()) {
+        parentOf[i] = 0;
+        continue;
+      }
+      std::uint32_t best = nearest[0];
+      double bestWeight = 0.0;
+      for (std::uint32_t j : nearest) {
+        const Surfel& p = s[std::size_t(parents[j])];
+        const double w = slimWeight(glm::length(s[i].centre - p.centre), kSlimAlpha * p.radius);
+        if (w > bestWeight) best = j, bestWeight = w;
+      }
+      parentOf[i] = parents[best];
     }
   }
   // Breadth-first order: each level after the one above, grouped by parent, so children are
@@ -423,7 +540,7 @@ SlimModel buildInSlabs(const PointCloud& cloud, const SlimFitParams& params, con
   model.degree = params.degree;
   model.tErr = globals.tErr;
   model.alpha = kSlimAlpha;
-  linkTree(model, std::move(surfels), box.centre());
+  linkTree(model, leavesUnderCovers(surfels, params), box.centre());
   return model;
 }
 
@@ -547,7 +664,7 @@ SlimModel buildSlim(const PointCloud& cloud, const SlimFitParams& params, const 
   model.degree = params.degree;
   model.tErr = builder.tErr();
   model.alpha = kSlimAlpha;
-  linkTree(model, builder.run(), b.centre());
+  linkTree(model, leavesUnderCovers(builder.run(), params), b.centre());
   return model;
 }
 

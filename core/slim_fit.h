@@ -14,9 +14,10 @@
 // that level's coverage, so a level ends when each point is covered by leaves or by the level's
 // internal surfels; the next level starts from the points leaves leave uncovered. (4) Those
 // internal surfels are not covers of the surface (most leaves sit directly under the root), so
-// they do not go into the model: above the leaves stand coarse covers fitted bottom-up, each a
-// build over the centres and normals of the level below (core/slim_fit.cpp leavesUnderCovers),
-// which level of detail can draw in place of their subtrees (core/slim_lod.h).
+// they do not go into the model: above the leaves stand coarse covers built bottom-up, each
+// surfel standing for a cluster of the level below and fitted to the leaf centres in a ball that
+// holds the cluster's (core/slim_fit.cpp coverAbove), which level of detail can draw in place of
+// their subtrees (core/slim_lod.h).
 //
 // Sign convention: a surfel's implicit function is f(x) = w - poly(u, v) with (u, v, w) the
 // coordinates of x in the surfel frame; n (the w axis) follows the input normals, so f > 0 on the
@@ -48,6 +49,10 @@ struct SlimFitParams {
 
 /// Level-of-detail covers above the leaves stop at this many surfels (core/slim_fit.cpp).
 constexpr std::size_t kSlimTopCover = 16;
+/// A cover's clusters gather the level below's centres within this many of its median radii,
+/// whose normals agree with the cluster's first to this cosine at least.
+constexpr double kSlimCoverSpread = 1.5;
+constexpr double kSlimCoverNormalAgreement = 0.7;
 
 /// What the build holds per input point beyond the cloud itself: the k-d tree, the two overlap
 /// measures, the batch marks and orders (measured: `slim build` of 2 M points rose 109 MB above

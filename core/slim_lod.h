@@ -1,28 +1,40 @@
 // Level of detail for a SLIM frame (paper 002 section 3: the hierarchy cut per frame): down the
-// tree from the root, a coarse cover surfel whose ball projects to at most a pixel threshold
-// stands for its whole subtree. The GL method (gpu/slim_method) and the CPU reference draw the
-// same cut, so the two backends still agree.
+// tree from the root, a coarse cover surfel (core/slim_fit.h) stands for its whole subtree where
+// its surface departs from its leaves' by at most a pixel threshold on screen. The GL method
+// (gpu/slim_method) and the CPU reference draw the same cut, so the two backends agree.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/camera.h"
+#include "core/point_cloud.h"
 #include "core/slim.h"
 
 namespace isopoint {
 
-/// --lod's default: a cover stands for its subtree where its ball's radius projects to at most
-/// this many pixels (README "SLIM": chosen by the measured coverage and error).
-inline constexpr double kSlimLodPixels = 4.0;
+/// --lod's default: a cover stands for its subtree where its deviation (slimCoverDeviations)
+/// projects to at most this many pixels.
+inline constexpr double kSlimLodPixels = 0.5;
 
-/// Whether an internal (cover) surfel of ball (centre, radius) is drawn in place of its subtree:
-/// its radius projects to at most `pixels` pixels at its centre (core/camera.h pixelScale).
-/// pixels <= 0: never, every leaf is drawn.
-[[nodiscard]] bool slimCoverStands(const Camera& camera, const glm::dvec3& centre, double radius, double pixels);
+/// Samples of a leaf's own surface a cover is fitted to and measured against: the point above
+/// its centre and six around it at half its alpha-ball, each with the surface's unit normal.
+inline constexpr std::uint32_t kSlimLeafSamples = 7;
+void sampleSlimLeaf(const Surfel& leaf, PointCloud& out);
+
+/// Per surfel, how far a cover's surface lies from its leaves': the largest |w - poly(u, v)| in
+/// the cover's frame over the samples of every leaf below it (mm); 0 for leaves and the root.
+[[nodiscard]] std::vector<double> slimCoverDeviations(const SlimModel& model);
+
+/// Whether a cover at `centre` whose surface deviates by `deviation` stands for its subtree: the
+/// deviation projects to at most `pixels` pixels there (core/camera.h pixelScale). pixels <= 0:
+/// never, every leaf is drawn.
+[[nodiscard]] bool slimCoverStands(const Camera& camera, const glm::dvec3& centre, double deviation, double pixels);
 
 /// The surfels a frame of `camera` draws: the leaves, with each subtree under a cover surfel
 /// (Surfel::cover) that stands replaced by that cover (the first such surfel down from the
 /// root). A flat model's leaves; a model without covers (version 1 files) draws every leaf.
-[[nodiscard]] std::vector<int> slimLodCut(const SlimModel& model, const Camera& camera, double pixels);
+[[nodiscard]] std::vector<int> slimLodCut(const SlimModel& model, const std::vector<double>& deviations, const Camera& camera,
+                                          double pixels);
 
 }  // namespace isopoint

@@ -41,6 +41,7 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixe
   std::vector<int> uploaded(model.surfels.size(), -1);
   std::vector<SurfelRecord> records;
   records.reserve(model.surfels.size());
+  const std::vector<double> deviations = slimCoverDeviations(model);
   for (std::size_t k = 0; k < model.surfels.size(); ++k) {
     const Surfel& s = model.surfels[k];
     if (std::int32_t(k) == model.root) continue;
@@ -60,6 +61,7 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixe
     node.radius = node.subtreeRadius = s.radius;
     node.leaf = s.leaf;
     node.cover = s.cover;
+    node.deviation = deviations[k];
     nodes_.push_back(node);
   }
   for (std::size_t k = 0; k < model.surfels.size(); ++k) {
@@ -118,7 +120,7 @@ void SlimMethod::prepareFrame(const Camera& camera) {
     const Node& n = nodes_[std::size_t(i)];
     if (!ballInView(camera, n.centre, n.subtreeRadius)) continue;
     // core/slim_lod.h's cut (the CPU reference draws the same), culled to the frustum.
-    if (n.leaf || (n.cover && slimCoverStands(camera, n.centre, n.radius, lodPixels_))) {
+    if (n.leaf || (n.cover && slimCoverStands(camera, n.centre, n.deviation, lodPixels_))) {
       if (ballInView(camera, n.centre, n.radius)) chosen.push_back(i);
       continue;
     }

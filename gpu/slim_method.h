@@ -15,8 +15,8 @@ class SlimMethod final : public SceneMethod {
  public:
   /// Uploads the model's surfels (the root, which has no surface, aside); `counters` are reported
   /// as the frame's counts (the build's) with the frame's "drawn".
-  /// `lodPixels`: a cover surfel whose ball projects to at most this many pixels stands for its
-  /// subtree (core/slim_lod.h); 0 draws every leaf.
+  /// `lodPixels`: a cover surfel whose deviation from its leaves projects to at most this many
+  /// pixels stands for its subtree (core/slim_lod.h); 0 draws every leaf.
   SlimMethod(const SlimModel& model, Counters counters, double lodPixels = 0.0);
   [[nodiscard]] const char* name() const override { return "slim"; }
   /// Chooses the frame's surfels and sorts them front to back (the depth test then rejects hidden
@@ -38,6 +38,7 @@ class SlimMethod final : public SceneMethod {
   struct Node {
     glm::dvec3 centre;
     double radius = 0, subtreeRadius = 0;  ///< the surfel's ball; the ball about centre holding every ball below
+    double deviation = 0;                  ///< a cover's from its leaves (core/slim_lod.h)
     bool leaf = true, cover = false;
     int firstChild = -1, childCount = 0;   ///< into nodes_ (children are contiguous)
   };
