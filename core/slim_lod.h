@@ -22,8 +22,10 @@ inline constexpr double kSlimLodPixels = 0.5;
 inline constexpr std::uint32_t kSlimLeafSamples = 7;
 void sampleSlimLeaf(const Surfel& leaf, PointCloud& out);
 
-/// Per surfel, how far a cover's surface lies from its leaves': the largest |w - poly(u, v)| in
-/// the cover's frame over the samples of every leaf below it (mm); 0 for leaves and the root.
+/// Per surfel, how far a cover's surface lies from its leaves' (mm), both ways: the leaves'
+/// samples off the cover's surface (|w - poly(u, v)| in its frame), and points of the cover's
+/// surface over its alpha-ball off the surface of a leaf whose alpha-ball holds them, or past
+/// every leaf's alpha-ball (where the cover overhangs what it stands for); 0 for leaves and the root.
 [[nodiscard]] std::vector<double> slimCoverDeviations(const SlimModel& model);
 
 /// Whether a cover at `centre` whose surface deviates by `deviation` stands for its subtree: the

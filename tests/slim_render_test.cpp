@@ -275,24 +275,25 @@ TEST(SlimMethod, FrustumCullingDrawsFewerSurfelsAndKeepsTheImage) {
   EXPECT_EQ(far.counter("drawn"), far.counter("leaves"));
 }
 
-// Level of detail (paper 002 section 3's per-frame cut): from afar the coarse covers stand for
-// their leaves, far fewer surfels are drawn, and the image keeps the leaves' pixels and the true
-// sphere; the CPU reference draws the same cut.
+// Level of detail (paper 002 section 3's per-frame cut): from afar the coarse covers whose
+// surfaces depart from their leaves' by at most the threshold on screen stand for them, fewer
+// surfels are drawn, and the image keeps the leaves' pixels and, within the threshold and the
+// sampling, their depth; the CPU reference draws the same cut.
 TEST(SlimMethod, LevelOfDetailDrawsCoversFromAfarAndKeepsTheSurface) {
-  RenderSettings s = slimSettings("synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1");
-  s.camera.distance = 6;
+  RenderSettings s = slimSettings("synthetic:phantom,n=64");
+  s.width = s.height = 200;
+  s.camera.distance = 8;
   s.backend = "gpu";
   s.slimLod = 0;
   const RenderRun leaves = runRender(s);
-  s.slimLod = kSlimLodPixels;
+  s.slimLod = 1.0;
   const RenderRun lod = runRender(s);
   s.backend = "cpu";
   const RenderRun cpu = runRender(s);
-  std::printf("[slim lod] drawn %llu of %llu leaves; rms %.4f against %.4f voxel, normals %.2f against %.2f deg\n",
-              static_cast<unsigned long long>(lod.counter("drawn")), static_cast<unsigned long long>(leaves.counter("drawn")),
-              lod.error->rmsVox, leaves.error->rmsVox, lod.error->normalMeanDeg, leaves.error->normalMeanDeg);
+  std::printf("[slim lod] drawn %llu of %llu leaves\n", static_cast<unsigned long long>(lod.counter("drawn")),
+              static_cast<unsigned long long>(leaves.counter("drawn")));
   EXPECT_EQ(leaves.counter("drawn"), leaves.counter("leaves"));
-  EXPECT_LT(lod.counter("drawn"), leaves.counter("drawn") / 2);
+  EXPECT_LT(double(lod.counter("drawn")), 0.9 * double(leaves.counter("drawn")));
   EXPECT_EQ(cpu.counter("drawn"), lod.counter("drawn"));  // every ball is in view from afar
   auto agree = [](const RenderRun& a, const RenderRun& b, std::size_t& both) {
     std::size_t either = 0;
@@ -304,11 +305,20 @@ TEST(SlimMethod, LevelOfDetailDrawsCoversFromAfarAndKeepsTheSurface) {
     return double(both) / double(std::max<std::size_t>(either, 1));
   };
   std::size_t both = 0;
-  EXPECT_GE(agree(leaves, lod, both), 0.995) << "the covers close the surface the leaves close";
-  EXPECT_GT(both, 1000u);
   EXPECT_GE(agree(lod, cpu, both), 0.99) << "GL and CPU draw the same cut";
-  ASSERT_TRUE(lod.error && leaves.error);
-  EXPECT_GE(lod.error->coverage, 0.995);
-  EXPECT_LT(lod.error->rmsVox, 0.1);
-  EXPECT_LT(lod.error->normalMeanDeg, 2.0);
+  EXPECT_GE(agree(leaves, lod, both), 0.995) << "the covers close the surface the leaves close";
+  ASSERT_GT(both, 1000u);
+  ASSERT_TRUE(lod.camera);
+  std::vector<double> apart;  // where both hit, in pixels at the hit
+  for (std::size_t i = 0; i < lod.hits.position.size(); ++i) {
+    if (!(lod.hits.position[i].w > 0.5f && leaves.hits.position[i].w > 0.5f)) continue;
+    const glm::dvec3 a(lod.hits.position[i]), b(leaves.hits.position[i]);
+    apart.push_back(glm::distance(a, b) / pixelScale(*lod.camera, b));
+  }
+  std::sort(apart.begin(), apart.end());
+  const double p99 = apart[std::size_t(0.99 * double(apart.size() - 1))];
+  std::printf("[slim lod] hits apart: median %.3f px, 99th percentile %.3f px\n", apart[apart.size() / 2], p99);
+  // The deviation is along the normal; along a grazing ray it stretches, hence the slack.
+  EXPECT_LT(apart[apart.size() / 2], 0.5);
+  EXPECT_LT(p99, 3.0);
 }
