@@ -20,10 +20,7 @@ using isopoint::test::VolumeFixture;
 
 namespace {
 
-gpu::Context& context() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
-  return *ctx;
-}
+gpu::Context& context() { return test::headlessContext(); }
 
 LocalPolynomial frameAt(double A, double B, double C, double turn) {
   LocalPolynomial p;

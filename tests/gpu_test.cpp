@@ -19,10 +19,7 @@ using namespace isopoint;
 
 namespace {
 
-gpu::Context& context() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
-  return *ctx;
-}
+gpu::Context& context() { return test::headlessContext(); }
 
 RenderSettings settings(int size, const std::string& method, const std::string& backend) {
   RenderSettings s;

@@ -23,10 +23,7 @@
 namespace isopoint {
 namespace {
 
-gpu::Context& context() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
-  return *ctx;
-}
+gpu::Context& context() { return test::headlessContext(); }
 
 RenderSettings pssSettings(int size, const std::string& backend) {
   RenderSettings s;

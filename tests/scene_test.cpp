@@ -11,16 +11,14 @@
 #include "app/render_command.h"
 #include "core/shapes.h"
 #include "gpu/renderer.h"
+#include "tests/test_support.h"
 #include "volumes/load.h"
 
 using namespace isopoint;
 
 namespace {
 
-gpu::Context& context() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
-  return *ctx;
-}
+gpu::Context& context() { return test::headlessContext(); }
 
 // Points uniform on a sphere (normalised Gaussian vectors), with their exact outward normals.
 PointCloud spherePoints(const glm::dvec3& centre, double radius, int count, bool normals, unsigned seed = 7) {

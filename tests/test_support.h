@@ -11,8 +11,15 @@
 #include "core/fields.h"
 #include "core/grid.h"
 #include "core/pss.h"
+#include "gpu/context.h"
 
 namespace isopoint::test {
+
+/// The test binary's one headless GL context (OSMesa), made on first use.
+inline gpu::Context& headlessContext() {
+  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
+  return *ctx;
+}
 
 /// A grid whose value at world point p is f(p).
 inline Grid gridFrom(glm::ivec3 dims, glm::dvec3 spacing, const std::function<double(const glm::dvec3&)>& f) {

@@ -12,16 +12,14 @@
 #include "core/kernel_dialect_end.h"
 #include "gpu/kernel_probe.h"
 #include "gpu/lattice_probe.h"
+#include "tests/test_support.h"
 #include "volumes/load.h"
 
 using namespace isopoint;
 
 namespace {
 
-gpu::Context& context() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::createHeadlessContext(gpu::ContextKind::OSMesa);
-  return *ctx;
-}
+gpu::Context& context() { return test::headlessContext(); }
 
 gpu::KernelProbe& probe() {
   (void)context();
