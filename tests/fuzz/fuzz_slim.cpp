@@ -53,9 +53,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (std::int64_t c = s.firstChild; c < std::int64_t(s.firstChild) + s.childCount; ++c)
         if (m.surfels[std::size_t(c)].parent != i) __builtin_trap();
       if (s.leaf && s.childCount > 0) __builtin_trap();
+      if (s.cover && s.leaf) __builtin_trap();
     }
-    // and the format is canonical: the model encodes to the bytes it came from
-    const std::string again = isopoint::encodeSlim(m);
+    // and the format is canonical: the model encodes to the bytes it came from (a version 1 file
+    // to those bytes once the writer's version and checksum are put back to version 1's)
+    std::string again = isopoint::encodeSlim(m);
+    const std::uint32_t version = std::uint32_t(bytes[8]) | std::uint32_t(bytes[9]) << 8 | std::uint32_t(bytes[10]) << 16 |
+                                  std::uint32_t(bytes[11]) << 24;
+    if (version == 1) {
+      for (int i = 0; i < 4; ++i) again[8 + std::size_t(i)] = char(i == 0 ? 1 : 0);
+      const std::size_t body = again.size() - 4;
+      const std::uint32_t crc = std::uint32_t(crc32_z(0L, reinterpret_cast<const Bytef*>(again.data()), body));
+      for (int i = 0; i < 4; ++i) again[body + std::size_t(i)] = char(std::uint8_t(crc >> (8 * i)));
+    }
     if (again.size() != bytes.size() || !std::equal(again.begin(), again.end(), bytes.begin(),
                                                     [](char a, std::uint8_t b) { return std::uint8_t(a) == b; }))
       __builtin_trap();
