@@ -121,8 +121,12 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     const PssVolume volume = p.volume->volume();
     if (cellSchemeApplies(params, volume)) {
       CellFitTable table = timedCellFits(p.volume->fitVolume(), params, run);
-      return std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, table, cellCounters(table), s.precision);
+      gpu::Counters counters = cellCounters(table);
+      p.volume->releaseDisposableGradients();
+      return std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, std::move(table), std::move(counters),
+                                                  s.precision);
     }
+    p.volume->releaseDisposableGradients();
     return std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
   };
   e.runCpu = [which](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
@@ -243,6 +247,7 @@ std::vector<MethodEntry> makeRegistry() {
     e.kinds = {SceneKind::Volume};
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun&) -> std::unique_ptr<gpu::SceneMethod> {
+      p.volume->releaseDisposableGradients();
       return std::make_unique<gpu::RaycastMethod>(p.volume->volume(), *p.volume->occupancy, s.raycastParams, s.precision);
     };
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run, const ProgressFn&) {

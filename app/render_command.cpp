@@ -175,6 +175,12 @@ std::uint64_t RenderRun::counter(const std::string& name) const {
   return 0;
 }
 
+void PreparedVolume::releaseDisposableGradients() {
+  if (!hostGradientsDisposable) return;
+  gradient.release();
+  if (fitSource) fitSource->gradient.release();
+}
+
 PssVolume PreparedVolume::fitVolume() const {
   if (!fitSource) return volume();
   PssVolume v{fitSource->grid, fitSource->gradient, fitSource->maxGradient, surface};
@@ -421,6 +427,8 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
   auto tTotal = Clock::now();
   std::unique_ptr<PreparedScene> prepared = prepareScene(std::move(scene), s, run);
   const MethodEntry& entry = resolveMethod(s.method, prepared->kind);
+  // One GL method, then only frames: its host gradients can go before the texture upload.
+  if (prepared->volume && s.backend != "cpu") prepared->volume->hostGradientsDisposable = true;
   if (isSlimCurvatureMap(s.shading.colourMap) && entry.name != "slim")
     throw UsageError("--colour mean, gaussian and kmax show SLIM's blended curvature: use --method slim");
   Camera camera = prepared->camera(s.camera, s.width, s.height);

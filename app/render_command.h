@@ -222,6 +222,12 @@ struct PreparedVolume {
     int passes = 1;  ///< binomial passes (variances add: passes x kBinomialVariance voxels^2)
   };
   std::unique_ptr<FitSource> fitSource;
+  /// Set by a render that makes one GL method and then only draws (`render`, not the viewer): the
+  /// method releases the host gradients once its CPU work is done, before the texture upload that
+  /// is the render's memory peak (the texture computes the gradient again, bit for bit).
+  bool hostGradientsDisposable = false;
+  /// Releases the gradients (GradientField::release) when hostGradientsDisposable is set.
+  void releaseDisposableGradients();
   [[nodiscard]] PssVolume volume() const { return {grid, gradient, maxGradient, surface}; }
   /// What the cell fits are made from: the smoothed copy with its filter's variance, else volume().
   [[nodiscard]] PssVolume fitVolume() const;

@@ -216,6 +216,69 @@ GradientField GradientField::nearSurface(const Grid& grid, const BrickOccupancy&
   return f;
 }
 
+void GradientField::slab(const Grid& grid, int z0, int z1, glm::vec3* out) const {
+  const int nx = dims_.x, ny = dims_.y;
+  const std::size_t sliceVoxels = std::size_t(nx) * ny;
+  if (z1 <= z0 || sliceVoxels == 0) return;
+  if (!released_ && slots_.empty()) {
+    std::copy(values_.begin() + std::ptrdiff_t(std::size_t(z0) * sliceVoxels),
+              values_.begin() + std::ptrdiff_t(std::size_t(z1) * sliceVoxels), out);
+    return;
+  }
+  // One task per slice and row of bricks (8 rows), each row written whole: kept bricks' spans from
+  // the values or the Sobel rows, zero elsewhere.
+  const int brickRows = slots_.empty() ? (ny + 31) / 32 : bricks_.y;
+  const int rowsPerTask = slots_.empty() ? 32 : 8;
+  tbb::parallel_for(tbb::blocked_range2d<int>(z0, z1, 1, 0, brickRows, 1), [&](const tbb::blocked_range2d<int>& r) {
+    RowScratch scratch;
+    std::vector<glm::vec3> rows;
+    for (int k = r.rows().begin(); k < r.rows().end(); ++k)
+      for (int by = r.cols().begin(); by < r.cols().end(); ++by) {
+        const int j0 = by * rowsPerTask, j1 = std::min(j0 + rowsPerTask, ny);
+        glm::vec3* first = out + std::size_t(k - z0) * sliceVoxels + std::size_t(j0) * nx;
+        if (slots_.empty()) {  // a released dense field: every row computed again
+          sobelRows(grid, k, j0, j1, scratch, [&](int j) { return first + std::size_t(j - j0) * nx; });
+          continue;
+        }
+        const std::int32_t* rowSlots = slots_.data() + (std::size_t(k >> kShift) * bricks_.y + by) * bricks_.x;
+        std::fill(first, first + std::size_t(j1 - j0) * nx, glm::vec3(0.0f));
+        if (std::all_of(rowSlots, rowSlots + bricks_.x, [](std::int32_t v) { return v < 0; })) continue;
+        if (released_) {
+          rows.resize(std::size_t(nx) * (j1 - j0));
+          sobelRows(grid, k, j0, j1, scratch, [&](int j) { return rows.data() + std::size_t(j - j0) * nx; });
+        }
+        for (int bx = 0; bx < bricks_.x; ++bx) {
+          if (rowSlots[bx] < 0) continue;
+          const int i0 = bx << kShift, i1 = std::min(i0 + 8, nx);
+          for (int j = j0; j < j1; ++j) {
+            glm::vec3* dst = first + std::size_t(j - j0) * nx;
+            if (released_) {
+              std::copy(rows.data() + std::size_t(j - j0) * nx + i0, rows.data() + std::size_t(j - j0) * nx + i1, dst + i0);
+            } else {
+              const glm::vec3* block = values_.data() + std::size_t(rowSlots[bx]) * kBrickVoxels +
+                                       (std::size_t(k & kMask) << (2 * kShift)) + (std::size_t(j & kMask) << kShift);
+              std::copy(block, block + (i1 - i0), dst + i0);
+            }
+          }
+        }
+      }
+  });
+}
+
+void GradientField::release() {
+  std::vector<glm::vec3>().swap(values_);
+  released_ = true;
+}
+
+void GradientView::slab(const Grid& grid, int z0, int z1, glm::vec3* out) const {
+  if (field_) {
+    field_->slab(grid, z0, z1, out);
+    return;
+  }
+  const std::size_t sliceVoxels = std::size_t(grid.dims.x) * grid.dims.y;
+  std::copy(dense_ + std::size_t(z0) * sliceVoxels, dense_ + std::size_t(z1) * sliceVoxels, out);
+}
+
 double GradientField::maxNorm() const { return maxGradientNorm(values_); }
 
 double GradientField::storedFraction() const {

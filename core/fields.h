@@ -60,12 +60,22 @@ class GradientField {
   [[nodiscard]] std::size_t bytes() const { return values_.size() * sizeof(glm::vec3) + slots_.size() * sizeof(std::int32_t); }
   /// Fraction of the voxels whose gradient is stored (1 for a dense field).
   [[nodiscard]] double storedFraction() const;
+  /// Slices [z0, z1) of the field, x fastest, into out (zero outside the kept bricks): copied while
+  /// the values are held, computed again from `grid` (the one the field was made from) by the same
+  /// Sobel rows once released, bit-identical either way. The texture upload reads it this way.
+  void slab(const Grid& grid, int z0, int z1, glm::vec3* out) const;
+  /// Drops the stored values and keeps which bricks are stored: at(), maxNorm() and denseValues()
+  /// may not be called afterwards, slab() may. A render whose CPU work is done (the cell fits are
+  /// built) releases it before the texture upload, which is its memory peak.
+  void release();
+  [[nodiscard]] bool released() const { return released_; }
 
  private:
   static constexpr int kShift = 3, kMask = 7, kBrickVoxels = 512;
   glm::ivec3 dims_{0}, bricks_{0};
   std::vector<glm::vec3> values_;   // dense: x fastest; near-surface: one 8^3 block per kept brick
   std::vector<std::int32_t> slots_; // near-surface: block of each voxel brick, -1 when not kept
+  bool released_ = false;
 };
 
 /// What the projection and the ray casts read the gradient through: a GradientField, or a plain
@@ -78,6 +88,8 @@ class GradientView {
   [[nodiscard]] glm::vec3 at(const Grid& grid, int i, int j, int k) const {
     return field_ ? field_->at(i, j, k) : dense_[grid.index(i, j, k)];
   }
+  /// Slices [z0, z1), x fastest (GradientField::slab; a plain array is copied).
+  void slab(const Grid& grid, int z0, int z1, glm::vec3* out) const;
 
  private:
   const glm::vec3* dense_ = nullptr;

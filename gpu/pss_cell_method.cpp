@@ -15,11 +15,23 @@ std::vector<std::string> uniformNames() {
 }
 
 
+// One of the table's arrays as a storage buffer, its host copy freed.
+template <class T>
+Buffer storedAndFreed(std::vector<T>& data) {
+  Buffer b = Buffer::create();
+  storeBuffer(b, data);
+  std::vector<T>().swap(data);
+  return b;
+}
+
 }  // namespace
 
 PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params,
-                             const CellFitTable& table, Counters counters, TexturePrecision precision)
+                             CellFitTable table, Counters counters, TexturePrecision precision)
     : name_(params.method == PssMethod::Predictor ? "predictor" : "pss"),
+      brickBase_(storedAndFreed(table.brickBase)),
+      slots_(storedAndFreed(table.slots)),
+      fits_(storedAndFreed(table.fits)),
       volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
@@ -28,9 +40,6 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
                   "volume_texture.glsl", "raycast_march.glsl", "cell_fits.glsl", "kernel/cell_surface.glsl", "pss_cells.frag"}}},
                {}, uniformNames()),
       vao_(VertexArray::create()),
-      brickBase_(Buffer::create()),
-      slots_(Buffer::create()),
-      fits_(Buffer::create()),
       counters_(std::move(counters)) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the cell scheme draws iso-surfaces only");
   setRayMarchUniforms(program_, volume_, volume.grid, volume.surface.iso, occupancy, RaycastParams{});
@@ -39,9 +48,6 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
   program_.set("uCellTolerance", float(cellTolerance(c)));
   program_.set("uCellMaxShift", float(cellMaxShift(c)));
   program_.set("uFallback", params.fallback ? 1 : 0);
-  storeBuffer(brickBase_, table.brickBase);
-  storeBuffer(slots_, table.slots);
-  storeBuffer(fits_, table.fits);
   checkGlError("PSS cell method set-up");
 }
 

@@ -14,8 +14,9 @@ namespace isopoint::gpu {
 
 class PssCellMethod final : public SceneMethod {
  public:
-  /// Uploads the volume, its brick flags and the table (which may be dropped afterwards).
-  PssCellMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params, const CellFitTable& table,
+  /// Uploads the table, frees it, then uploads the volume and its brick flags: the table's host
+  /// copy is gone before the texture, the render's memory peak, is made.
+  PssCellMethod(const PssVolume& volume, const BrickOccupancy& occupancy, const PssParams& params, CellFitTable table,
                 Counters counters, TexturePrecision precision);
   [[nodiscard]] const char* name() const override { return name_; }
   void prepareFrame(const Camera&) override {}
@@ -25,11 +26,11 @@ class PssCellMethod final : public SceneMethod {
 
  private:
   const char* name_;
-  VolumeTexture volume_;
+  Buffer brickBase_, slots_, fits_;
+  VolumeTexture volume_;  // made after the buffers (declaration order), once the table is freed
   Texture bricks_;
   Program program_;
   VertexArray vao_;
-  Buffer brickBase_, slots_, fits_;
   Counters counters_;
 };
 

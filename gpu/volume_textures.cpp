@@ -45,33 +45,31 @@ VolumeTexture::VolumeTexture(const Grid& grid, GradientView gradient, double max
   glTextureStorage3D(t, 1, internal, grid.dims.x, grid.dims.y, grid.dims.z);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   // Encoded in parallel, in the texture's own format (no conversion inside the driver), one slab
-  // of z-slices at a time: the staging memory is a slab (~16 MB), not a copy of the volume.
+  // of z-slices at a time: the staging memory is a slab (~16 MB texels and their gradient), not a
+  // copy of the volume.
   const std::size_t sliceVoxels = std::size_t(grid.dims.x) * grid.dims.y;
   const int slabSlices = std::max(1, int((std::size_t(16) << 20) / std::max<std::size_t>(1, sliceVoxels * texelBytes)));
   std::vector<unsigned char> slab(std::size_t(std::min(slabSlices, grid.dims.z)) * sliceVoxels * texelBytes);
+  std::vector<glm::vec3> gradients(std::size_t(std::min(slabSlices, grid.dims.z)) * sliceVoxels);
   for (int z0 = 0; z0 < grid.dims.z; z0 += slabSlices) {
     const int slices = std::min(slabSlices, grid.dims.z - z0);
     const std::size_t first = std::size_t(z0) * sliceVoxels;
-    const int nx = grid.dims.x;
-    // Row by row, so a near-surface gradient is read by voxel index without a division per texel.
-    tbb::parallel_for(tbb::blocked_range<int>(0, slices * grid.dims.y, std::max(1, (1 << 14) / std::max(1, nx))),
-                      [&](const tbb::blocked_range<int>& rows) {
-      for (int row = rows.begin(); row != rows.end(); ++row) {
-        const int y = row % grid.dims.y, z = z0 + row / grid.dims.y;
-        for (int x = 0; x < nx; ++x) {
-          const std::size_t i = std::size_t(row) * nx + x;
-          glm::vec3 g = gradient.at(grid, x, y, z) * invGrad;
-          if (unorm) g = g * 0.5f + 0.5f;
-          const glm::vec4 texel((grid.values[first + i] - encoding_.valueMin) * invValue, g);
-          if (precision == TexturePrecision::F32) {
-            std::memcpy(&slab[i * 16], &texel, 16);
-          } else if (precision == TexturePrecision::F16) {
-            const std::uint32_t halves[2] = {glm::packHalf2x16(glm::vec2(texel.x, texel.y)), glm::packHalf2x16(glm::vec2(texel.z, texel.w))};
-            std::memcpy(&slab[i * 8], halves, 8);
-          } else {
-            const std::uint32_t bytes = glm::packUnorm4x8(texel);
-            std::memcpy(&slab[i * 4], &bytes, 4);
-          }
+    // The slab's gradient whole (a released near-surface field computes it again from the grid).
+    gradient.slab(grid, z0, z0 + slices, gradients.data());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(slices) * sliceVoxels, std::size_t(1) << 14),
+                      [&](const tbb::blocked_range<std::size_t>& texels) {
+      for (std::size_t i = texels.begin(); i != texels.end(); ++i) {
+        glm::vec3 g = gradients[i] * invGrad;
+        if (unorm) g = g * 0.5f + 0.5f;
+        const glm::vec4 texel((grid.values[first + i] - encoding_.valueMin) * invValue, g);
+        if (precision == TexturePrecision::F32) {
+          std::memcpy(&slab[i * 16], &texel, 16);
+        } else if (precision == TexturePrecision::F16) {
+          const std::uint32_t halves[2] = {glm::packHalf2x16(glm::vec2(texel.x, texel.y)), glm::packHalf2x16(glm::vec2(texel.z, texel.w))};
+          std::memcpy(&slab[i * 8], halves, 8);
+        } else {
+          const std::uint32_t bytes = glm::packUnorm4x8(texel);
+          std::memcpy(&slab[i * 4], &bytes, 4);
         }
       }
     });

@@ -11,6 +11,9 @@
 #include "core/cell_fits.h"
 #include "core/raycast.h"
 #include "core/shapes.h"
+#include "gpu/pss_cell_method.h"
+#include "gpu/raycast_method.h"
+#include "gpu/renderer.h"
 #include "test_support.h"
 #include "volumes/load.h"
 
@@ -343,6 +346,38 @@ TEST(CellFits, TheNearSurfaceGradientDrawsWhatTheDenseOneDraws) {
   same(extractCpu(dense.volume(), params, camera, occupancy, plan, e1), extractCpu(nearVolume, params, camera, occupancy, plan, e2));
   same(raycastCpu(dense.grid, dense.gradient, occupancy, 0.5, RaycastParams{}, camera),
        raycastCpu(dense.grid, nearField, occupancy, 0.5, RaycastParams{}, camera));
+}
+
+TEST(CellFits, AReleasedHostGradientUploadsTheSameTexture) {
+  // `render` releases the host gradient once the fits are built and the texture computes it again
+  // (README "Memory"): the GL images of the cell scheme and the ray caster equal, bit for bit,
+  // those made while the field is held.
+  VolumeFixture fx(makeSynthetic("synthetic:sphere,n=48,radius=13,noise=0.03,sz=1.4"), 0.5);
+  const BrickOccupancy occupancy(fx.grid, {}, fx.surface, 0.0);
+  const GradientField held = GradientField::nearSurface(fx.grid, occupancy);
+  GradientField released = GradientField::nearSurface(fx.grid, occupancy);
+  released.release();
+  const PssVolume heldVolume{fx.grid, held, fx.maxGradient, fx.surface}, releasedVolume{fx.grid, released, fx.maxGradient, fx.surface};
+  const Camera camera(CameraSpec{}, fx.grid.boxMin(), fx.grid.boxMax(), 64, 64);
+  (void)context();
+  gpu::Renderer renderer(64, 64);
+  auto same = [&](gpu::SceneMethod& a, gpu::SceneMethod& b) {
+    const HitImage ha = renderer.render(a, camera).hits, hb = renderer.render(b, camera).hits;
+    ASSERT_EQ(ha.position.size(), hb.position.size());
+    EXPECT_GT(ha.hitCount(), 300u);
+    for (std::size_t i = 0; i < ha.position.size(); ++i) {
+      ASSERT_EQ(ha.position[i], hb.position[i]) << i;
+      ASSERT_EQ(ha.normal[i], hb.normal[i]) << i;
+    }
+  };
+  gpu::RaycastMethod rayHeld(heldVolume, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
+  gpu::RaycastMethod rayReleased(releasedVolume, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
+  same(rayHeld, rayReleased);
+  const PssParams params;
+  const CellFitTable table = buildCellFits(heldVolume, params);
+  gpu::PssCellMethod cellsHeld(heldVolume, occupancy, params, table, {}, gpu::TexturePrecision::F16);
+  gpu::PssCellMethod cellsReleased(releasedVolume, occupancy, params, table, {}, gpu::TexturePrecision::F16);
+  same(cellsHeld, cellsReleased);
 }
 
 TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {

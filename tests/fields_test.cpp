@@ -340,3 +340,35 @@ TEST(GradientField, NearSurfaceHoldsTheDenseBitsAroundEveryOccupiedBrickAndZeroE
   EXPECT_EQ(all.at(7, 3, 11), dense[g.index(7, 3, 11)]);
   EXPECT_EQ(all.storedFraction(), 1.0);
 }
+
+TEST(GradientField, SlabsAreTheStoredBitsBeforeAndAfterTheValuesAreReleased) {
+  // What the texture upload reads: every slab of slices equals at() voxel for voxel, from the held
+  // values and, once released, computed again from the grid (the field keeps only its brick table).
+  Grid g = makeSynthetic("synthetic:sphere,n=45,radius=9,noise=0.03,sx=0.8,sy=1,sz=1.7");
+  const SurfaceSpec surface{SurfaceKind::Iso, 0.5, 0.1};
+  const BrickOccupancy occupancy(g, {}, surface, 0.0);
+  for (const bool nearSurface : {true, false}) {
+    GradientField field = nearSurface ? GradientField::nearSurface(g, occupancy) : GradientField::dense(g);
+    std::vector<glm::vec3> stored(g.voxelCount());
+    for (int k = 0; k < g.dims.z; ++k)
+      for (int j = 0; j < g.dims.y; ++j)
+        for (int i = 0; i < g.dims.x; ++i) stored[g.index(i, j, k)] = field.at(i, j, k);
+    const std::size_t slice = std::size_t(g.dims.x) * g.dims.y;
+    auto slabsMatch = [&](const GradientField& f) {
+      std::vector<glm::vec3> slab;
+      for (const auto& [z0, z1] : std::vector<std::pair<int, int>>{{0, 7}, {7, 8}, {8, 30}, {30, g.dims.z}}) {
+        slab.assign(std::size_t(z1 - z0) * slice, glm::vec3(-1.0f));
+        f.slab(g, z0, z1, slab.data());
+        for (std::size_t v = 0; v < slab.size(); ++v)
+          if (slab[v] != stored[std::size_t(z0) * slice + v]) return false;
+      }
+      return true;
+    };
+    EXPECT_TRUE(slabsMatch(field)) << nearSurface;
+    field.release();
+    EXPECT_TRUE(field.released());
+    EXPECT_EQ(field.bytes() == 0, !nearSurface);            // a near field keeps its brick table,
+    EXPECT_LT(field.bytes(), std::size_t(g.voxelCount()));  // 4 bytes a brick
+    EXPECT_TRUE(slabsMatch(field)) << nearSurface;
+  }
+}
