@@ -48,6 +48,7 @@ BrickOccupancy::BrickOccupancy(const Grid& grid, const std::vector<glm::vec3>& g
   glm::ivec3 cells = glm::max(dims_ - 1, glm::ivec3(1));
   bricks_ = (cells + size_ - 1) / size_;
   flags_.assign(std::size_t(bricks_.x) * bricks_.y * bricks_.z, 0);
+  crossing_.assign(flags_.size(), 0);
   const double inv = maxGradient > 0 ? 1.0 / (maxGradient * maxGradient) : 0.0;
   const bool byGradient = surface.kind == SurfaceKind::Gradient;
   // A brick covers voxels lo..hi inclusive, so neighbours share a face of voxels. One row of
@@ -72,11 +73,13 @@ BrickOccupancy::BrickOccupancy(const Grid& grid, const std::vector<glm::vec3>& g
         // inv * max(d) = max(inv * d) for inv >= 0; inv = 0 gives the scan's 0 even when d is inf.
         const bool on = byGradient ? (inv > 0 ? double(vmax) * inv : 0.0) >= surface.threshold
                                    : (vmin <= surface.iso + surface.threshold && vmax >= surface.iso - surface.threshold);
-        flags_[(std::size_t(bz) * bricks_.y + by) * bricks_.x + bx] = on;
+        const std::size_t b = (std::size_t(bz) * bricks_.y + by) * bricks_.x + bx;
+        flags_[b] = on;
+        crossing_[b] = byGradient ? on : (vmin <= surface.iso && vmax >= surface.iso);
       }
     }
   });
-  buildPyramid();
+  buildEmptyDistances();
 }
 
 bool BrickOccupancy::occupied(int bx, int by, int bz) const {
@@ -91,50 +94,50 @@ bool BrickOccupancy::occupiedAt(const glm::dvec3& p) const {
   return occupied(b.x, b.y, b.z);
 }
 
-void BrickOccupancy::buildPyramid() {
-  padded_ = glm::ivec3(1);
-  for (int a = 0; a < 3; ++a)
-    while (padded_[a] < bricks_[a]) padded_[a] *= 2;
-  std::vector<std::uint8_t> base(std::size_t(padded_.x) * padded_.y * padded_.z, 0);
-  for (int z = 0; z < bricks_.z; ++z)
-    for (int y = 0; y < bricks_.y; ++y)
-      for (int x = 0; x < bricks_.x; ++x)
-        base[(std::size_t(z) * padded_.y + y) * padded_.x + x] = flags_[(std::size_t(z) * bricks_.y + y) * bricks_.x + x];
-  pyramid_.clear();
-  pyramid_.push_back(std::move(base));
-  for (int L = 1; glm::any(glm::greaterThan(levelDims(L - 1), glm::ivec3(1))); ++L) {
-    const glm::ivec3 below = levelDims(L - 1), here = levelDims(L);
-    const std::vector<std::uint8_t>& fine = pyramid_.back();
-    std::vector<std::uint8_t> coarse(std::size_t(here.x) * here.y * here.z, 0);
-    for (int z = 0; z < below.z; ++z)
-      for (int y = 0; y < below.y; ++y)
-        for (int x = 0; x < below.x; ++x) {
-          const glm::ivec3 c = glm::min(glm::ivec3(x, y, z) >> 1, here - 1);
-          coarse[(std::size_t(c.z) * here.y + c.y) * here.x + c.x] |= fine[(std::size_t(z) * below.y + y) * below.x + x];
-        }
-    pyramid_.push_back(std::move(coarse));
+void BrickOccupancy::buildEmptyDistances() {
+  // Breadth first from every brick the iso-value crosses over the 26 neighbours: the steps to a
+  // brick are its Chebyshev distance to the nearest such one.
+  emptyDistance_.assign(crossing_.size(), kFarEmpty);
+  std::vector<std::int32_t> frontier, next;
+  for (std::size_t b = 0; b < crossing_.size(); ++b)
+    if (crossing_[b]) {
+      emptyDistance_[b] = 0;
+      frontier.push_back(std::int32_t(b));
+    }
+  const std::size_t row = std::size_t(bricks_.x), slice = row * std::size_t(bricks_.y);
+  for (int d = 1; d < kFarEmpty && !frontier.empty(); ++d) {
+    next.clear();
+    for (const std::int32_t b : frontier) {
+      const int x = int(std::size_t(b) % row), y = int(std::size_t(b) / row % bricks_.y), z = int(std::size_t(b) / slice);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy, nz = z + dz;
+            if (nx < 0 || ny < 0 || nz < 0 || nx >= bricks_.x || ny >= bricks_.y || nz >= bricks_.z) continue;
+            const std::size_t n = std::size_t(nz) * slice + std::size_t(ny) * row + std::size_t(nx);
+            if (emptyDistance_[n] != kFarEmpty) continue;
+            emptyDistance_[n] = std::uint8_t(d);
+            next.push_back(std::int32_t(n));
+          }
+    }
+    frontier.swap(next);
   }
 }
 
-bool BrickOccupancy::occupiedBrickAt(const glm::dvec3& p) const {
+bool BrickOccupancy::crossedBrickAt(const glm::dvec3& p) const {
   const glm::dvec3 idx = (p - origin_) / spacing_;
   const glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
-  return occupied(b.x, b.y, b.z);
+  return crossing_[(std::size_t(b.z) * bricks_.y + b.y) * bricks_.x + b.x] != 0;
 }
 
-double BrickOccupancy::emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* levelOut) const {
+double BrickOccupancy::emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* reachOut) const {
   glm::dvec3 idx = (p - origin_) / spacing_;
   const glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(idx / double(size_))), glm::ivec3(0), bricks_ - 1);
-  // Up the pyramid while the parent cell is empty too.
-  int L = 0;
-  while (L + 1 < levelCount()) {
-    const glm::ivec3 c = glm::min(b >> (L + 1), levelDims(L + 1) - 1), d = levelDims(L + 1);
-    if (pyramid_[std::size_t(L + 1)][(std::size_t(c.z) * d.y + c.y) * d.x + c.x]) break;
-    ++L;
-  }
-  if (levelOut) *levelOut = L;
-  // The cell's bricks [c0, c1) cover voxels c0 s .. min(c1 s, dims - 1), as brickBox does for one.
-  const glm::ivec3 c0 = (b >> L) << L, c1 = glm::min(c0 + (1 << L), bricks_);
+  const int r = emptyDistance_[(std::size_t(b.z) * bricks_.y + b.y) * bricks_.x + b.x];
+  if (reachOut) *reachOut = r;
+  // Every brick within Chebyshev distance r - 1 of b is empty: the bricks [c0, c1) cover voxels
+  // c0 s .. min(c1 s, dims - 1), as brickBox does for one.
+  const glm::ivec3 c0 = glm::max(b - (r - 1), glm::ivec3(0)), c1 = glm::min(b + r, bricks_);
   const glm::ivec3 l = c0 * size_, h = glm::max(glm::min(c1 * size_, dims_ - 1), l);
   const glm::dvec3 lo = origin_ + glm::dvec3(l) * spacing_, hi = origin_ + glm::dvec3(h) * spacing_;
   double t = INFINITY;

@@ -27,22 +27,25 @@ class BrickOccupancy {
   [[nodiscard]] bool occupied(int bx, int by, int bz) const;
   /// True when the world point lies inside the volume box in an occupied brick.
   [[nodiscard]] bool occupiedAt(const glm::dvec3& p) const;
-  /// Whether the brick that holds p, clamped into the volume box, is occupied: what the march
-  /// asks (a ray's entry point may lie a rounding error outside the box, yet its brick is the
-  /// first the ray crosses; the GPU's brickOf clamps alike).
-  [[nodiscard]] bool occupiedBrickAt(const glm::dvec3& p) const;
+  /// Whether the iso-value can be crossed in the brick that holds p, clamped into the volume box:
+  /// its voxels' range holds the iso-value (a gradient surface: the brick is occupied). What the
+  /// march asks: a brick the iso-value does not cross holds no crossing, whatever the band (a
+  /// ray's entry point may lie a rounding error outside the box, yet its brick is the first the
+  /// ray crosses; the GPU's brickOf clamps alike).
+  [[nodiscard]] bool crossedBrickAt(const glm::dvec3& p) const;
   [[nodiscard]] std::size_t occupiedCount() const;
   [[nodiscard]] std::size_t brickCount() const { return flags_.size(); }
-  /// The largest empty cell of the pyramid that holds p's brick (p inside the volume box, its
-  /// brick empty): its level (0: the brick alone) and the distance along the unit direction from
-  /// p to where the ray leaves it. The march skips that far at once.
-  [[nodiscard]] double emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* level = nullptr) const;
-  /// Levels of the skip pyramid: level 0 is the bricks padded to a power of two per axis (the
-  /// padding empty), level L + 1 ORs 2 x 2 x 2 cells of level L, the last is one cell.
-  [[nodiscard]] int levelCount() const { return int(pyramid_.size()); }
-  [[nodiscard]] glm::ivec3 levelDims(int level) const { return glm::max(padded_ >> level, glm::ivec3(1)); }
-  /// The flags of one level, x fastest (for upload as a mip level).
-  [[nodiscard]] const std::vector<std::uint8_t>& level(int level) const { return pyramid_[std::size_t(level)]; }
+  /// The cube around p's brick (p inside the volume box, its brick not crossed): no brick within
+  /// Chebyshev distance r - 1 of it is crossed, r its emptyDistance (returned in `reach`);
+  /// the distance along the unit direction from p to where the ray leaves the cube's voxels. The
+  /// march skips that far at once.
+  [[nodiscard]] double emptyExitDistance(const glm::dvec3& p, const glm::dvec3& dir, int* reach = nullptr) const;
+  /// Per brick (x fastest): 0 when the iso-value crosses it (crossedBrickAt), else the Chebyshev
+  /// distance in bricks to the nearest crossed brick, kFarEmpty when none lies nearer than that
+  /// (a volume without any: all of it). The crossed bricks are those of the band at threshold 0.
+  /// One fetch gives the march its skip (uploaded as the march's brick texture).
+  [[nodiscard]] const std::vector<std::uint8_t>& emptyDistances() const { return emptyDistance_; }
+  static constexpr std::uint8_t kFarEmpty = 255;
   /// The flags, x fastest (for upload as a texture).
   [[nodiscard]] const std::vector<std::uint8_t>& flags() const { return flags_; }
   /// World-space box of a brick's cells.
@@ -53,9 +56,9 @@ class BrickOccupancy {
   int size_;
   glm::dvec3 origin_, spacing_;
   std::vector<std::uint8_t> flags_;
-  glm::ivec3 padded_{1};
-  std::vector<std::vector<std::uint8_t>> pyramid_;
-  void buildPyramid();
+  std::vector<std::uint8_t> crossing_;  // the iso-value lies in the brick's value range
+  std::vector<std::uint8_t> emptyDistance_;
+  void buildEmptyDistances();
 };
 
 /// View-aligned planes d_k = first + k spacing (eye-space depth along the view direction), front

@@ -27,24 +27,30 @@ bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupan
   if (!(t1 > t0)) return false;
   const double dt = params.step * grid.minSpacing();
   double tPrev = t0, sPrev = 0.0;
+  bool sPrevKnown = true;  // after a skip the bracketing value is read only if it is needed
   double t = t0;
   for (int guard = 0; guard < 1 << 20; ++guard) {
     glm::dvec3 here = ray.origin + t * ray.dir;
-    // An empty brick holds no crossing (its values lie on one side of the iso, and empty bricks
-    // that touch share that side through their common voxels): the march jumps past the largest
-    // empty cell of the pyramid around it onto the step grid, and the last grid point before the
-    // exit, still in the empty cell, brackets any crossing just beyond it within one step.
-    if (t < t1 && !occupancy.occupiedBrickAt(here)) {
+    // A brick the iso-value does not cross holds no crossing (its values lie on one side of the
+    // iso, and such bricks that touch share that side through their common voxels): the march
+    // jumps past the cube of them around it onto the step grid, and the last grid point before the exit, still in the
+    // cube, brackets any crossing just beyond it within one step. The samples and brackets are
+    // those of the plain march: only grid points in bricks without a crossing are passed over.
+    if (t < t1 && !occupancy.crossedBrickAt(here)) {
       const double exit = t + occupancy.emptyExitDistance(here, ray.dir);
       const double next = t0 + (std::floor((exit - t0) / dt) + 1.0) * dt;
       tPrev = std::max(t, next - dt);
-      sPrev = grid.trilinear(ray.origin + tPrev * ray.dir) - iso;
+      sPrevKnown = false;
       t = next;
       if (t > t1 && tPrev < t1) t = t1;
       else if (t > t1) return false;
       continue;
     }
     double s = grid.trilinear(here) - iso;
+    if (!sPrevKnown) {
+      sPrev = grid.trilinear(ray.origin + tPrev * ray.dir) - iso;
+      sPrevKnown = true;
+    }
     if (t > t0 && ((sPrev < 0) != (s < 0) || s == 0)) {
       double a = tPrev, b = t, sa = sPrev;
       for (int i = 0; i < params.bisections; ++i) {

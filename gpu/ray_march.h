@@ -13,14 +13,15 @@
 
 namespace isopoint::gpu {
 
-/// The brick flags as an R8UI 3D texture (the march's uBricks, texture unit 1).
+/// Each brick's distance to an occupied one (BrickOccupancy::emptyDistances) as an R8UI 3D texture
+/// (the march's uBricks, texture unit 1).
 [[nodiscard]] Texture brickTexture(const BrickOccupancy& occupancy);
 
 /// The uniforms raycast_march.glsl declares.
 [[nodiscard]] std::vector<std::string> rayMarchUniformNames();
 
 /// The state of a full-screen pass that marches rays and writes its hits' depth: depth test
-/// GL_LESS with writes, no blending, the volume on unit 0 and the brick flags on unit 1.
+/// GL_LESS with writes, no blending, the volume on unit 0 and the brick distances on unit 1.
 void bindMarchPass(const VolumeTexture& texture, const Texture& bricks);
 
 /// Sets them for an iso-surface of the grid.

@@ -157,45 +157,64 @@ TEST(Raycast, BinomialSmoothKeepsConstantsAndSoftensSteps) {
   EXPECT_FLOAT_EQ(s.at(5, 0, 5), 1.0f);
 }
 
-TEST(BrickOccupancy, ThePyramidCellIsEmptyExactlyWhenAllItsBricksAreAndTheSkipStaysInIt) {
-  // Odd brick counts (9 x 5 x 13 bricks, padded to 16 x 8 x 16), so padding and the one-cell top
-  // level are met.
-  const Sphere ball(glm::dvec3(30, 18, 50), 12.0, 1.0);
+TEST(BrickOccupancy, EachBricksDistanceIsItsChebyshevDistanceToACrossedOneAndTheSkipStaysUncrossed) {
+  // Odd brick counts (9 x 5 x 13 bricks), so the cubes are clipped at every face; a soft profile,
+  // so the band's occupied bricks are more than the crossed ones (the march skips the others).
+  const Sphere ball(glm::dvec3(30, 18, 50), 12.0, 4.0);
   test::VolumeFixture fx(test::gridFrom({70, 38, 100}, {1, 1, 1}, [&](const glm::dvec3& p) { return ball.value(p); }), 0.5);
   const BrickOccupancy occ(fx.grid, fx.gradient, fx.surface, fx.maxGradient);
   const glm::ivec3 bricks = occ.brickDims();
   ASSERT_EQ(bricks, glm::ivec3(9, 5, 13));
-  ASSERT_EQ(occ.levelDims(0), glm::ivec3(16, 8, 16));
-  ASSERT_EQ(occ.levelDims(occ.levelCount() - 1), glm::ivec3(1));
-  for (int L = 0; L < occ.levelCount(); ++L) {
-    const glm::ivec3 d = occ.levelDims(L);
-    for (int z = 0; z < d.z; ++z)
-      for (int y = 0; y < d.y; ++y)
-        for (int x = 0; x < d.x; ++x) {
-          bool any = false;
-          for (int bz = z << L; bz < std::min((z + 1) << L, bricks.z); ++bz)
-            for (int by = y << L; by < std::min((y + 1) << L, bricks.y); ++by)
-              for (int bx = x << L; bx < std::min((x + 1) << L, bricks.x); ++bx) any = any || occ.occupied(bx, by, bz);
-          ASSERT_EQ(occ.level(L)[(std::size_t(z) * d.y + y) * d.x + x] != 0, any) << "level " << L << " cell " << x << "," << y << "," << z;
+  ASSERT_EQ(occ.emptyDistances().size(), occ.brickCount());
+  // Crossed: the brick's voxels (its cells' corners) hold values on both sides of 0.5 or at it.
+  auto crossed = [&](int bx, int by, int bz) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (int k = bz * 8; k <= std::min(bz * 8 + 8, fx.grid.dims.z - 1); ++k)
+      for (int j = by * 8; j <= std::min(by * 8 + 8, fx.grid.dims.y - 1); ++j)
+        for (int i = bx * 8; i <= std::min(bx * 8 + 8, fx.grid.dims.x - 1); ++i) {
+          lo = std::min(lo, fx.grid.at(i, j, k));
+          hi = std::max(hi, fx.grid.at(i, j, k));
         }
-  }
+    return lo <= 0.5f && hi >= 0.5f;
+  };
+  int far = 0, bandOnly = 0;
+  for (int z = 0; z < bricks.z; ++z)
+    for (int y = 0; y < bricks.y; ++y)
+      for (int x = 0; x < bricks.x; ++x) {
+        int nearest = 1 << 20;  // brute force over every crossed brick
+        for (int bz = 0; bz < bricks.z; ++bz)
+          for (int by = 0; by < bricks.y; ++by)
+            for (int bx = 0; bx < bricks.x; ++bx)
+              if (crossed(bx, by, bz)) nearest = std::min(nearest, std::max({std::abs(bx - x), std::abs(by - y), std::abs(bz - z)}));
+        const int got = occ.emptyDistances()[(std::size_t(z) * bricks.y + y) * bricks.x + x];
+        ASSERT_EQ(got, nearest) << x << "," << y << "," << z;
+        far += got > 2;
+        bandOnly += occ.occupied(x, y, z) && got > 0;
+      }
+  EXPECT_GT(far, 20);
+  EXPECT_GT(bandOnly, 10);
+  // A volume with nothing to draw: every brick is as far as the table says.
+  test::VolumeFixture empty(test::gridFrom({20, 20, 20}, {1, 1, 1}, [](const glm::dvec3&) { return 0.0; }), 0.5);
+  const BrickOccupancy none(empty.grid, empty.gradient, empty.surface, empty.maxGradient);
+  for (const std::uint8_t d : none.emptyDistances()) ASSERT_EQ(d, BrickOccupancy::kFarEmpty);
   // From points in empty bricks, along random directions: everything short of the skip is empty,
-  // and the skip reaches past the point's own brick whenever a coarser cell is empty.
+  // and from bricks two or more from an occupied one the cube reaches past the point's own brick.
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int coarse = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     const glm::dvec3 p = fx.grid.boxMin() + glm::dvec3(u(rng), u(rng), u(rng)) * (fx.grid.boxMax() - fx.grid.boxMin());
-    if (occ.occupiedAt(p)) continue;
+    if (occ.crossedBrickAt(p)) continue;
     const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
-    int level = -1;
-    const double d = occ.emptyExitDistance(p, dir, &level);
+    int reach = -1;
+    const double d = occ.emptyExitDistance(p, dir, &reach);
     ASSERT_GE(d, 0.0);
-    coarse += level > 0;
+    coarse += reach > 1;
     for (double s = 0; s < d - 1e-9; s += 0.25) {
       const glm::dvec3 q = p + s * dir;
       if (glm::any(glm::lessThan(q, fx.grid.boxMin())) || glm::any(glm::greaterThan(q, fx.grid.boxMax()))) break;
-      ASSERT_FALSE(occ.occupiedAt(q)) << "trial " << trial << " level " << level << " at " << s << " of " << d;
+      const glm::ivec3 b = glm::ivec3(glm::floor(fx.grid.toIndex(q) / 8.0));
+      ASSERT_FALSE(crossed(b.x, b.y, b.z)) << "trial " << trial << " reach " << reach << " at " << s << " of " << d;
     }
   }
   EXPECT_GT(coarse, 100);

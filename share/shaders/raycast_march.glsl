@@ -1,10 +1,10 @@
-// First-hit iso-surface ray marching through the trilinear volume: a fixed step, empty bricks
-// skipped, the first crossing refined by bisection, the normal from the interpolated gradient.
+// First-hit iso-surface ray marching through the trilinear volume: a fixed step, bricks the
+// iso-value does not cross skipped a cube at a time, the first crossing refined by bisection, the
+// normal from the interpolated gradient.
 // The GLSL twin of core/raycast.cpp; the ray-cast baseline (raycast.frag) and the PSS's fallback
 // (fallback.frag) share it.
 // The volume texture and its uniforms: volume_texture.glsl.
-layout(binding = 1) uniform usampler3D uBricks;    // 1 where a brick can hold the surface; mip L ORs 2^L bricks a side
-uniform int uBrickLevels;
+layout(binding = 1) uniform usampler3D uBricks;    // 0 where the iso-value crosses a brick, else its Chebyshev distance in bricks to one it crosses
 uniform float uIso;
 uniform float uStep;
 uniform int uBisections;
@@ -41,13 +41,11 @@ ivec3 brickOf(vec3 p) {
   return clamp(ivec3(floor(idx / float(uBrickSize))), ivec3(0), uBrickDims - 1);
 }
 
-// The largest empty cell of the pyramid around p's (empty) brick, and the distance to its exit
+// The cube around p's brick, whose distance r to a crossed brick is given: no brick within r - 1
+// of it is crossed; the distance along d to where the ray leaves the cube's voxels
 // (core/occupancy.cpp emptyExitDistance).
-float emptyExitDistance(vec3 p, vec3 d) {
-  ivec3 b = brickOf(p);
-  int L = 0;
-  while (L + 1 < uBrickLevels && texelFetch(uBricks, b >> (L + 1), L + 1).r == 0u) ++L;
-  ivec3 c0 = (b >> L) << L, c1 = min(c0 + (1 << L), uBrickDims);
+float emptyExitDistance(vec3 p, vec3 d, ivec3 b, int r) {
+  ivec3 c0 = max(b - (r - 1), ivec3(0)), c1 = min(b + r, uBrickDims);
   ivec3 l = c0 * uBrickSize, h = max(min(c1 * uBrickSize, uDims - 1), l);
   vec3 lo = uOrigin + vec3(l) * uSpacing;
   vec3 hi = uOrigin + vec3(h) * uSpacing;
@@ -67,20 +65,27 @@ bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out 
   normal = vec3(0.0);
   float dt = uStep;
   float tPrev = t0, sPrev = 0.0;
+  bool sPrevKnown = true;  // after a skip the bracketing value is read only if it is needed
   float t = t0;
   for (int it = 0; it < 1 << 20; ++it) {
     vec3 here = o + t * d;
-    if (t < tEnd && texelFetch(uBricks, brickOf(here), 0).r == 0u) {
-      float exitT = t + emptyExitDistance(here, d);
+    ivec3 b = brickOf(here);
+    int r = int(texelFetch(uBricks, b, 0).r);
+    if (t < tEnd && r != 0) {
+      float exitT = t + emptyExitDistance(here, d, b, r);
       float next = t0 + (floor((exitT - t0) / dt) + 1.0) * dt;
       tPrev = max(t, next - dt);
-      sPrev = valueAt(o + tPrev * d) - uIso;
+      sPrevKnown = false;
       t = next;
       if (t > tEnd && tPrev < tEnd) t = tEnd;
       else if (t > tEnd) return false;
       continue;
     }
     float s = valueAt(here) - uIso;
+    if (!sPrevKnown) {
+      sPrev = valueAt(o + tPrev * d) - uIso;
+      sPrevKnown = true;
+    }
     if (t > t0 && ((sPrev < 0.0) != (s < 0.0) || s == 0.0)) {
       float a = tPrev, b = t, sa = sPrev;
       for (int i = 0; i < uBisections; ++i) {
