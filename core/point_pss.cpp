@@ -32,6 +32,7 @@ struct PointSurface {
   vec3 gridPoint(int slot) const { return vec3(grid->points[std::size_t(slot)]); }
   int gridCellStart(int cell) const { return grid->cellStart[std::size_t(cell)]; }
   int ballCellStart(int cell) const { return grid->ballStart[std::size_t(cell)]; }
+  int ballCellReach(int cell) const { return grid->ballReach[std::size_t(cell)]; }
   int ballEntry(int k, vec3& centre) const {
     const glm::vec4& e = grid->balls[std::size_t(k)];
     centre = vec3(e);
@@ -76,7 +77,7 @@ kernel::PointSurface surfaceOf(const PointPssModel& m) {
 
 std::size_t PointGrid::bytes() const {
   return (points.size() + balls.size()) * sizeof(glm::vec4) + original.size() * sizeof(std::uint32_t) +
-         (cellStart.size() + ballStart.size()) * sizeof(std::int32_t);
+         (cellStart.size() + ballStart.size() + ballReach.size()) * sizeof(std::int32_t);
 }
 
 int ballSlot(const glm::vec4& entry) {
@@ -160,6 +161,31 @@ PointGrid buildPointGrid(const PointCloud& cloud, double cell, double ballRadius
       std::memcpy(&e.w, &slot, sizeof slot);
       g.balls[std::size_t(next[c]++)] = e;
     });
+  // Each cell's distance to a listing one: breadth first over the 26 neighbours.
+  g.ballReach.assign(cells, PointGrid::kFarCells);
+  std::vector<std::int32_t> frontier, ring;
+  for (std::size_t c = 0; c < cells; ++c)
+    if (g.ballStart[c + 1] > g.ballStart[c]) {
+      g.ballReach[c] = 0;
+      frontier.push_back(std::int32_t(c));
+    }
+  for (std::int32_t d = 1; !frontier.empty(); ++d) {
+    ring.clear();
+    for (const std::int32_t c : frontier) {
+      const int x = c % g.dims.x, y = c / g.dims.x % g.dims.y, z = c / (g.dims.x * g.dims.y);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const glm::ivec3 n(x + dx, y + dy, z + dz);
+            if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(n, g.dims))) continue;
+            const std::size_t i = index(n);
+            if (g.ballReach[i] != PointGrid::kFarCells) continue;
+            g.ballReach[i] = d;
+            ring.push_back(std::int32_t(i));
+          }
+    }
+    frontier.swap(ring);
+  }
   return g;
 }
 
@@ -204,6 +230,14 @@ PointPssModel buildPointPss(const PointCloud& cloud, const PointPssParams& param
 int pointRayOutcome(const PointPssModel& model, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal) {
   kernel::PointSurface k = surfaceOf(model);
   return k.pointSurfaceHit(ray.origin, ray.dir, hit, normal);
+}
+
+bool pointNearestPlaneHit(const PointPssModel& model, const Ray& ray, double& t, std::size_t& point) {
+  kernel::PointSurface k = surfaceOf(model);
+  int budget = kernel::POINT_LOOP_BUDGET, slot = -1;
+  if (!k.pointNearestPlane(ray.origin, ray.dir, t, slot, budget) || slot < 0) return false;
+  point = model.grid.original[std::size_t(slot)];
+  return true;
 }
 
 bool pointInShadow(const PointPssModel& model, const glm::dvec3& hit, const glm::dvec3& n, const glm::dvec3& l) {

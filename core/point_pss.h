@@ -41,6 +41,11 @@ struct PointGrid {
   /// Per entry the point (xyz) and its sorted index (w, the int32's bits): a cell's entries are
   /// read in sequence, where loading each point by its index missed the cache on every entry.
   std::vector<glm::vec4> balls;
+  /// Per cell: 0 when its ball list holds an entry, else the Chebyshev distance in cells to the
+  /// nearest cell whose list does (kFarCells when none is nearer). No cell within reach - 1 of an
+  /// empty one lists a ball, so the first intersection's walk crosses that cube in one step.
+  std::vector<std::int32_t> ballReach;
+  static constexpr std::int32_t kFarCells = 1 << 20;
 
   [[nodiscard]] std::size_t cellCount() const { return std::size_t(dims.x) * dims.y * dims.z; }
   [[nodiscard]] std::size_t bytes() const;
@@ -74,6 +79,11 @@ struct PointPssModel {
 /// The PSS hit of one ray: its outcome kernel::POINT_* (all but MISSED and BUDGET draw), the hit and the
 /// unit normal facing the ray.
 [[nodiscard]] int pointRayOutcome(const PointPssModel& model, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal);
+
+/// Step 2's nearest ball alone (kernel/point_pss.glsl pointNearestPlane): the first t where the
+/// ray meets a point's tangent plane inside that point's ball, and the point's input index; false
+/// when it meets none.
+[[nodiscard]] bool pointNearestPlaneHit(const PointPssModel& model, const Ray& ray, double& t, std::size_t& point);
 
 /// The rays of a frame by outcome.
 struct PointPssStats {

@@ -15,6 +15,7 @@ PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bo
       ballStart_(Buffer::create()),
       balls_(Buffer::create()),
       fits_(Buffer::create()),
+      reach_(Buffer::create()),
       counters_(std::move(counters)),
       shadows_(shadows),
       reflect_(reflect),
@@ -33,6 +34,7 @@ PointPssMethod::PointPssMethod(const PointPssModel& model, Counters counters, bo
   storeBuffer(ballStart_, model.grid.ballStart);
   storeBuffer(balls_, model.grid.balls);
   storeBuffer(fits_, model.fits);
+  storeBuffer(reach_, model.grid.ballReach);
   checkGlError("point PSS set-up");
 }
 
@@ -48,6 +50,7 @@ void PointPssMethod::draw(const FrameTargets& targets) {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ballStart_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, balls_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, fits_.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, reach_.id());
   program_.use();
   glBindVertexArray(vao_.id());
   glDrawArrays(GL_TRIANGLES, 0, 3);

@@ -29,7 +29,7 @@ class PointPssMethod final : public SceneMethod {
  private:
   Program program_;
   VertexArray vao_;
-  Buffer points_, cellStart_, ballStart_, balls_, fits_;
+  Buffer points_, cellStart_, ballStart_, balls_, fits_, reach_;
   Counters counters_;
   bool shadows_, reflect_;
   ShadingOptions shading_;

@@ -112,6 +112,77 @@ TEST(PointPss, TheGridListsEveryPointInItsCellAndEveryBallWhereItReaches) {
   EXPECT_EQ(extraBalls, 0u);
 }
 
+TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
+  // Two clusters far apart across the grid's diagonal, so most cells list no ball: each cell's
+  // reach is its Chebyshev distance to a listing cell (brute force), and the first intersection,
+  // which crosses the empty cubes in one step, finds the nearest plane hit of every point's ball
+  // (brute force over all points, the kernel's test written out).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  PointCloud cloud;
+  for (int i = 0; i < 1500; ++i) {
+    const glm::vec3 c = i % 2 ? glm::vec3(0.0f) : glm::vec3(40.0f, 25.0f, 30.0f);
+    const glm::vec3 dir = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) + glm::vec3(1e-3f));
+    cloud.positions.push_back(c + 4.0f * dir);
+  }
+  const PointPssModel model = buildPointPss(cloud, pointPssParams(cloud, 2.0, 2));
+  const PointGrid& g = model.grid;
+  int far = 0;
+  for (int z = 0; z < g.dims.z; ++z)
+    for (int y = 0; y < g.dims.y; ++y)
+      for (int x = 0; x < g.dims.x; ++x) {
+        int nearest = PointGrid::kFarCells;
+        for (int cz = 0; cz < g.dims.z; ++cz)
+          for (int cy = 0; cy < g.dims.y; ++cy)
+            for (int cx = 0; cx < g.dims.x; ++cx) {
+              const std::size_t c = (std::size_t(cz) * g.dims.y + cy) * g.dims.x + cx;
+              if (g.ballStart[c + 1] > g.ballStart[c])
+                nearest = std::min(nearest, std::max({std::abs(cx - x), std::abs(cy - y), std::abs(cz - z)}));
+            }
+        ASSERT_EQ(g.ballReach[(std::size_t(z) * g.dims.y + y) * g.dims.x + x], nearest) << x << "," << y << "," << z;
+        far += nearest > 3;
+      }
+  ASSERT_GT(far, 100);
+  const double b = model.params.ballRadius;
+  auto bruteForce = [&](const Ray& ray, double& tBest) {
+    tBest = 1e30;
+    bool any = false;
+    for (std::size_t s = 0; s < g.points.size(); ++s) {
+      const glm::dvec3 n(model.fits[3 * s + 1]), q(model.fits[3 * s]), centre(g.points[s]);
+      if (!(glm::dot(n, n) > 0.0)) continue;
+      const double tc = glm::dot(centre - ray.origin, ray.dir);
+      const glm::dvec3 rc = ray.origin + tc * ray.dir;
+      if (glm::dot(rc - centre, rc - centre) > b * b) continue;
+      const double dn = glm::dot(ray.dir, n);
+      const double t = std::abs(dn) > kernel::POINT_GRAZING ? glm::dot(q - ray.origin, n) / dn : tc;
+      const glm::dvec3 x = ray.origin + t * ray.dir;
+      if (t > 0.0 && t < tBest && glm::dot(x - centre, x - centre) <= b * b) {
+        tBest = t;
+        any = true;
+      }
+    }
+    return any;
+  };
+  int hits = 0, agreed = 0, rays = 0;
+  const glm::dvec3 eye(-30.0, -20.0, -25.0);
+  for (int i = 0; i < 400; ++i) {
+    // Aimed at either cluster, or between them, with scatter: many rays cross the empty middle.
+    const glm::dvec3 target = (i % 3 == 0 ? glm::dvec3(40, 25, 30) : i % 3 == 1 ? glm::dvec3(0.0) : glm::dvec3(20, 12, 15)) +
+                              6.0 * glm::dvec3(u(rng), u(rng), u(rng));
+    const Ray ray{eye, glm::normalize(target - eye)};
+    double tWalk = 0, tAll = 0;
+    std::size_t point = 0;
+    const bool walk = pointNearestPlaneHit(model, ray, tWalk, point);
+    const bool all = bruteForce(ray, tAll);
+    ++rays;
+    ASSERT_EQ(walk, all) << "ray " << i;
+    hits += all;
+    agreed += walk && std::abs(tWalk - tAll) <= 1e-9 * std::max(1.0, tAll);
+  }
+  EXPECT_GT(hits, 150);
+  EXPECT_EQ(agreed, hits);
+}
+
 TEST(PointPss, GpuAndCpuAgreeOnTheNoisySphere) {
   (void)context();
   const PointCloud cloud = makeSyntheticPoints(kNoisySphere);

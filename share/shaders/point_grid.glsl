@@ -5,6 +5,7 @@ layout(std430, binding = 4) readonly buffer GridCellStart { int gridCellStarts[]
 layout(std430, binding = 5) readonly buffer BallCellStart { int ballCellStarts[]; };
 layout(std430, binding = 6) readonly buffer BallEntries { vec4 ballEntries[]; };  // xyz, w: the slot's bits
 layout(std430, binding = 7) readonly buffer PointFits { vec4 pointFits[]; };
+layout(std430, binding = 8) readonly buffer BallCellReach { int ballCellReaches[]; };
 uniform vec3 uPgOrigin;
 uniform float uPgCell;
 uniform ivec3 uPgDims;
@@ -12,6 +13,7 @@ uniform ivec3 uPgDims;
 vec3 gridPoint(int slot) { return gridPoints[slot].xyz; }
 int gridCellStart(int cell) { return gridCellStarts[cell]; }
 int ballCellStart(int cell) { return ballCellStarts[cell]; }
+int ballCellReach(int cell) { return ballCellReaches[cell]; }
 int ballEntry(int k, out vec3 centre) {
   vec4 e = ballEntries[k];
   centre = e.xyz;

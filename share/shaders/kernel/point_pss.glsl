@@ -113,7 +113,9 @@ bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
 // Step 2, the nearest ball: where the ray first meets a point's tangent plane inside the point's
 // ball, walking the grid's cells front to back (3D DDA). A plane hit at t lies in the cell the
 // walk is in at t, so the first cell whose exit lies beyond the best hit ends the walk. slotHit < 0
-// when none. Planes, not the paper's quadrics: the same work in every lane (a division, where
+// when none. From a cell that lists no ball the walk crosses the cube of cells within its reach
+// - 1 (none lists a ball: ballCellReach) in one step and enters the cell beyond the face it
+// leaves by; the cells it lists are those the plain walk would meet. Planes, not the paper's quadrics: the same work in every lane (a division, where
 // the quadric's root costs a square root and branches; 62 of them a ray on the bunny).
 bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
   tHit = 1e30;
@@ -137,6 +139,42 @@ bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(i
   for (;;) {
     if (--budget <= 0) return false;
     int c = pointCellIndex(cell);
+    int reach = ballCellReach(c);
+    if (reach > 1) {
+      real tCube = 1e30;
+      int axis = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (abs(d[a]) < 1e-30) continue;
+        real face = uPgOrigin[a] + real(cell[a] + (stepDir[a] > 0 ? reach : 1 - reach)) * uPgCell;
+        real ta = (face - o[a]) / d[a];
+        if (ta < tCube) {
+          tCube = ta;
+          axis = a;
+        }
+      }
+      if (slotHit >= 0 && tHit <= tCube) return true;
+      if (tCube > t1) return slotHit >= 0;
+      // The cell beyond the face: along the exit axis by reach, across it where the ray is then,
+      // kept inside the cube (rounding) so no cell outside it is passed over.
+      vec3 at = o + tCube * d;
+      ivec3 next = cell;
+      for (int a = 0; a < 3; ++a) {
+        if (a == axis) {
+          next[a] = cell[a] + stepDir[a] * reach;
+        } else {
+          int inside = int(floor((at[a] - uPgOrigin[a]) / uPgCell));
+          next[a] = clamp(inside, cell[a] - (reach - 1), cell[a] + (reach - 1));
+        }
+      }
+      if (next[axis] < 0 || next[axis] >= uPgDims[axis]) return slotHit >= 0;
+      cell = clamp(next, ivec3(0), uPgDims - 1);
+      for (int a = 0; a < 3; ++a) {
+        if (abs(d[a]) < 1e-30) continue;
+        real edge = uPgOrigin[a] + real(cell[a] + (stepDir[a] > 0 ? 1 : 0)) * uPgCell;
+        tNext[a] = (edge - o[a]) / d[a];
+      }
+      continue;
+    }
     int end = ballCellStart(c + 1);
     for (int k = ballCellStart(c); k < end; ++k) {
       if (--budget <= 0) return false;
