@@ -113,18 +113,19 @@ TEST(PointPss, TheGridListsEveryPointInItsCellAndEveryBallWhereItReaches) {
 }
 
 TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
-  // Two clusters far apart across the grid's diagonal, so most cells list no ball: each cell's
-  // reach is its Chebyshev distance to a listing cell (brute force), and the first intersection,
-  // which crosses the empty cubes in one step, finds the nearest plane hit of every point's ball
-  // (brute force over all points, the kernel's test written out).
+  // A ball of points and a flat sheet far apart across the grid's diagonal, so most cells list no
+  // ball: each cell's reach is its Chebyshev distance to a listing cell (brute force), and the
+  // first intersection, which crosses the empty cubes in one step, finds the nearest plane hit of
+  // every point's ball (brute force over all points, the kernel's test written out). Rays graze
+  // the sheet, so the cell holding a hit is often the first listing cell the walk enters sideways.
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   PointCloud cloud;
-  for (int i = 0; i < 1500; ++i) {
-    const glm::vec3 c = i % 2 ? glm::vec3(0.0f) : glm::vec3(40.0f, 25.0f, 30.0f);
+  for (int i = 0; i < 800; ++i) {
     const glm::vec3 dir = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) + glm::vec3(1e-3f));
-    cloud.positions.push_back(c + 4.0f * dir);
+    cloud.positions.push_back(4.0f * dir);
   }
+  for (int i = 0; i < 2500; ++i) cloud.positions.emplace_back(40.0f + 12.0f * u(rng), 25.0f + 12.0f * u(rng), 30.0f);
   const PointPssModel model = buildPointPss(cloud, pointPssParams(cloud, 2.0, 2));
   const PointGrid& g = model.grid;
   int far = 0;
@@ -164,11 +165,11 @@ TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
     return any;
   };
   int hits = 0, agreed = 0, rays = 0;
-  const glm::dvec3 eye(-30.0, -20.0, -25.0);
-  for (int i = 0; i < 400; ++i) {
-    // Aimed at either cluster, or between them, with scatter: many rays cross the empty middle.
-    const glm::dvec3 target = (i % 3 == 0 ? glm::dvec3(40, 25, 30) : i % 3 == 1 ? glm::dvec3(0.0) : glm::dvec3(20, 12, 15)) +
-                              6.0 * glm::dvec3(u(rng), u(rng), u(rng));
+  for (int i = 0; i < 600; ++i) {
+    // At the ball from afar, or grazing the sheet (5-20 degrees) from the ball's side.
+    const bool sheet = i % 2 == 0;
+    const glm::dvec3 eye = sheet ? glm::dvec3(5.0, 0.0, 30.0) + glm::dvec3(0.0, 0.0, 4.0 + 4.0 * u(rng)) : glm::dvec3(-30.0, -20.0, -25.0);
+    const glm::dvec3 target = sheet ? glm::dvec3(40.0 + 10.0 * u(rng), 25.0 + 10.0 * u(rng), 30.0) : 5.0 * glm::dvec3(u(rng), u(rng), u(rng));
     const Ray ray{eye, glm::normalize(target - eye)};
     double tWalk = 0, tAll = 0;
     std::size_t point = 0;
@@ -179,7 +180,7 @@ TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
     hits += all;
     agreed += walk && std::abs(tWalk - tAll) <= 1e-9 * std::max(1.0, tAll);
   }
-  EXPECT_GT(hits, 150);
+  EXPECT_GT(hits, 300);
   EXPECT_EQ(agreed, hits);
 }
 
