@@ -165,11 +165,15 @@ TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
     return any;
   };
   int hits = 0, agreed = 0, rays = 0;
-  for (int i = 0; i < 600; ++i) {
-    // At the ball from afar, or grazing the sheet (5-20 degrees) from the ball's side.
-    const bool sheet = i % 2 == 0;
-    const glm::dvec3 eye = sheet ? glm::dvec3(5.0, 0.0, 30.0) + glm::dvec3(0.0, 0.0, 4.0 + 4.0 * u(rng)) : glm::dvec3(-30.0, -20.0, -25.0);
-    const glm::dvec3 target = sheet ? glm::dvec3(40.0 + 10.0 * u(rng), 25.0 + 10.0 * u(rng), 30.0) : 5.0 * glm::dvec3(u(rng), u(rng), u(rng));
+  for (int i = 0; i < 900; ++i) {
+    // At the ball from afar, grazing the sheet (up to 12 degrees) from the ball's side, or
+    // steeply down onto it (the walk then leaves its cubes downwards, into the listing cells).
+    const int kind = i % 3;
+    const glm::dvec3 eye = kind == 0 ? glm::dvec3(5.0, 0.0, 34.0 + 4.0 * u(rng))
+                           : kind == 1 ? glm::dvec3(40.0 + 8.0 * u(rng), 25.0 + 8.0 * u(rng), 55.0)
+                                       : glm::dvec3(-30.0, -20.0, -25.0);
+    const glm::dvec3 target = kind == 2 ? 5.0 * glm::dvec3(u(rng), u(rng), u(rng))
+                                        : glm::dvec3(40.0 + 10.0 * u(rng), 25.0 + 10.0 * u(rng), 30.0);
     const Ray ray{eye, glm::normalize(target - eye)};
     double tWalk = 0, tAll = 0;
     std::size_t point = 0;
@@ -180,7 +184,7 @@ TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
     hits += all;
     agreed += walk && std::abs(tWalk - tAll) <= 1e-9 * std::max(1.0, tAll);
   }
-  EXPECT_GT(hits, 300);
+  EXPECT_GT(hits, 400);
   EXPECT_EQ(agreed, hits);
 }
 
