@@ -9,11 +9,12 @@
 layout(depth_greater) out float gl_FragDepth;
 #endif
 layout(binding = 2) uniform sampler2D uStageOne;  // stage 2 reads stage 1's positions (w = 1 where hit)
-flat in int vSurfel;
+flat in vec4 vSurfelData[7];  // the instance's SlimSurfel (slim.vert)
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 void main() {
-  SlimSurfel s = uSurfels[vSurfel];
+  SlimSurfel s = SlimSurfel(vSurfelData[0], vSurfelData[1], vSurfelData[2], vSurfelData[3], vSurfelData[4], vSurfelData[5],
+                            vSurfelData[6]);
   vec3 o, d;
   pixelRay(gl_FragCoord.xy, o, d);
   vec3 c = s.centreRadius.xyz;

@@ -6,10 +6,18 @@
 // ball whose front lies behind the first hit cannot hold it and is rejected the same way.
 // SLIM_STAGE (1 or 2) is defined by the program (gpu/slim_method.cpp).
 layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
-flat out int vSurfel;
+// The surfel itself as flat varyings: read once per vertex, where each fragment reading it from
+// the storage buffer cost 16 % of the tooth's frame on llvmpipe.
+flat out vec4 vSurfelData[7];
 void main() {
-  vSurfel = uOrder[gl_InstanceID];
-  SlimSurfel s = uSurfels[vSurfel];
+  SlimSurfel s = uSurfels[uOrder[gl_InstanceID]];
+  vSurfelData[0] = s.centreRadius;
+  vSurfelData[1] = s.u;
+  vSurfelData[2] = s.v;
+  vSurfelData[3] = s.n;
+  vSurfelData[4] = s.a0;
+  vSurfelData[5] = s.a1;
+  vSurfelData[6] = s.a2;
   vec3 c = s.centreRadius.xyz;
   float R = (SLIM_STAGE == 1 ? uAlpha : 1.0) * s.centreRadius.w;
   vec2 corner = vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0);
