@@ -4,7 +4,7 @@ namespace isopoint::gpu {
 
 Texture brickTexture(const BrickOccupancy& occupancy) {
   Texture t = Texture::create(GL_TEXTURE_3D);
-  // Each brick's distance to an occupied one (0: occupied), fetched texel by texel.
+  // Each brick's distance to one the iso-value crosses (0: crossed), fetched texel by texel.
   const glm::ivec3 d = occupancy.brickDims();
   glTextureStorage3D(t.id(), 1, GL_R8UI, d.x, d.y, d.z);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
