@@ -240,6 +240,39 @@ TEST(IsolatedReader, AWorkerStalledInItsHeaderIsStartedOnceMore) {
   EXPECT_LT(o.seconds, 8.0);
 }
 
+TEST(IsolatedReader, AWorkerStalledWhileReadingSlicesIsReplacedOnceAtThatSlice) {
+  // The first worker blocks at slice 2 (as on a lock copied held by the fork, seen once in the
+  // sanitizer build); the second reads its header again and goes on from slice 2, so every value
+  // arrives. A slice that always blocks stops the load after the second worker's stall.
+  TempFolder dir("isolated_restart_slices");
+  const std::string marker = dir.path("stalled");
+  ScriptedReader once;
+  once.onSlice = [marker](int k, WorkerLink&) {
+    if (k != 2 || std::ifstream(marker)) return;
+    std::ofstream(marker) << "1";
+    pause();
+  };
+  IsolationSettings s = settings();
+  s.stallSeconds = 1;
+  const auto start = std::chrono::steady_clock::now();
+  OpenedVolume v = open(once, s);
+  const Grid g = assembleGrid(v, Sampling{});
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.9);
+  EXPECT_TRUE(bool(std::ifstream(marker)));
+  ASSERT_EQ(g.dims, glm::ivec3(4, 3, 5));
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 4; ++i) ASSERT_EQ(g.at(i, j, k), float(i + 10 * j + 100 * k)) << i << "," << j << "," << k;
+  ScriptedReader always;
+  always.onSlice = [](int k, WorkerLink&) {
+    if (k == 3) pause();
+  };
+  const Outcome o = failureOf(always, s);
+  EXPECT_TRUE(has(o.message, "the scripted reader made no progress for 1 s (no data, no CPU time) and was stopped")) << o.message;
+  EXPECT_GE(o.seconds, 1.9);
+  EXPECT_LT(o.seconds, 8.0);
+}
+
 TEST(IsolatedReader, ASpinningWorkerMeetsItsCpuLimit) {
   ScriptedReader script;
   script.onHeader = [](WorkerLink&) {

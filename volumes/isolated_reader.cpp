@@ -40,11 +40,15 @@ std::string seconds(double s) {
   return buf;
 }
 
-/// A worker that stalled before its header: possibly on a lock another thread of the parent held
-/// when it forked (seen once in the sanitizer build, whose allocator does not guard fork, after
-/// OpenVDB's threads wrote a file), so it is worth one new worker. A file that blocks the reader
-/// stalls the second one too.
+/// A worker that stalled: possibly on a lock another thread of the parent held when it forked
+/// (seen in the sanitizer build, whose allocator does not guard fork, after OpenVDB's threads
+/// wrote a file: once before the header, once while it read the slices), so it is worth one new
+/// worker. A file that blocks the reader stalls the second one too.
 class StalledInHeader : public VolumeError {
+ public:
+  using VolumeError::VolumeError;
+};
+class StalledInSlices : public VolumeError {
  public:
   using VolumeError::VolumeError;
 };
@@ -202,7 +206,7 @@ class WorkerProcess {
         const std::string why = settings_.reader + " made no progress for " + seconds(settings_.stallSeconds) +
                                 " s (no data, no CPU time) and was stopped; the file is corrupt or is not a regular file";
         if (!samplesAsked_) throw StalledInHeader(subject(), why);
-        throw VolumeError(subject(), why);
+        throw StalledInSlices(subject(), why);
       }
     }
   }
@@ -371,12 +375,31 @@ class WorkerProcess {
 
 class IsolatedSlices final : public SliceSource {
  public:
-  IsolatedSlices(std::unique_ptr<WorkerProcess> worker, glm::ivec3 d) : worker_(std::move(worker)) { dims = d; }
-  void read(float* out) override { worker_->readSlice(k_++, out, std::size_t(dims.x) * std::size_t(dims.y)); }
+  IsolatedSlices(std::unique_ptr<WorkerProcess> worker, glm::ivec3 d, std::function<std::unique_ptr<WorkerProcess>()> respawn)
+      : worker_(std::move(worker)), respawn_(std::move(respawn)) {
+    dims = d;
+  }
+  void read(float* out) override {
+    const std::size_t count = std::size_t(dims.x) * std::size_t(dims.y);
+    try {
+      worker_->readSlice(k_, out, count);
+    } catch (const StalledInSlices&) {
+      // Once per volume, a new worker takes over at this slice (its header read and dropped); a
+      // second stall is the file's and ends the load (a StalledInSlices is a VolumeError).
+      if (respawned_) throw;
+      respawned_ = true;
+      worker_ = respawn_();
+      (void)worker_->header();
+      worker_->readSlice(k_, out, count);
+    }
+    ++k_;
+  }
   void skip() override { ++k_; }  // the worker reads any slice asked for: nothing to pass over
 
  private:
   std::unique_ptr<WorkerProcess> worker_;
+  std::function<std::unique_ptr<WorkerProcess>()> respawn_;
+  bool respawned_ = false;
   int k_ = 0;
 };
 
@@ -395,7 +418,9 @@ OpenedVolume openIsolated(const std::string& input, const IsolationSettings& set
   }
   OpenedVolume v;
   v.header = std::move(h.header);
-  v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims);
+  v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims, [input, settings, makeReader] {
+    return std::make_unique<WorkerProcess>(input, settings, makeReader);
+  });
   return v;
 }
 
