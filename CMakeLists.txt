@@ -116,6 +116,16 @@ target_link_libraries(isopoint_view_lib PUBLIC isopoint_app_lib PRIVATE PkgConfi
 target_compile_options(isopoint_view_lib PRIVATE ${ISOPOINT_WARNINGS})
 add_executable(isopoint app/main.cpp)
 target_link_libraries(isopoint PRIVATE isopoint_app_lib isopoint_view_lib)
+# The worker the trusting readers run in (volumes/isolated_reader.h), a program of its own so that
+# it starts fresh: beside isopoint in the build, in libexec/isopoint when installed.
+add_executable(isopoint-reader app/reader_main.cpp)
+target_link_libraries(isopoint-reader PRIVATE isopoint_volumes)
+target_compile_options(isopoint-reader PRIVATE ${ISOPOINT_WARNINGS})
+set_target_properties(isopoint-reader PROPERTIES INSTALL_RPATH "$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
+add_dependencies(isopoint isopoint-reader)
+target_compile_definitions(isopoint_volumes PRIVATE ISOPOINT_READER_PROGRAM="$<TARGET_FILE:isopoint-reader>"
+                                                    ISOPOINT_INSTALLED_LIBEXEC="${CMAKE_INSTALL_LIBEXECDIR}/isopoint")
+install(TARGETS isopoint-reader RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/isopoint)
 
 install(TARGETS isopoint isopoint_core isopoint_volumes isopoint_gpu isopoint_app_lib isopoint_view_lib
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -10,6 +10,7 @@ function(isopoint_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ISOPOINT_TEST_DATA="${ISOPOINT_TEST_DATA}"
                                              ISOPOINT_EXE="$<TARGET_FILE:isopoint>")
+  add_dependencies(${name} isopoint-reader)  # the VDB and DICOM readers' worker
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
@@ -75,6 +76,7 @@ if(ISOPOINT_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   foreach(target nrrd metaimage nifti raw synthetic points slim registration vdb dicom patches colour_table)
     add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE isopoint_volumes)
+    add_dependencies(fuzz_${target} isopoint-reader)
     target_include_directories(fuzz_${target} PRIVATE ${CMAKE_SOURCE_DIR})
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

@@ -1,6 +1,8 @@
 // The isopoint executable as a user meets it: exit codes, messages, files written or not.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -321,6 +323,12 @@ TEST_F(Cli, AnInstalledTreeRendersAfterItIsMovedWithItsOwnShaders) {
   const std::string json = slurp(report);
   EXPECT_NE(json.find("\"shaders\": \"" + (moved / "share" / "isopoint" / "shaders").string() + "\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"hit_pixels\": "), std::string::npos);
+  // The VDB and DICOM readers' worker program is installed where isopoint looks for it, and its
+  // libraries load from there: run bare, it only says what it is, with the usage status.
+  const std::string reader = (moved / "libexec" / "isopoint" / "isopoint-reader").string() + " > /dev/null 2>&1";
+  const int status = std::system(reader.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
 }
 
 TEST_F(Cli, PatchFilesRenderAndBadOnesFailNamingTheFileAndWritingNothing) {

@@ -12,12 +12,15 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "fixtures.h"
 #include "volumes/isolated_reader.h"
 #include "volumes/load.h"
+#include "volumes/writers.h"
 
 using namespace isopoint;
 using isopoint::test::TempFolder;
@@ -67,7 +70,7 @@ IsolationSettings settings() {
 }
 
 OpenedVolume open(const ScriptedReader& script, const IsolationSettings& s = settings()) {
-  return openIsolated("scripted/input", s, [&] { return std::make_unique<ScriptedReader>(script); });
+  return openIsolatedForked("scripted/input", s, [&] { return std::make_unique<ScriptedReader>(script); });
 }
 
 // What opening and reading every slice throws ("" when nothing), and how long it took.
@@ -356,4 +359,50 @@ TEST(IsolatedReader, NoWorkerOutlivesItsVolume) {
   errno = 0;
   EXPECT_EQ(waitpid(-1, nullptr, WNOHANG), -1) << "a worker was left unreaped";
   EXPECT_EQ(errno, ECHILD);
+}
+
+// The processes whose parent is this one (field 4 of /proc/PID/stat).
+std::vector<pid_t> childrenOfThisProcess() {
+  std::vector<pid_t> children;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "stat");
+    const std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    std::string state;
+    long ppid = 0;
+    if (rest >> state >> ppid && ppid == long(getpid())) children.push_back(pid_t(std::stol(name)));
+  }
+  return children;
+}
+
+TEST(IsolatedReader, AVdbFileIsReadByTheReaderProgramStartedAfreshNotByAForkOfTheCaller) {
+  // A fork of a process with other threads copies their locks and allocator state as they were:
+  // the copy deadlocked, or under AddressSanitizer reported errors that were none. The worker of
+  // the real readers is the reader program, started by exec, holding nothing of the caller's.
+  TempFolder dir("isolated_program");
+  Grid g;
+  g.dims = {5, 4, 3};
+  g.values.resize(g.voxelCount());
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 5; ++i) g.values[g.index(i, j, k)] = float(1 + i + 10 * j + 100 * k);
+  const std::string file = dir.path("v.vdb");
+  writeVolume(g, file);
+  const std::vector<pid_t> before = childrenOfThisProcess();
+  EXPECT_TRUE(before.empty());
+  OpenedVolume v = openVolume(file, {});  // the worker has sent the header and waits for slices
+  const std::vector<pid_t> workers = childrenOfThisProcess();
+  ASSERT_EQ(workers.size(), 1u);
+  const std::string proc = "/proc/" + std::to_string(workers[0]);
+  EXPECT_EQ(std::filesystem::read_symlink(proc + "/exe").filename().string(), "isopoint-reader");
+  std::ifstream cmdline(proc + "/cmdline");
+  const std::string args((std::istreambuf_iterator<char>(cmdline)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(args, std::string("isopoint-reader\0--worker\0", 25) + std::to_string(getpid()) + std::string(1, '\0'));
+  const Grid back = assembleGrid(v, Sampling{});
+  EXPECT_EQ(back.dims, g.dims);
+  EXPECT_EQ(back.values, g.values);
 }

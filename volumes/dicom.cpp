@@ -24,6 +24,8 @@
 #include "volumes/input_file.h"
 #include "volumes/formats.h"
 #include "volumes/isolated_reader.h"
+#include "volumes/reader_worker.h"
+#include "volumes/worker_protocol.h"
 
 namespace isopoint {
 
@@ -295,6 +297,26 @@ IsolatedHeader DicomReader::readHeader(WorkerLink& link) {
 
 }  // namespace
 
+namespace worker {
+
+std::unique_ptr<TrustingReader> makeDicomReader(const std::string& arguments) {
+  Unpacker u(arguments);
+  std::string folder = u.str();
+  const std::uint64_t count = u.u64();
+  if (count > arguments.size() / 8) throw std::runtime_error("the DICOM reader's file count exceeds its arguments");
+  std::vector<std::string> files;
+  files.reserve(std::size_t(count));
+  for (std::uint64_t i = 0; i < count; ++i) files.push_back(u.str());
+  std::string series = u.str();
+  const std::uint64_t largest = u.u64();
+  if (!u.done()) throw std::runtime_error("the DICOM reader's arguments run on");
+  gdcm::Trace::WarningOff();  // in the reader program too: it reports its own errors
+  gdcm::Trace::ErrorOff();
+  return std::make_unique<DicomReader>(std::move(folder), std::move(files), std::move(series), largest);
+}
+
+}  // namespace worker
+
 OpenedVolume openDicom(const std::string& folder, const std::string& series, std::uint64_t budget) {
   gdcm::Trace::WarningOff();  // GDCM prints to stderr by default; the reader reports its own errors
   gdcm::Trace::ErrorOff();
@@ -322,7 +344,13 @@ OpenedVolume openDicom(const std::string& folder, const std::string& series, std
   // largest file, plus GDCM's and the C++ runtime's own buffers.
   settings.headerBytes = 128 * kMiB + 8 * largest;
   settings.headerCpuSeconds = 20 + 0.02 * double(files.size());
-  return openIsolated(folder, settings, [&] { return std::make_unique<DicomReader>(folder, files, series, largest); });
+  worker::Packer arguments;
+  arguments.str(folder);
+  arguments.u64(files.size());
+  for (const std::string& f : files) arguments.str(f);
+  arguments.str(series);
+  arguments.u64(largest);
+  return openIsolated(folder, settings, ReaderRequest{"dicom", arguments.bytes()});
 }
 
 }  // namespace isopoint

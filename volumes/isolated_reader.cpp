@@ -1,11 +1,12 @@
-// The parent's side of volumes/isolated_reader.h: forks the worker (volumes/reader_worker.h),
-// receives its messages (volumes/worker_protocol.h) under the stall deadline, and turns however
-// the worker ended into a VolumeError.
+// The parent's side of volumes/isolated_reader.h: starts the worker (the reader program, or a
+// fork running volumes/reader_worker.h), receives its messages (volumes/worker_protocol.h) under
+// the stall deadline, and turns however the worker ended into a VolumeError.
 #include "volumes/isolated_reader.h"
 
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,8 +16,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "volumes/load.h"
 #include "volumes/reader_worker.h"
@@ -55,10 +58,15 @@ class StalledInSlices : public VolumeError {
 
 /// A worker process from fork to reaping: sends requests, receives messages under the stall
 /// deadline, and turns however the worker ended into a VolumeError.
+/// How a worker process starts in the child of the fork; never returns.
+using WorkerStart = std::function<void(int socket, int diagnostics, pid_t parent)>;
+
+/// A worker process from fork to reaping: sends requests, receives messages under the stall
+/// deadline, and turns however the worker ended into a VolumeError.
 class WorkerProcess {
  public:
-  WorkerProcess(const std::string& input, const IsolationSettings& settings,
-                const std::function<std::unique_ptr<TrustingReader>()>& makeReader)
+  /// Forks; the child runs `start`. `request`, when not empty, is the first thing sent.
+  WorkerProcess(const std::string& input, const IsolationSettings& settings, const WorkerStart& start, const std::string& request)
       : input_(input), settings_(settings) {
     int sv[2], diag[2];
     // CLOEXEC: a program isopoint starts meanwhile (a popen) must not hold an end either.
@@ -74,7 +82,8 @@ class WorkerProcess {
     if (pid_ == 0) {
       close(sv[0]);
       close(diag[0]);
-      worker::runReaderWorker(sv[1], diag[1], parent, input, settings, makeReader);
+      start(sv[1], diag[1], parent);
+      _exit(127);
     }
     close(sv[1]);
     close(diag[1]);
@@ -87,6 +96,7 @@ class WorkerProcess {
     diagnostics_ = diag[0];
     lastProgress_ = phaseStart_ = std::chrono::steady_clock::now();
     phaseCpuSeconds_ = settings_.headerCpuSeconds;
+    if (!request.empty() && !worker::sendAll(socket_, request.data(), request.size())) ended();
   }
   WorkerProcess(const WorkerProcess&) = delete;
   WorkerProcess& operator=(const WorkerProcess&) = delete;
@@ -403,25 +413,85 @@ class IsolatedSlices final : public SliceSource {
   int k_ = 0;
 };
 
-}  // namespace
+// The child's side of a reader-program worker: only async-signal-safe calls between the fork and
+// the exec (the parent may have other threads). The program finds its socket at descriptor 3,
+// its diagnostics on stdout and stderr, and the parent's pid in argv.
+[[noreturn]] void execReaderProgram(int socket, int diagnostics, const char* program, char* const argv[]) {
+  prctl(PR_SET_PDEATHSIG, SIGKILL);  // kept across the exec: the worker dies with this thread
+  const int s = fcntl(socket, F_DUPFD, 10), d = fcntl(diagnostics, F_DUPFD, 10);
+  if (s < 0 || d < 0) _exit(127);
+  const int null = open("/dev/null", O_RDONLY);
+  if (null >= 0) dup2(null, 0);
+  dup2(d, 1);
+  dup2(d, 2);
+  dup2(s, 3);  // dup2 clears close-on-exec on the copies
+  close_range(4, ~0u, 0);
+  execv(program, argv);
+  static const char failed[] = "cannot run the reader program (execv failed)\n";
+  (void)!write(2, failed, sizeof failed - 1);
+  _exit(127);
+}
 
-OpenedVolume openIsolated(const std::string& input, const IsolationSettings& settings,
-                          const std::function<std::unique_ptr<TrustingReader>()>& makeReader) {
-  auto worker = std::make_unique<WorkerProcess>(input, settings, makeReader);
+OpenedVolume openWith(const std::string& input, const IsolationSettings& settings, const WorkerStart& start, const std::string& request) {
+  // By value: the slices keep it to replace a stalled worker after this returns.
+  const std::function<std::unique_ptr<WorkerProcess>()> spawn = [input, settings, start, request] {
+    return std::make_unique<WorkerProcess>(input, settings, start, request);
+  };
+  auto worker = spawn();
   IsolatedHeader h;
   try {
     h = worker->header();
   } catch (const StalledInHeader&) {
     // Once more: a second stall is the file's (the worker then blocks on what it reads).
-    worker = std::make_unique<WorkerProcess>(input, settings, makeReader);
+    worker = spawn();
     h = worker->header();
   }
   OpenedVolume v;
   v.header = std::move(h.header);
-  v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims, [input, settings, makeReader] {
-    return std::make_unique<WorkerProcess>(input, settings, makeReader);
-  });
+  v.slices = std::make_unique<IsolatedSlices>(std::move(worker), v.header.dims, spawn);
   return v;
+}
+
+}  // namespace
+
+const std::string& readerProgram() {
+  static const std::string program = [] {
+    namespace fs = std::filesystem;
+    std::vector<fs::path> candidates;
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      candidates.push_back(self.parent_path() / "isopoint-reader");
+      candidates.push_back(self.parent_path().parent_path() / ISOPOINT_INSTALLED_LIBEXEC / "isopoint-reader");
+    }
+    candidates.emplace_back(ISOPOINT_READER_PROGRAM);  // this build's, for its tests
+    for (const fs::path& c : candidates)
+      if (fs::is_regular_file(c, ec) && access(c.c_str(), X_OK) == 0) return c.string();
+    return std::string();
+  }();
+  return program;
+}
+
+OpenedVolume openIsolated(const std::string& input, const IsolationSettings& settings, const ReaderRequest& request) {
+  const std::string& program = readerProgram();
+  if (program.empty())
+    throw VolumeError(input, std::string("cannot start ") + settings.reader + ": its program isopoint-reader is neither beside isopoint, nor in " +
+                                 ISOPOINT_INSTALLED_LIBEXEC + ", nor at " + ISOPOINT_READER_PROGRAM);
+  // Everything the child needs, made before the fork: after it only system calls run.
+  const std::string parent = std::to_string(getpid());
+  const WorkerStart start = [&program, parent](int socket, int diagnostics, pid_t) {
+    const char* argv[] = {"isopoint-reader", "--worker", parent.c_str(), nullptr};
+    execReaderProgram(socket, diagnostics, program.c_str(), const_cast<char* const*>(argv));
+  };
+  return openWith(input, settings, start, worker::packRequest(input, settings, request));
+}
+
+OpenedVolume openIsolatedForked(const std::string& input, const IsolationSettings& settings,
+                                const std::function<std::unique_ptr<TrustingReader>()>& makeReader) {
+  const WorkerStart start = [input, settings, makeReader](int socket, int diagnostics, pid_t parent) {
+    worker::runReaderWorker(socket, diagnostics, parent, input, settings, makeReader);
+  };
+  return openWith(input, settings, start, std::string());
 }
 
 }  // namespace isopoint

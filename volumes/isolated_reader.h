@@ -1,8 +1,13 @@
-// Parsers that trust their input (OpenVDB's, GDCM's) run in a forked worker process, so that a
-// corrupt file that crashes, aborts, hangs or exhausts memory inside those libraries ends as a
-// VolumeError naming the file and the reason instead of taking isopoint down (README "Hostile
-// input"). The worker reads the header first and waits; the parent checks the memory budget on
-// it, then asks for the z-slices one at a time, which the worker streams back through a socket.
+// Parsers that trust their input (OpenVDB's, GDCM's) run in a worker process, so that a corrupt
+// file that crashes, aborts, hangs or exhausts memory inside those libraries ends as a VolumeError
+// naming the file and the reason instead of taking isopoint down (README "Hostile input"). The
+// worker reads the header first and waits; the parent checks the memory budget on it, then asks
+// for the z-slices one at a time, which the worker streams back through a socket.
+//
+// The worker is the reader program (app/reader_main.cpp, `isopoint-reader`), started with fork
+// and exec: a fresh process. A bare fork of isopoint would copy whatever locks and allocator state
+// its other threads (TBB's, OpenVDB's, llvmpipe's) held at that instant, and the copy could
+// deadlock or, under AddressSanitizer, report memory errors that are none (both seen in CI).
 #pragma once
 
 #include <cstdint>
@@ -53,11 +58,27 @@ struct IsolationSettings {
   double stallSeconds = 20;        ///< a worker that sends nothing and uses no CPU this long is killed
 };
 
-/// Forks a worker that makes its reader with `makeReader` and reads the header, and returns that
-/// header with slices the worker reads on request. Whatever ends the worker early (its own
-/// exception, verbatim; a signal, an abort, a limit or a stall, described) is thrown as a
-/// VolumeError naming the file it was reading (or `input`) and the reason.
+/// A reader the reader program makes by name (volumes/reader_worker.cpp): its kind and its
+/// arguments, packed with worker::Packer.
+struct ReaderRequest {
+  std::string kind;       ///< "vdb", "dicom"
+  std::string arguments;  ///< what that kind's maker unpacks
+};
+
+/// Starts the reader program on `request`, which reads the header, and returns that header with
+/// slices the worker reads on request. Whatever ends the worker early (its own exception,
+/// verbatim; a signal, an abort, a limit or a stall, described) is thrown as a VolumeError naming
+/// the file it was reading (or `input`) and the reason.
 [[nodiscard]] OpenedVolume openIsolated(const std::string& input, const IsolationSettings& settings,
-                                        const std::function<std::unique_ptr<TrustingReader>()>& makeReader);
+                                        const ReaderRequest& request);
+
+/// The same with a worker that is a bare fork of this process running `makeReader`: for a
+/// caller with no other threads (the tests' scripted readers), where a fork copies no lock held.
+[[nodiscard]] OpenedVolume openIsolatedForked(const std::string& input, const IsolationSettings& settings,
+                                              const std::function<std::unique_ptr<TrustingReader>()>& makeReader);
+
+/// The reader program's path: `isopoint-reader` beside the executable, in an installed tree's
+/// libexec/isopoint, or where this build put it; empty when none is found.
+[[nodiscard]] const std::string& readerProgram();
 
 }  // namespace isopoint

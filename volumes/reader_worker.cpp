@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <new>
 #include <vector>
@@ -115,9 +116,8 @@ class WorkerEnd final : public WorkerLink {
   bool cpuSet_ = false;
 };
 
-// Makes the forked child a worker. It runs only code that is safe after a fork in a process that
-// may have had other threads (TBB's): no locks of the parent are taken on purpose, and everything
-// below is plain system calls.
+// Makes this process a worker: the reader program, or a bare fork of a caller with no other
+// threads. Everything below is plain system calls.
 void becomeWorker(int& socket, int diagnostics, pid_t parent) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // the worker dies with the thread that forked it
   if (getppid() != parent) _exit(1);  // ... which may already be gone
@@ -196,13 +196,63 @@ void becomeWorker(int& socket, int diagnostics, pid_t parent) {
       link.sendError(link.current() + ": the reader failed with an unknown exception");
       _exit(1);
     }
-    // _exit, not exit() nor a return: the worker is a copy of the parent, whose atexit handlers,
-    // static destructors and unflushed stdio buffers are the parent's alone, and the reader is
-    // never torn down (OpenVDB's tree destructor is where corrupt files crashed). The worker's
+    // _exit, not exit() nor a return: a forked worker is a copy of the parent, whose atexit
+    // handlers, static destructors and unflushed stdio buffers are the parent's alone; and in
+    // either kind of worker the reader is never torn down (OpenVDB's tree destructor is where corrupt files crashed). The worker's
     // _exit calls are the one place library code ends a process.
     _exit(0);
   });
   _exit(0);
+}
+
+std::unique_ptr<TrustingReader> makeNamedReader(const ReaderRequest& request) {
+  if (request.kind == "vdb") return makeVdbReader(request.arguments);
+  if (request.kind == "dicom") return makeDicomReader(request.arguments);
+  throw std::runtime_error("the reader program knows no reader '" + request.kind + "'");
+}
+
+std::string packRequest(const std::string& input, const IsolationSettings& settings, const ReaderRequest& request) {
+  Packer p;
+  p.str(input);
+  p.str(settings.reader);
+  p.u64(settings.budget);
+  p.u64(settings.headerBytes);
+  p.f64(settings.headerCpuSeconds);
+  p.f64(settings.stallSeconds);
+  p.str(request.kind);
+  p.str(request.arguments);
+  Packer framed;
+  framed.str(p.bytes());
+  return framed.bytes();
+}
+
+void runReaderProgram(int socket, pid_t parent) {
+  std::string input;
+  IsolationSettings settings;
+  ReaderRequest request;
+  try {
+    std::uint64_t length = 0;
+    if (!receiveAll(socket, &length, sizeof length)) _exit(1);  // the parent is gone
+    // A DICOM series' file list is the longest request: 64 MiB is a million long paths.
+    if (length > (std::uint64_t(64) << 20)) throw std::runtime_error("a request of " + std::to_string(length) + " bytes");
+    std::string bytes(std::size_t(length), '\0');
+    if (!receiveAll(socket, bytes.data(), bytes.size())) _exit(1);
+    Unpacker u(bytes);
+    input = u.str();
+    settings.reader = u.str();
+    settings.budget = u.u64();
+    settings.headerBytes = u.u64();
+    settings.headerCpuSeconds = u.f64();
+    settings.stallSeconds = u.f64();
+    request.kind = u.str();
+    request.arguments = u.str();
+    if (!u.done()) throw std::runtime_error("the request runs on");
+  } catch (const std::exception& e) {
+    // Before any reader runs: the parent reads this from the program's stderr and exit status.
+    std::fprintf(stderr, "isopoint-reader: a malformed request (%s)\n", e.what());
+    _exit(1);
+  }
+  runReaderWorker(socket, 2, parent, input, settings, [&request] { return makeNamedReader(request); });
 }
 
 }  // namespace isopoint::worker

@@ -12,6 +12,8 @@
 #include "volumes/input_file.h"
 #include "volumes/formats.h"
 #include "volumes/isolated_reader.h"
+#include "volumes/reader_worker.h"
+#include "volumes/worker_protocol.h"
 
 namespace isopoint {
 
@@ -279,8 +281,20 @@ class VdbReader final : public TrustingReader {
 
 }  // namespace
 
+namespace worker {
+
+std::unique_ptr<TrustingReader> makeVdbReader(const std::string& arguments) {
+  Unpacker u(arguments);
+  const std::string path = u.str(), gridName = u.str();
+  const std::uint64_t fileSize = u.u64();
+  if (!u.done()) throw std::runtime_error("the VDB reader's arguments run on");
+  openvdb::initialize();  // OpenVDB's type registries, in the reader program
+  return std::make_unique<VdbReader>(path, gridName, fileSize);
+}
+
+}  // namespace worker
+
 OpenedVolume openVdb(const std::string& path, const std::string& gridName, std::uint64_t budget) {
-  openvdb::initialize();  // OpenVDB's type registries, once here: every worker inherits them
   VdbFraming framing(path);
   framing.check();
   IsolationSettings settings;
@@ -290,7 +304,11 @@ OpenedVolume openVdb(const std::string& path, const std::string& gridName, std::
   // few times the file, plus OpenVDB's and the C++ runtime's own buffers.
   settings.headerBytes = 128 * kMiB + 4 * framing.fileSize();
   settings.headerCpuSeconds = 20 + double(framing.fileSize()) / double(64 * kMiB);
-  return openIsolated(path, settings, [&] { return std::make_unique<VdbReader>(path, gridName, framing.fileSize()); });
+  worker::Packer arguments;
+  arguments.str(path);
+  arguments.str(gridName);
+  arguments.u64(framing.fileSize());
+  return openIsolated(path, settings, ReaderRequest{"vdb", arguments.bytes()});
 }
 
 }  // namespace isopoint
