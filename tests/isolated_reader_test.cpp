@@ -167,6 +167,31 @@ TEST(IsolatedReader, AnAbortQuotesWhatTheWorkerPrinted) {
       << m;
 }
 
+// What a sanitizer prints when it ends a process: its finding first, then a stack trace that may be
+// longer than the tail of stderr the parent keeps.
+void printSanitizerReport(const char* finding) {
+  std::fprintf(stderr, "=================================================================\n==123==ERROR: AddressSanitizer: %s\n", finding);
+  for (int frame = 0; frame < 200; ++frame)
+    std::fprintf(stderr, "    #%d 0x55 in std::vector<char, std::allocator<char> >::vector(unsigned long) /usr/include/c++/12/bits/stl_vector.h:332:9\n", frame);
+  std::fprintf(stderr, "SUMMARY: AddressSanitizer: see above\n==123==ABORTING\n");
+  std::fflush(stderr);
+  _exit(1);
+}
+
+TEST(IsolatedReader, ASanitizersReportIsQuotedByItsFindingHoweverLongItsStack) {
+  ScriptedReader finding;
+  finding.onHeader = [](WorkerLink&) { printSanitizerReport("heap-use-after-free on address 0x602000000010"); };
+  std::string m = failureOf(finding).message;
+  EXPECT_TRUE(has(m, "scripted/input: the scripted reader stopped on this file without a result (exit status 1; it printed: "
+                     "ERROR: AddressSanitizer: heap-use-after-free on address 0x602000000010)"))
+      << m;
+  // An allocation the sanitizer's allocator refused under the allowance is the allowance's.
+  ScriptedReader outOfMemory;
+  outOfMemory.onHeader = [](WorkerLink&) { printSanitizerReport("allocator is out of memory trying to allocate 0x40000000 bytes"); };
+  m = failureOf(outOfMemory).message;
+  EXPECT_TRUE(has(m, "the scripted reader needed more than 64.0 MiB (what reading the header may take)")) << m;
+}
+
 TEST(IsolatedReader, AnExitWithoutAResultSaysSo) {
   ScriptedReader script;
   script.onHeader = [](WorkerLink&) { _exit(3); };

@@ -34,8 +34,10 @@ using worker::Frame;
 using worker::kMaxControlMessage;
 using worker::Message;
 
-// How much of the worker's stderr the parent keeps.
+// How much of the worker's stderr the parent keeps: its end (an assertion's text), and its start,
+// where a sanitizer's report names what it found (its stack trace may be longer than the tail).
 constexpr std::size_t kDiagnosticTail = 8192;
+constexpr std::size_t kDiagnosticHead = 4096;
 
 std::string seconds(double s) {
   char buf[32];
@@ -247,6 +249,8 @@ class WorkerProcess {
         diagnostics_ = -1;
         return;
       }
+      if (diagnosticHead_.size() < kDiagnosticHead)
+        diagnosticHead_.append(buf, std::min(std::size_t(r), kDiagnosticHead - diagnosticHead_.size()));
       diagnostic_.append(buf, std::size_t(r));
       if (diagnostic_.size() > kDiagnosticTail) diagnostic_.erase(0, diagnostic_.size() - kDiagnosticTail);
       if (!toEnd) return;
@@ -307,10 +311,16 @@ class WorkerProcess {
            ") and was stopped; the file is corrupt" + (allowanceKind_ == Allowance::Budget ? " or needs a larger --max-memory" : "");
   }
 
-  // The last line the worker printed (an assertion's text), as "; it printed: ...". A failed
-  // assert() reads "prog: path/file.cxx:230: signature: Assertion `x' failed.": kept as
-  // "file.cxx:230: Assertion `x' failed.".
+  // The first line of a sanitizer's report, else the last line the worker printed (an assertion's
+  // text), as "; it printed: ...". A failed assert() reads "prog: path/file.cxx:230: signature:
+  // Assertion `x' failed.": kept as "file.cxx:230: Assertion `x' failed.".
   [[nodiscard]] std::string lastWords() const {
+    // A sanitizer's report (in the sanitizer build): its first line says what it found.
+    const std::size_t error = diagnosticHead_.find("ERROR: ");
+    if (error != std::string::npos && diagnosticHead_.find("Sanitizer", error) != std::string::npos) {
+      const std::size_t eol = diagnosticHead_.find('\n', error);
+      return "; it printed: " + diagnosticHead_.substr(error, std::min<std::size_t>(eol == std::string::npos ? 400 : eol - error, 400));
+    }
     std::size_t end = diagnostic_.size();
     while (end > 0) {
       const std::size_t start = diagnostic_.rfind('\n', end - 1);
@@ -339,7 +349,7 @@ class WorkerProcess {
   [[nodiscard]] bool allocatorGaveUp() const {
     for (const char* s : {"Sanitizer: out of memory", "Sanitizer: requested allocation size", "allocation-size-too-big",
                           "Sanitizer: allocator is out of memory", "Sanitizer failed to allocate", "libFuzzer: out-of-memory"})
-      if (diagnostic_.find(s) != std::string::npos) return true;
+      if (diagnostic_.find(s) != std::string::npos || diagnosticHead_.find(s) != std::string::npos) return true;
     return false;
   }
 
@@ -372,7 +382,8 @@ class WorkerProcess {
   int socket_ = -1, diagnostics_ = -1;
   int status_ = 0;
   std::string current_;     // the file the worker said it reads now
-  std::string diagnostic_;  // the tail of its stderr
+  std::string diagnostic_;      // the tail of its stderr
+  std::string diagnosticHead_;  // and its start
   std::uint64_t allowance_ = 0;
   Allowance allowanceKind_ = Allowance::Header;
   double cpuSeconds_ = 0;
