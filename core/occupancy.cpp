@@ -1,5 +1,7 @@
 #include "core/occupancy.h"
 
+#include "core/chebyshev_distance.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -95,33 +97,8 @@ bool BrickOccupancy::occupiedAt(const glm::dvec3& p) const {
 }
 
 void BrickOccupancy::buildEmptyDistances() {
-  // Breadth first from every brick the iso-value crosses over the 26 neighbours: the steps to a
-  // brick are its Chebyshev distance to the nearest such one.
-  emptyDistance_.assign(crossing_.size(), kFarEmpty);
-  std::vector<std::int32_t> frontier, next;
-  for (std::size_t b = 0; b < crossing_.size(); ++b)
-    if (crossing_[b]) {
-      emptyDistance_[b] = 0;
-      frontier.push_back(std::int32_t(b));
-    }
-  const std::size_t row = std::size_t(bricks_.x), slice = row * std::size_t(bricks_.y);
-  for (int d = 1; d < kFarEmpty && !frontier.empty(); ++d) {
-    next.clear();
-    for (const std::int32_t b : frontier) {
-      const int x = int(std::size_t(b) % row), y = int(std::size_t(b) / row % bricks_.y), z = int(std::size_t(b) / slice);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = x + dx, ny = y + dy, nz = z + dz;
-            if (nx < 0 || ny < 0 || nz < 0 || nx >= bricks_.x || ny >= bricks_.y || nz >= bricks_.z) continue;
-            const std::size_t n = std::size_t(nz) * slice + std::size_t(ny) * row + std::size_t(nx);
-            if (emptyDistance_[n] != kFarEmpty) continue;
-            emptyDistance_[n] = std::uint8_t(d);
-            next.push_back(std::int32_t(n));
-          }
-    }
-    frontier.swap(next);
-  }
+  const std::vector<std::int32_t> d = chebyshevDistances(bricks_, crossing_, kFarEmpty);
+  emptyDistance_.assign(d.begin(), d.end());  // each below kFarEmpty, or kFarEmpty itself
 }
 
 bool BrickOccupancy::crossedBrickAt(const glm::dvec3& p) const {

@@ -10,6 +10,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "core/chebyshev_distance.h"
 #include "core/kernel_cpp.h"
 #include "core/shading.h"
 
@@ -161,31 +162,10 @@ PointGrid buildPointGrid(const PointCloud& cloud, double cell, double ballRadius
       std::memcpy(&e.w, &slot, sizeof slot);
       g.balls[std::size_t(next[c]++)] = e;
     });
-  // Each cell's distance to a listing one: breadth first over the 26 neighbours.
-  g.ballReach.assign(cells, PointGrid::kFarCells);
-  std::vector<std::int32_t> frontier, ring;
-  for (std::size_t c = 0; c < cells; ++c)
-    if (g.ballStart[c + 1] > g.ballStart[c]) {
-      g.ballReach[c] = 0;
-      frontier.push_back(std::int32_t(c));
-    }
-  for (std::int32_t d = 1; !frontier.empty(); ++d) {
-    ring.clear();
-    for (const std::int32_t c : frontier) {
-      const int x = c % g.dims.x, y = c / g.dims.x % g.dims.y, z = c / (g.dims.x * g.dims.y);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const glm::ivec3 n(x + dx, y + dy, z + dz);
-            if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(n, g.dims))) continue;
-            const std::size_t i = index(n);
-            if (g.ballReach[i] != PointGrid::kFarCells) continue;
-            g.ballReach[i] = d;
-            ring.push_back(std::int32_t(i));
-          }
-    }
-    frontier.swap(ring);
-  }
+  // Each cell's distance to a listing one.
+  std::vector<std::uint8_t> listing(cells);
+  for (std::size_t c = 0; c < cells; ++c) listing[c] = g.ballStart[c + 1] > g.ballStart[c];
+  g.ballReach = chebyshevDistances(g.dims, listing, PointGrid::kFarCells);
   return g;
 }
 
