@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <utility>
 
 #include <tbb/blocked_range.h>
@@ -279,7 +280,16 @@ void GradientView::slab(const Grid& grid, int z0, int z1, glm::vec3* out) const 
   std::copy(dense_ + std::size_t(z0) * sliceVoxels, dense_ + std::size_t(z1) * sliceVoxels, out);
 }
 
-double GradientField::maxNorm() const { return maxGradientNorm(values_); }
+double GradientField::maxNorm() const {
+  if (released_) throw std::logic_error("GradientField::maxNorm after release(): the values are gone");
+  return maxGradientNorm(values_);
+}
+
+const std::vector<glm::vec3>& GradientField::denseValues() const {
+  if (released_) throw std::logic_error("GradientField::denseValues after release(): the values are gone");
+  static const std::vector<glm::vec3> none;
+  return slots_.empty() ? values_ : none;
+}
 
 double GradientField::storedFraction() const {
   const double voxels = double(dims_.x) * dims_.y * dims_.z;

@@ -49,12 +49,11 @@ class GradientField {
     return values_[std::size_t(slot) * kBrickVoxels + (((((k & kMask) << kShift) + (j & kMask)) << kShift) + (i & kMask))];
   }
   [[nodiscard]] bool isDense() const { return slots_.empty(); }
-  /// The per-voxel array of a dense field (x fastest); empty for a near-surface one.
-  [[nodiscard]] const std::vector<glm::vec3>& denseValues() const {
-    static const std::vector<glm::vec3> none;
-    return slots_.empty() ? values_ : none;
-  }
-  /// Largest gradient magnitude over the stored voxels (0 for a constant grid).
+  /// The per-voxel array of a dense field (x fastest); empty for a near-surface one. Throws
+  /// std::logic_error once released.
+  [[nodiscard]] const std::vector<glm::vec3>& denseValues() const;
+  /// Largest gradient magnitude over the stored voxels (0 for a constant grid). Throws
+  /// std::logic_error once released.
   [[nodiscard]] double maxNorm() const;
   /// Bytes held (values and the brick table).
   [[nodiscard]] std::size_t bytes() const { return values_.size() * sizeof(glm::vec3) + slots_.size() * sizeof(std::int32_t); }
@@ -64,9 +63,10 @@ class GradientField {
   /// the values are held, computed again from `grid` (the one the field was made from) by the same
   /// Sobel rows once released, bit-identical either way. The texture upload reads it this way.
   void slab(const Grid& grid, int z0, int z1, glm::vec3* out) const;
-  /// Drops the stored values and keeps which bricks are stored: at(), maxNorm() and denseValues()
-  /// may not be called afterwards, slab() may. A render whose CPU work is done (the cell fits are
-  /// built) releases it before the texture upload, which is its memory peak.
+  /// Drops the stored values and keeps which bricks are stored: at() may not be called afterwards
+  /// (unchecked: it is the projections' inner loop), maxNorm() and denseValues() throw, slab()
+  /// works. A render whose CPU work is done (the cell fits are built) releases it before the
+  /// texture upload, which is its memory peak.
   void release();
   [[nodiscard]] bool released() const { return released_; }
 

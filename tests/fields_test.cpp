@@ -370,5 +370,8 @@ TEST(GradientField, SlabsAreTheStoredBitsBeforeAndAfterTheValuesAreReleased) {
     EXPECT_EQ(field.bytes() == 0, !nearSurface);            // a near field keeps its brick table,
     EXPECT_LT(field.bytes(), std::size_t(g.voxelCount()));  // 4 bytes a brick
     EXPECT_TRUE(slabsMatch(field)) << nearSurface;
+    // What reads the dropped values says so instead of answering from nothing.
+    EXPECT_THROW((void)field.maxNorm(), std::logic_error);
+    EXPECT_THROW((void)field.denseValues(), std::logic_error);
   }
 }
