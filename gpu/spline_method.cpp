@@ -18,9 +18,8 @@ SplineMethod::SplineMethod(std::shared_ptr<const PatchSet> set, std::vector<Patc
       sampling_(sampling),
       budget_(budget),
       sizeOffset_(sizeOffset),
-      round_(round),
       program_({{GL_VERTEX_SHADER, {"camera.glsl", "spline_points.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "spline_points.frag"}}},
-               {}, {"uPointSize", "uRound"}),
+               {{"ROUND_POINTS", round ? "1" : "0"}}, {"uPointSize"}),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()) {
   if (sampling_ == Sampling::Budget) {
@@ -93,7 +92,6 @@ void SplineMethod::draw(const FrameTargets&) {
       if (frame_.counts[i] > 0 && frame_.pointSizes[i] == size) first.push_back(offsets_[i]), count.push_back(GLsizei(frame_.counts[i]));
     if (first.empty()) continue;
     program_.set("uPointSize", float(std::max(1, size + sizeOffset_)));
-    program_.set("uRound", round_ ? 1 : 0);
     program_.validate();
     glMultiDrawArrays(GL_POINTS, first.data(), count.data(), GLsizei(first.size()));
   }

@@ -43,7 +43,6 @@ class SplineMethod final : public SceneMethod {
   Sampling sampling_;
   std::uint64_t budget_, sampleCount_ = 0;
   int sizeOffset_;
-  bool round_;
   double selectMs_ = 0;
   SplineFrame frame_;
   std::vector<GLint> offsets_;  ///< each range's first sample in the buffer (regions; patches for the baseline)
