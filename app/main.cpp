@@ -63,7 +63,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
+std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", normals = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
 std::vector<std::string> surfaceTexts;
 std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
@@ -126,6 +126,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--fit-smooth", fitSmooth, "iso-surfaces, the cell scheme: fit the binomial-smoothed volume and undo its curvature "
                  "shrink, while rays still start from the volume's own crossings: auto (default: on from 3% estimated noise) | on | off")
       ->check(CLI::IsMember({"auto", "on", "off"}));
+  cmd.add_option("--normals", normals, "iso-surfaces, the cell scheme: the hits' normals from the fits' blend or from the volume's "
+                 "gradient there: auto (default: gradient on voxels of 2:1 or more without noise) | fit | gradient")
+      ->check(CLI::IsMember({"auto", "fit", "gradient"}));
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
   if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
@@ -362,6 +365,7 @@ int main(int argc, char** argv) {
     if (command->count("input") == 0 && (method == "spline" || method == "tessellate")) s.input = kPatchDemoInput;
     s.pss.fallback = fallback == "on";
     s.fitSmooth = fitSmooth == "on" ? FitSmooth::On : fitSmooth == "off" ? FitSmooth::Off : FitSmooth::Auto;
+    s.normals = normals == "fit" ? NormalSource::Fit : normals == "gradient" ? NormalSource::Gradient : NormalSource::Auto;
     s.pointPasses = pointPss == "passes";
     s.uniformSampling = splineSampling == "uniform";
     s.roundPoints = pointShape == "round";

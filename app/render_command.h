@@ -71,6 +71,9 @@ inline constexpr int kFitSmoothRadius = 4;
 }
 
 /// Everything `isopoint render` is told.
+/// Where the cell scheme's normals come from (RenderSettings::normals).
+enum class NormalSource { Auto, Fit, Gradient };
+
 struct RenderSettings {
   std::string input = kDemoInput;
   LoadOptions load;
@@ -88,6 +91,9 @@ struct RenderSettings {
   /// --fit-smooth: the cell scheme's fits made on the binomial-smoothed volume with the shrink
   /// corrected (README "Beyond the paper"); auto: from kFitSmoothNoiseFraction of estimated noise.
   FitSmooth fitSmooth = FitSmooth::Auto;
+  /// --normals: the cell scheme's normals from the fits' blend or from the volume's gradient at
+  /// the hit; auto: the gradient on voxels of 2 : 1 or more whose noise does not smooth the fits.
+  NormalSource normals = NormalSource::Auto;
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   int slimSlabs = 0;          ///< --slabs: the SLIM build's slabs (0: from the memory budget)

@@ -61,6 +61,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("noise_estimate_differences", run.noiseDifferences / (run.valueRange.y - run.valueRange.x));
   j.value("profile_sharpness", run.sharpness);
   j.value("fit_smoothed", run.fitSmoothed);
+  j.value("normals", run.pss.gradientNormals ? "gradient" : "fit");
   j.endObject();
   j.beginObject("camera");
   const CameraSpec& cam = run.cameraSpec;

@@ -222,6 +222,11 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
       }
       if (found) {
         ++rowBlended;
+        if (params.gradientNormals) {  // pss_cells.frag's uGradientNormals
+          const glm::dvec3 g = trilinearGradientAt(vol.grid, vol.gradient, hit);
+          if (glm::dot(g, g) > 0.0) normal = glm::normalize(g);
+          if (glm::dot(normal, ray.dir) > 0.0) normal = -normal;
+        }
         img.position[id] = glm::vec4(glm::vec3(hit), 1.0f);
         img.normal[id] = glm::vec4(glm::vec3(normal), 0.0f);
       } else if (params.fallback) {

@@ -63,6 +63,10 @@ struct PssParams {
   /// behind the ray's first crossing of the trilinear iso-surface, gets that crossing (not in
   /// the paper; core/ray_extract.h).
   bool fallback = true;
+  /// The cell scheme's hits take the trilinear Sobel gradient there as their normal (the ray
+  /// caster's normal at the PSS's point) instead of the normal of the fits' blend: chosen by
+  /// render (--normals, auto: clean anisotropic voxels, where the fits' normals lose; README).
+  bool gradientNormals = false;
   /// What a "voxel" of the lengths above is on an anisotropic grid: the smallest, the geometric
   /// mean or the largest spacing (the default: README "Anisotropic voxels").
   enum class LengthUnit { MinSpacing, MeanSpacing, MaxSpacing } lengthUnit = LengthUnit::MaxSpacing;

@@ -8,16 +8,12 @@
 
 namespace isopoint {
 
-namespace {
-
 glm::dvec3 trilinearGradientAt(const Grid& grid, GradientView gradient, const glm::dvec3& p) {
   glm::dvec3 idx = grid.toIndex(p), g;
   for (int a = 0; a < 3; ++a)
     g[a] = trilinearAt(grid.dims, idx, [&](int i, int j, int k) { return double(gradient.at(grid, i, j, k)[a]); });
   return g;
 }
-
-}  // namespace
 
 bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy, double iso,
                      const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal, double tMax) {

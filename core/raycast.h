@@ -21,6 +21,10 @@ struct RaycastParams {
   int bisections = 10;  ///< refinement steps once a crossing is bracketed
 };
 
+/// The trilinear interpolation of the voxels' gradient at world point p (the ray caster's normal,
+/// unnormalised; borders clamp).
+[[nodiscard]] glm::dvec3 trilinearGradientAt(const Grid& grid, GradientView gradient, const glm::dvec3& p);
+
 /// First crossing of the iso-value along a ray inside the box and before the ray parameter
 /// `tMax`, or false.
 [[nodiscard]] bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy,

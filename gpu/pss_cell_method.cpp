@@ -10,10 +10,9 @@ namespace {
 
 std::vector<std::string> uniformNames() {
   std::vector<std::string> u = rayMarchUniformNames();
-  for (const char* n : {"uCellBricks", "uCellTolerance", "uCellMaxShift", "uFallback"}) u.emplace_back(n);
+  for (const char* n : {"uCellBricks", "uCellTolerance", "uCellMaxShift", "uFallback", "uGradientNormals"}) u.emplace_back(n);
   return u;
 }
-
 
 // One of the table's arrays as a storage buffer, its host copy freed.
 template <class T>
@@ -48,6 +47,7 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
   program_.set("uCellTolerance", float(cellTolerance(c)));
   program_.set("uCellMaxShift", float(cellMaxShift(c)));
   program_.set("uFallback", params.fallback ? 1 : 0);
+  program_.set("uGradientNormals", params.gradientNormals ? 1 : 0);
   checkGlError("PSS cell method set-up");
 }
 

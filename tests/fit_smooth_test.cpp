@@ -214,3 +214,42 @@ TEST(FitSmooth, UnderNoiseThePssBeatsBothRayCasters) {
       EXPECT_EQ(pss.nanPixels, 0u);
     }
 }
+
+// Issue 12's normal goal on anisotropic voxels (README "Hard cases"): on clean 3 : 1 and 5 : 1 tori
+// the fits' normals were 1.9x and 1.6x the ray caster's, so `--normals auto` takes the volume's
+// gradient at the PSS's hits there (at most 1.5x the ray caster's, and better than the fits'
+// normals), while under noise, where the fits' normals are far better than the gradient's, it keeps
+// them.
+TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnderNoise) {
+  RenderSettings s;
+  s.width = s.height = 160;
+  s.camera.view = ViewPreset::Orbit;
+  s.camera.distance = 3;
+  s.camera.fitDistance = false;
+  s.countFragments = false;
+  const auto render = [&](const Grid& grid, const char* method, NormalSource normals) {
+    RenderSettings r = s;
+    r.method = method;
+    r.normals = normals;
+    return renderGrid(grid, r, &context());
+  };
+  for (const char* sz : {"1.5", "2.5"}) {
+    const Grid grid = makeSynthetic(std::string("synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=") + sz);
+    const RenderRun pss = render(grid, "pss", NormalSource::Auto), fits = render(grid, "pss", NormalSource::Fit),
+                    ray = render(grid, "raycast", NormalSource::Auto);
+    ASSERT_TRUE(pss.error && fits.error && ray.error) << sz;
+    EXPECT_TRUE(pss.pss.gradientNormals) << sz;
+    EXPECT_FALSE(fits.pss.gradientNormals) << sz;
+    EXPECT_LE(pss.error->normalMeanDeg, 1.5 * ray.error->normalMeanDeg) << sz;
+    EXPECT_LT(pss.error->normalMeanDeg, fits.error->normalMeanDeg) << sz;
+    EXPECT_EQ(pss.error->rmsVox, fits.error->rmsVox) << sz << ": the normals change, the hits do not";
+  }
+  const Grid noisy = makeSynthetic("synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=1.5,noise=0.05");
+  const RenderRun pss = render(noisy, "pss", NormalSource::Auto), gradient = render(noisy, "pss", NormalSource::Gradient);
+  ASSERT_TRUE(pss.error && gradient.error);
+  EXPECT_FALSE(pss.pss.gradientNormals);
+  EXPECT_LT(pss.error->normalMeanDeg, gradient.error->normalMeanDeg);
+  // Isotropic voxels keep the fits' normals (better than the gradient's on the clean sphere too).
+  const Grid iso = makeSynthetic("synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=0.5");
+  EXPECT_FALSE(render(iso, "pss", NormalSource::Auto).pss.gradientNormals);
+}

@@ -4,6 +4,7 @@
 // where none does the first crossing itself is drawn, flagged in the normal's w (the fallback,
 // counted and tinted like the slice scheme's).
 uniform int uFallback;
+uniform int uGradientNormals;  // 1: the hit's normal is the volume's gradient there (core/pss.h gradientNormals)
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 
@@ -29,6 +30,11 @@ void main() {
     int outcome = cellSurfaceHit(o, d, dot(seed - o, d), hit, n);
     if (outcome == CELL_HIT) {
       outPosition = vec4(hit, 1.0);
+      if (uGradientNormals != 0) {
+        vec3 g = gradientAt(hit);
+        n = dot(g, g) > 0.0 ? normalize(g) : n;
+        if (dot(n, d) > 0.0) n = -n;
+      }
       outNormal = vec4(n, 0.0);
       gl_FragDepth = depthOf(hit);
       return;
