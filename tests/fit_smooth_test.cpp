@@ -49,12 +49,18 @@ double meanRadialOffset(const CellFitTable& t, const glm::dvec3& centre, double 
 struct Versus {
   RenderRun pss, unsmoothed, plain, smooth;
 };
-Versus renderVersus(const Grid& grid) {
+// The hard-case camera at 160^2.
+RenderSettings hardCaseSettings() {
   RenderSettings s;
   s.width = s.height = 160;
   s.camera.view = ViewPreset::Orbit;
   s.camera.distance = 3;
   s.camera.fitDistance = false;
+  return s;
+}
+
+Versus renderVersus(const Grid& grid) {
+  RenderSettings s = hardCaseSettings();
   s.countFragments = true;
   Versus v;
   v.pss = renderGrid(grid, s, &context());
@@ -221,11 +227,7 @@ TEST(FitSmooth, UnderNoiseThePssBeatsBothRayCasters) {
 // normals), while under noise, where the fits' normals are far better than the gradient's, it keeps
 // them.
 TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnderNoise) {
-  RenderSettings s;
-  s.width = s.height = 160;
-  s.camera.view = ViewPreset::Orbit;
-  s.camera.distance = 3;
-  s.camera.fitDistance = false;
+  RenderSettings s = hardCaseSettings();
   s.countFragments = false;
   const auto render = [&](const Grid& grid, const char* method, NormalSource normals) {
     RenderSettings r = s;
