@@ -45,10 +45,10 @@ std::string seconds(double s) {
   return buf;
 }
 
-/// A worker that stalled: possibly on a lock another thread of the parent held when it forked
-/// (seen in the sanitizer build, whose allocator does not guard fork, after OpenVDB's threads
-/// wrote a file: once before the header, once while it read the slices), so it is worth one new
-/// worker. A file that blocks the reader stalls the second one too.
+/// A worker that stalled is worth one new worker: a bare fork could stall on a lock another thread
+/// of the parent held (seen in the sanitizer build, whose allocator does not guard fork, before
+/// the reader program replaced the fork for the real readers), and any worker on a transient block.
+/// A file that blocks the reader stalls the second one too.
 class StalledInHeader : public VolumeError {
  public:
   using VolumeError::VolumeError;
@@ -58,8 +58,6 @@ class StalledInSlices : public VolumeError {
   using VolumeError::VolumeError;
 };
 
-/// A worker process from fork to reaping: sends requests, receives messages under the stall
-/// deadline, and turns however the worker ended into a VolumeError.
 /// How a worker process starts in the child of the fork; never returns.
 using WorkerStart = std::function<void(int socket, int diagnostics, pid_t parent)>;
 

@@ -39,8 +39,8 @@ void reportOutOfMemory() {
   _exit(1);
 }
 
-// The worker's virtual size: a fork inherits the parent's whole address space (its libraries,
-// Mesa's and LLVM's mappings, a sanitizer's shadow), so an allowance is counted on top of it.
+// The worker's virtual size when it starts (the reader program's own libraries and a sanitizer's
+// shadow; a bare fork's whole inherited address space): an allowance is counted on top of it.
 std::uint64_t virtualSize() {
   std::ifstream statm("/proc/self/statm");
   std::uint64_t pages = 0;
@@ -164,9 +164,9 @@ void becomeWorker(int& socket, int diagnostics, pid_t parent) {
   becomeWorker(socket, diagnostics, parent);
   WorkerEnd link(socket, settings, input);
   // No TBB algorithm runs on the worker's own paths (the dense copy is a serial loop), but
-  // OpenVDB's tree destructor uses tbb::parallel_for when it unwinds a failed read. The fork
-  // copied none of the parent's TBB threads: in a one-thread arena such a loop runs on this
-  // thread and never waits for workers that do not exist here.
+  // OpenVDB's tree destructor uses tbb::parallel_for when it unwinds a failed read. In a
+  // one-thread arena such a loop runs on this thread: it never waits for workers, which a bare
+  // fork does not have (it copied none of the parent's threads).
   tbb::task_arena arena(1);
   arena.execute([&] {
     std::unique_ptr<TrustingReader> reader;
