@@ -173,6 +173,30 @@ TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow
   }
 }
 
+TEST(SplineMethod, RoundPointsCoverOnlyPixelsTheirSquaresCoverAndFewer) {
+  // --point-shape round (its own shader variant, ROUND_POINTS) draws the same samples at the same
+  // sizes as discs of diameter d: every pixel a disc covers its square covers too, and the square's
+  // corners beyond d/2 are left out. Larger points (offset 2) make the corners several pixels.
+  RenderSettings s = splineSettings(kPatchDemoInput, "spline");
+  s.budget = 20000;
+  s.pointSizeOffset = 2;
+  const RenderRun square = runRender(s);
+  s.roundPoints = true;
+  const RenderRun round = runRender(s);
+  ASSERT_TRUE(square.spline && round.spline);
+  EXPECT_EQ(round.spline->pointsDrawn, square.spline->pointsDrawn);
+  EXPECT_EQ(round.spline->pointSizeMax, square.spline->pointSizeMax);
+  std::size_t roundOnly = 0, squareHits = 0, roundHits = 0;
+  for (std::size_t i = 0; i < square.hits.position.size(); ++i) {
+    const bool sq = square.hits.position[i].w > 0.5f, rd = round.hits.position[i].w > 0.5f;
+    squareHits += sq, roundHits += rd, roundOnly += rd && !sq;
+  }
+  ASSERT_GT(squareHits, 5000u);
+  EXPECT_EQ(roundOnly, 0u);
+  EXPECT_LT(roundHits, squareHits);
+  EXPECT_EQ(round.nanPixels, 0u);
+}
+
 TEST(PatchSeams, EveryEdgeOfAClosedModelIsSharedAndBothSidesShadeAlike) {
   // The BPT sphere is closed: every edge that does not collapse to a point meets another patch's,
   // and on a shared edge the blended normals of the two sides are the same vector.
