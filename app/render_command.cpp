@@ -123,8 +123,11 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   run.fitSmoothed = fitsAreSmoothed(s, method, run, whiteNoise);
   // On clean anisotropic voxels the fits' normals lose to the gradient's (the 3 : 1 torus 3.07
   // against 1.65 degrees at the same hits); under noise the fits' normals win by far (README).
-  run.pss.gradientNormals = s.normals == NormalSource::Gradient ||
-                            (s.normals == NormalSource::Auto && spacingIsAnisotropic(grid.spacing) && whiteNoise < kFitSmoothNoiseFraction);
+  // Only the cell scheme reads it, so only its report says "gradient".
+  const bool cellScheme = run.surface.kind == SurfaceKind::Iso && method.pssParameters && run.pss.scheme == PssScheme::Cells;
+  run.pss.gradientNormals = cellScheme && (s.normals == NormalSource::Gradient ||
+                                           (s.normals == NormalSource::Auto && spacingIsAnisotropic(grid.spacing) &&
+                                            whiteNoise < kFitSmoothNoiseFraction));
   if (run.fitSmoothed) {
     // The smoothed fits take the smooth window (the box's equal weights bias a curved fit inward)
     // and, on voxels under 2 : 1, the widest one: its error fell with the radius up to 4 under

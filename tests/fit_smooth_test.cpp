@@ -245,6 +245,7 @@ TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnde
     EXPECT_LE(pss.error->normalMeanDeg, 1.5 * ray.error->normalMeanDeg) << sz;
     EXPECT_LT(pss.error->normalMeanDeg, fits.error->normalMeanDeg) << sz;
     EXPECT_EQ(pss.error->rmsVox, fits.error->rmsVox) << sz << ": the normals change, the hits do not";
+    EXPECT_FALSE(ray.pss.gradientNormals) << sz << ": only the cell scheme reads it";
   }
   const Grid noisy = makeSynthetic("synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=1.5,noise=0.05");
   const RenderRun pss = render(noisy, "pss", NormalSource::Auto), gradient = render(noisy, "pss", NormalSource::Gradient);
