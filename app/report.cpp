@@ -51,6 +51,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("raycast_step", s.raycastParams.step);
   j.value("band", run.pss.band);
   j.value("fit_points", fitPointsName(run.pss.fitPoints));
+  j.value("crossing_error", run.pss.crossingError);
   j.value("scheme", run.pss.scheme == PssScheme::Cells ? "cells" : "slices");
   j.value("polish", run.pss.polish);
   j.value("fallback", run.pss.fallback);

@@ -53,6 +53,9 @@ struct PssParams {
   int radius = 2;                ///< neighbourhood (2 radius + 1)^3 voxels around q
   NeighbourWindow window = NeighbourWindow::Smooth;
   FitPoints fitPoints = FitPoints::Crossings;
+  /// Crossings: an interpolation error off a coarse axis this large (in units of the smallest
+  /// spacing) halves a crossing's weight; 0 weighs them alike (README "Anisotropic voxels").
+  double crossingError = 0.03;
   int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
@@ -101,6 +104,7 @@ struct PssConstants {
   bool projectVoxels;
   double fallbackSlack; ///< mm along the ray: a slice hit this far behind the first crossing is replaced
   bool fitCrossings;    ///< iso-surfaces: the lattice edges' iso-crossings are the fit points
+  double crossingErrorScale;  ///< mm: PssParams::crossingError times the smallest spacing
   double maxShift;      ///< mm, bound on a projected voxel's shift
   int predictorIterations, correctorInnerIterations;
 };

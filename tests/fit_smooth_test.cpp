@@ -256,3 +256,49 @@ TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnde
   const Grid iso = makeSynthetic("synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=0.5");
   EXPECT_FALSE(render(iso, "pss", NormalSource::Auto).pss.gradientNormals);
 }
+
+// Issue 12's RMS goal on anisotropic voxels (README "Hard cases"): at 3 : 1 and 5 : 1, clean and at
+// noise 0.05, the defaults' RMS is at most the ray caster's, their normals at most 1.5x its, their
+// coverage its; on the 5 : 1 torus, whose tube (4 mm across) spans under two 2.5 mm slices, the
+// crossings weighed alike (--crossing-error 0) are further off than the ray caster, so the weights
+// by interpolation error are what meets it.
+TEST(CrossingWeights, OnAnisotropicVoxelsThePssIsNearerTheTruthThanTheRayCaster) {
+  RenderSettings s = hardCaseSettings();
+  s.countFragments = false;
+  for (const char* shape : {"sphere,n=64,radius=12", "torus,n=64,R=12,r=4"})
+    for (const char* sz : {"1.5", "2.5"})
+      for (const char* noise : {"0", "0.05"}) {
+        const std::string spec = std::string("synthetic:") + shape + ",sx=0.5,sy=0.5,sz=" + sz + ",noise=" + noise;
+        const Grid grid = makeSynthetic(spec);
+        RenderSettings ray = s;
+        ray.method = "raycast";
+        const RenderRun pss = renderGrid(grid, s, &context()), plain = renderGrid(grid, ray, &context());
+        ASSERT_TRUE(pss.error && plain.error) << spec;
+        EXPECT_LE(pss.error->rmsVox, plain.error->rmsVox) << spec;
+        EXPECT_LE(pss.error->normalMeanDeg, 1.5 * plain.error->normalMeanDeg) << spec;
+        EXPECT_GE(pss.error->coverage, plain.error->coverage - 1e-4) << spec;
+        EXPECT_EQ(pss.nanPixels, 0u) << spec;
+        if (std::string(shape).rfind("torus", 0) == 0 && std::string(sz) == "2.5") {
+          RenderSettings alike = s;
+          alike.pss.crossingError = 0;
+          const RenderRun uniform = renderGrid(grid, alike, &context());
+          ASSERT_TRUE(uniform.error) << spec;
+          EXPECT_GT(uniform.error->rmsVox, plain.error->rmsVox) << spec;
+          EXPECT_LT(pss.error->rmsVox, 0.85 * uniform.error->rmsVox) << spec;
+        }
+      }
+}
+
+// On isotropic voxels every edge is the finest, so the weights change nothing: the same hits.
+TEST(CrossingWeights, IsotropicVoxelsWeighEveryCrossingAlike) {
+  RenderSettings s = hardCaseSettings();
+  s.countFragments = false;
+  const Grid grid = makeSynthetic("synthetic:ml,n=41");
+  RenderSettings alike = s;
+  alike.pss.crossingError = 0;
+  const RenderRun weighed = renderGrid(grid, s, &context()), uniform = renderGrid(grid, alike, &context());
+  ASSERT_TRUE(weighed.error && uniform.error);
+  EXPECT_EQ(weighed.error->rmsVox, uniform.error->rmsVox);
+  EXPECT_EQ(weighed.error->normalMeanDeg, uniform.error->normalMeanDeg);
+  EXPECT_EQ(weighed.hitPixels, uniform.hitPixels);
+}

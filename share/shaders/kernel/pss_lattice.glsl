@@ -21,6 +21,7 @@ UNIFORM real uMaxShift;     // bound on a projected voxel's shift (mm)
 UNIFORM ivec3 uBoxHalf;     // the box's half widths in voxels along each axis
 UNIFORM int uProjectVoxels; // fits see first-order projections of voxels (1) or their centres (0)
 UNIFORM int uFitCrossings;  // iso-surfaces: fits see the iso-crossings of the lattice's edges instead
+UNIFORM real uCrossingErrorScale;  // mm: a crossing's coarse-axis interpolation error this large halves its weight (0: off)
 UNIFORM int uPredictorIterations;
 UNIFORM int uCorrectorIterations;
 UNIFORM int uCorrectorInnerIterations;
@@ -132,6 +133,24 @@ void feedFitPoint(vec3 d, real g, real w, int what, INOUT(PlaneFit) plane, INOUT
   }
 }
 
+// How far a coarse axis's linear interpolation may misplace a crossing, as a weight (not in paper
+// 001). Along an edge of length h the crossing is off by about f_aa h^2 t (1 - t) / (2 f_a), across
+// the surface by f_aa h^2 t (1 - t) / (2 |grad f|) (f_a ~ |grad f| n_a), with f_aa h ~ the change of
+// the Sobel derivative along the edge. An edge of the finest spacing would be off by (h_min / h)^2
+// of that: only the excess counts, so an isotropic grid weighs every crossing alike. The weight
+// 1 / (1 + (excess / uCrossingErrorScale)^2) lets the fine axes' crossings carry the fit where a
+// coarse axis's step is wider than the surface's curvature allows (a 5 : 1 torus), and changes
+// nothing where all crossings of the window are equally far off (a uniform factor).
+real crossingErrorWeight(vec4 texel0, vec4 texel1, int axis, real t, real glen) {
+  if (!(uCrossingErrorScale > 0.0) || !(glen > 0.0)) return 1.0;
+  real finest = min(min(uSpacing.x, uSpacing.y), uSpacing.z);
+  real fineRatio = finest / uSpacing[axis];
+  real derivativeChange = abs(texel1[1 + axis] - texel0[1 + axis]);
+  real excess = derivativeChange * uSpacing[axis] * t * (1.0 - t) / (2.0 * glen) * (1.0 - fineRatio * fineRatio);
+  real e = excess / uCrossingErrorScale;
+  return 1.0 / (1.0 + e * e);
+}
+
 // The iso-crossing on the edge from voxel v (at p, texel0) to v + 1 along `axis` (not in paper
 // 001): where the value passes the iso-value between the two, by linear interpolation — a point of
 // the trilinear iso-surface the ray caster shows, whatever the spacing, where a voxel's
@@ -156,7 +175,7 @@ void feedCrossing(ivec3 v, vec3 p, vec4 texel0, int axis, vec3 centre, vec3 rela
   if (!(facingWeight > 0.0)) return;
   vec3 c = p;
   c[axis] += t * uSpacing[axis];
-  real w = windowWeight(c - centre) * facingWeight;
+  real w = windowWeight(c - centre) * facingWeight * crossingErrorWeight(texel0, texel1, axis, t, glen);
   if (w > 0.0) feedFitPoint(c - relativeTo, w, w, what, plane, quadric);
 }
 
