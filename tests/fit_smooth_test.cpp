@@ -259,7 +259,7 @@ TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnde
 
 // Issue 12's RMS goal on anisotropic voxels (README "Hard cases"): at 3 : 1 and 5 : 1, clean and at
 // noise 0.05, the defaults' RMS is at most the ray caster's, their normals at most 1.5x its, their
-// coverage its; on the 5 : 1 torus, whose tube (4 mm across) spans under two 2.5 mm slices, the
+// coverage its; on the 5 : 1 torus, whose tube (8 mm across) spans about three 2.5 mm slices, the
 // crossings weighed alike (--crossing-error 0) are further off than the ray caster, so the weights
 // by interpolation error are what meets it.
 TEST(CrossingWeights, OnAnisotropicVoxelsThePssIsNearerTheTruthThanTheRayCaster) {
