@@ -65,7 +65,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
 
 std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", normals = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
 std::vector<std::string> surfaceTexts;
-std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", pointCover = "diagonal", presampleMetric = "local";
+std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
 void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::string& size,
                       std::string& camera, std::string& method, std::string& precision, std::string& gl, std::string& window, std::string& fitPoints, std::string& range,
@@ -119,9 +119,6 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
       ->check(CLI::IsMember({"budget", "uniform"}));
   cmd.add_option("--presample-metric", presampleMetric, "spline: the pre-sampling's Delaunay criterion: local (default: the surface's first fundamental form at each insertion) | surface (one affine map per patch) | domain (the paper's (u, v))")
       ->check(CLI::IsMember({"local", "surface", "domain"}));
-  cmd.add_option("--point-cover", pointCover,
-                 "spline: diagonal (default: a square point of size d stands for a covering radius of d/sqrt2) | strict (d/2, the paper's bound)")
-      ->check(CLI::IsMember({"diagonal", "strict"}));
   cmd.add_option("--point-shape", pointShape, "spline: square (default: the paper's GL points) | round (discs of diameter d)")
       ->check(CLI::IsMember({"square", "round"}));
   cmd.add_option("--tessellate-steps", s.tessellateSteps, "tessellate: grid steps per patch and direction (default 32, fewer beyond 500 patches: about a million triangles)")->check(CLI::Range(1, 512));
@@ -375,7 +372,6 @@ int main(int argc, char** argv) {
     s.pointPasses = pointPss == "passes";
     s.uniformSampling = splineSampling == "uniform";
     s.roundPoints = pointShape == "round";
-    s.strictPointCover = pointCover == "strict";
     s.presampleMetric = presampleMetric == "domain" ? SampleMetric::Domain : presampleMetric == "surface" ? SampleMetric::Surface : SampleMetric::Local;
     s.pss.scheme = scheme == "slices" ? PssScheme::Slices : PssScheme::Cells;
     s.pss.lengthUnit = lengthUnit == "max"    ? PssParams::LengthUnit::MaxSpacing

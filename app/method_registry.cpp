@@ -329,8 +329,7 @@ std::vector<MethodEntry> makeRegistry() {
       if (s.uniformSampling) {  // the baseline makes its grids each frame: nothing to pre-sample
         run.spline = st;
         return std::make_unique<gpu::SplineMethod>(p.patches, std::vector<PatchSamples>{}, s.budget, s.pointSizeOffset,
-                                                   gpu::SplineMethod::Sampling::Uniform, s.roundPoints,
-                                                   s.roundPoints || s.strictPointCover);
+                                                   gpu::SplineMethod::Sampling::Uniform, s.roundPoints);
       }
       auto t0 = std::chrono::steady_clock::now();
       PresampleOptions options;
@@ -353,8 +352,7 @@ std::vector<MethodEntry> makeRegistry() {
                             " samples a patch within the memory budget and the 16 M-sample cap)");
       run.spline = st;
       return std::make_unique<gpu::SplineMethod>(p.patches, std::move(samples), s.budget, s.pointSizeOffset,
-                                                 gpu::SplineMethod::Sampling::Budget, s.roundPoints,
-                                                 s.roundPoints || s.strictPointCover);
+                                                 gpu::SplineMethod::Sampling::Budget, s.roundPoints);
     };
     r.push_back(std::move(e));
   }

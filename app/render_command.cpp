@@ -403,7 +403,6 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   const SplineBound bound = method.bound();
   st.boundMeanPx = bound.meanPx;
   st.boundMaxPx = bound.maxPx;
-  st.coverShare = method.coverShare();
   // the reference: finer than the default tessellation, within about two million triangles
   const int steps = std::clamp(int(std::sqrt(1e6 / double(p.patches->patches.size()))), 1, 48);
   const PatchTessellation t = tessellatePatches(*p.patches, std::max(s.tessellateSteps, steps));

@@ -109,9 +109,6 @@ struct RenderSettings {
   int pointSizeOffset = 0;    ///< --point-size-offset: spline points drawn at d + K (the hole test's d - 1)
   SampleMetric presampleMetric = SampleMetric::Local;  ///< --presample-metric: the pre-sampling's Delaunay criterion
   bool roundPoints = false;     ///< --point-shape round: spline points as discs of diameter d (default square, the paper's)
-  /// --point-cover strict: square points stand for a covering radius of d / 2 (the paper's bound,
-  /// closed whatever the triangles' turn) instead of d / sqrt 2 (core/spline_select.h); discs always d / 2.
-  bool strictPointCover = false;
   bool uniformSampling = false;  ///< --spline-sampling uniform: the baseline of equal (u, v) grids per patch
   int tessellateSteps = 0;    ///< --tessellate-steps: the tessellation's grid per patch and direction (0: tessellationSteps)
   ShadingOptions shading;     ///< --light, --colour (curvatureScale is set from the scene: 4 length units)
@@ -148,7 +145,6 @@ struct SplineStats {
   std::uint64_t patchesShortOfD0 = 0;    ///< patches whose pre-sampling ran out of domain grid before d0
   double d0 = 0, selectMs = 0;
   double boundMeanPx = 0, boundMaxPx = 0;  ///< the drawn prefixes' covering radii in pixels
-  double coverShare = 0;                  ///< the covering radius a point of size d stood for, over d
   /// Measured against the dense tessellation drawn with the same camera (core/metrics.h).
   double screenErrorMeanPx = 0, screenErrorMaxPx = 0, referenceCoverage = 0;
   std::uint64_t referenceHoles = 0;

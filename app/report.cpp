@@ -104,7 +104,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("point_size_min", sp.pointSizeMin).value("point_size_max", sp.pointSizeMax);
     j.value("d0", sp.d0).value("patches_short_of_d0", sp.patchesShortOfD0);
     j.value("select_ms", sp.selectMs);
-    j.value("bound_mean_px", sp.boundMeanPx).value("bound_max_px", sp.boundMaxPx).value("cover_share", sp.coverShare);
+    j.value("bound_mean_px", sp.boundMeanPx).value("bound_max_px", sp.boundMaxPx);
     j.value("screen_error_mean_px", sp.screenErrorMeanPx).value("screen_error_max_px", sp.screenErrorMaxPx);
     j.value("reference_coverage", sp.referenceCoverage).value("reference_holes", sp.referenceHoles);
     j.endObject();

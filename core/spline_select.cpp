@@ -150,7 +150,7 @@ struct ViewPlanes {
 
 }  // namespace
 
-UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64_t budget, double coverShare) {
+UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64_t budget) {
   const glm::dmat4 viewProj = camera.projection() * camera.view();
   std::vector<char> visible(set.patches.size());
   std::vector<double> scale(set.patches.size());
@@ -183,8 +183,7 @@ UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64
         out.positions[out.offsets[i] + std::size_t(a) * k + b] = glm::vec3(grid[std::size_t(a) * k + b]);
         out.normals[out.offsets[i] + std::size_t(a) * k + b] = glm::vec3(patchNormal(set.patches[i], u, v));
       }
-    // A cell's farthest point from its corners is within half its diagonal, which a point stands for
-    // at coverShare d (the same share as the ordered samples', so the comparison is like for like).
+    // A square of side d covers the disc of radius d / 2: the longest cell diagonal closes every cell.
     double longest = 0.0;
     for (int a = 0; a + 1 < k; ++a)
       for (int b = 0; b + 1 < k; ++b) {
@@ -192,13 +191,13 @@ UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64
         longest = std::max({longest, glm::length(grid[std::size_t(a + 1) * k + b + 1] - p00),
                             glm::length(grid[std::size_t(a + 1) * k + b] - grid[std::size_t(a) * k + b + 1])});
       }
-    f.pointSizes[i] = std::clamp(int(std::ceil(0.5 * longest / (coverShare * scale[i]))), 1, BudgetSelector::kMaxPointSize);
+    f.pointSizes[i] = std::clamp(int(std::ceil(longest / scale[i])), 1, BudgetSelector::kMaxPointSize);
   });
   return f;
 }
 
-BudgetSelector::BudgetSelector(const std::vector<PatchSamples>& samples, const SampleRegions& regions, double coverShare)
-    : samples_(samples), regions_(regions), coverShare_(coverShare) {
+BudgetSelector::BudgetSelector(const std::vector<PatchSamples>& samples, const SampleRegions& regions)
+    : samples_(samples), regions_(regions) {
   const std::size_t patches = regions.first.empty() ? 0 : regions.first.size() - 1;
   scale_.assign(regions.regions.size(), 0.0);
   nearClipped_.assign(regions.regions.size(), 0);
@@ -216,18 +215,18 @@ int BudgetSelector::sizeAt(std::size_t patch, int level) const {
   return std::max(floor_[patch], 1 + level / n + (int(patch) < level % n ? 1 : 0));
 }
 
-// A point of size d stands for a covering radius of coverShare_ d pixels: g coverShare_ d in the patch.
+// A point of size d covers a disc of d/2 pixels, so the prefix's covering radius may be g d / 2.
 std::size_t BudgetSelector::regionPrefix(std::size_t r, int size) const {
   if (scale_[r] <= 0.0) return 0;
-  return samples_[regions_.regions[r].patch].prefixFor(coverShare_ * scale_[r] * size);
+  return samples_[regions_.regions[r].patch].prefixFor(0.5 * scale_[r] * size);
 }
 
-// The region's samples in the prefix that radius g coverShare_ d needs: those whose prefix before them
+// The region's samples in the prefix that radius g d / 2 needs: those whose prefix before them
 // is still coarser than it.
 std::uint32_t BudgetSelector::regionCount(std::size_t r, int size) const {
   if (scale_[r] <= 0.0) return 0;
   const std::vector<double>& before = regions_.regions[r].before;
-  const double radius = coverShare_ * scale_[r] * size;
+  const double radius = 0.5 * scale_[r] * size;
   return std::uint32_t(std::partition_point(before.begin(), before.end(), [radius](double b) { return b > radius; }) - before.begin());
 }
 
@@ -258,7 +257,7 @@ const SplineFrame& BudgetSelector::select(const Camera& camera, std::uint64_t bu
     floor_[i] = 1;
     for (std::size_t r = regions_.first[i]; r < regions_.first[i + 1]; ++r)
       if (scale_[r] > 0.0 && !nearClipped_[r])
-        floor_[i] = std::max(floor_[i], int(std::min(double(kMaxPointSize), std::ceil(regions_.regions[r].finalRadius / (coverShare_ * scale_[r])))));
+        floor_[i] = std::max(floor_[i], int(std::min(double(kMaxPointSize), std::ceil(2.0 * regions_.regions[r].finalRadius / scale_[r]))));
   }
   // Each region's prefix and count at its patch's size, kept current as the sizes move.
   std::vector<std::uint32_t>& counts = frame_.counts;

@@ -59,9 +59,7 @@ struct UniformFrame {
 };
 /// The most points the uniform baseline makes a frame, whatever the budget (it builds them on the CPU).
 constexpr std::uint64_t kMaxUniformPoints = std::uint64_t(1) << 22;
-/// `coverShare`: as BudgetSelector's (its kSquareCoverShare by default).
-[[nodiscard]] UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64_t budget,
-                                        double coverShare = 0.70710678118654752);
+[[nodiscard]] UniformFrame uniformFrame(const PatchSet& set, const Camera& camera, std::uint64_t budget);
 
 /// What one frame draws.
 struct SplineFrame {
@@ -83,23 +81,7 @@ class BudgetSelector {
  public:
   /// The largest point size chosen (beyond it a frame cuts prefixes instead).
   static constexpr int kMaxPointSize = 64;
-  /// The covering radius a point of size d may stand for, in pixels: share x d. A square of side d
-  /// holds every point within d/2 of its centre (the paper's bound, D = g d / 2) and none beyond its
-  /// half-diagonal d / sqrt 2. The worst point of a sample triangle, its circumcentre, lies at the
-  /// circumradius R from all three corners, and its distance to the nearest corner along the screen's
-  /// axes (what a square covers) is between R / sqrt 2 and R with the triangle's turn on screen. So
-  /// d / 2 closes every triangle however turned, and d / sqrt 2 is the largest share with which a
-  /// triangle whose radius reaches the bound can close at all. The bound rarely binds (the prefix's
-  /// radius is its worst triangle's, the scale its region's nearest point's): with d / 2 the points
-  /// still covered every pixel one size smaller, and paper 000's Fig. 9 shows holes there. With
-  /// d / sqrt 2 a budget draws points about 0.7 the size, closed at d and with holes at d - 1
-  /// (README, measured); --point-size-offset 1 or 2 restores the strict bound. A disc of diameter d
-  /// (round points) holds nothing past d / 2: its share is the strict one.
-  static constexpr double kSquareCoverShare = 0.70710678118654752;
-  static constexpr double kDiscCoverShare = 0.5;
-  BudgetSelector(const std::vector<PatchSamples>& samples, const SampleRegions& regions,
-                 double coverShare = kSquareCoverShare);
-  [[nodiscard]] double coverShare() const { return coverShare_; }
+  BudgetSelector(const std::vector<PatchSamples>& samples, const SampleRegions& regions);
   /// The next frame's choice for `budget` points, starting from the previous frame's sizes.
   const SplineFrame& select(const Camera& camera, std::uint64_t budget);
   [[nodiscard]] const SplineFrame& frame() const { return frame_; }
@@ -124,7 +106,6 @@ class BudgetSelector {
   [[nodiscard]] std::uint64_t patchCount(std::size_t patch, int size) const;
   const std::vector<PatchSamples>& samples_;
   const SampleRegions& regions_;
-  double coverShare_;  ///< the covering radius a point of size d stands for, over d
   std::vector<double> scale_;  ///< this frame's lower bound of g over each region; 0: culled
   std::vector<char> nearClipped_;  ///< this frame: the region's sphere reaches in front of the near plane (no scale bound)
   std::vector<int> floor_;         ///< this frame's smallest size per patch

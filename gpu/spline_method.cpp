@@ -10,11 +10,11 @@
 namespace isopoint::gpu {
 
 SplineMethod::SplineMethod(std::shared_ptr<const PatchSet> set, std::vector<PatchSamples> samples, std::uint64_t budget,
-                           int sizeOffset, Sampling sampling, bool round, bool strictCover)
+                           int sizeOffset, Sampling sampling, bool round)
     : set_(std::move(set)),
       samples_(std::move(samples)),
       regions_(sampleRegions(*set_, samples_)),
-      selector_(samples_, regions_, strictCover ? BudgetSelector::kDiscCoverShare : BudgetSelector::kSquareCoverShare),
+      selector_(samples_, regions_),
       sampling_(sampling),
       budget_(budget),
       sizeOffset_(sizeOffset),
@@ -56,7 +56,7 @@ void SplineMethod::prepareFrame(const Camera& camera) {
     selectMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return;
   }
-  const UniformFrame u = uniformFrame(*set_, camera, budget_, selector_.coverShare());
+  const UniformFrame u = uniformFrame(*set_, camera, budget_);
   selectMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   upload(u.points);
   frame_ = SplineFrame{};

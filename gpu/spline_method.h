@@ -20,10 +20,9 @@ class SplineMethod final : public SceneMethod {
   enum class Sampling { Budget, Uniform };
   /// `budget`: points per frame; `sizeOffset`: drawn at d + offset (the hole test's d - 1).
   /// `samples`: presamplePatches of the set (empty for the uniform baseline); `round`: discs of
-  /// diameter d instead of squares of side d; `strictCover`: a point of size d stands for a covering
-  /// radius of d / 2 (BudgetSelector::kDiscCoverShare, what discs need) instead of d / sqrt 2.
+  /// diameter d instead of squares of side d.
   SplineMethod(std::shared_ptr<const PatchSet> set, std::vector<PatchSamples> samples, std::uint64_t budget, int sizeOffset,
-               Sampling sampling = Sampling::Budget, bool round = false, bool strictCover = false);
+               Sampling sampling = Sampling::Budget, bool round = false);
   [[nodiscard]] const char* name() const override { return "spline"; }
   void prepareFrame(const Camera& camera) override;
   void draw(const FrameTargets& targets) override;
@@ -34,7 +33,6 @@ class SplineMethod final : public SceneMethod {
   /// The last frame's covering radii in pixels (zero for the uniform baseline).
   [[nodiscard]] SplineBound bound() const { return sampling_ == Sampling::Budget ? selector_.bound() : SplineBound{}; }
   [[nodiscard]] std::uint64_t sampleCount() const { return sampleCount_; }
-  [[nodiscard]] double coverShare() const { return selector_.coverShare(); }
 
  private:
   void upload(const SamplePoints& points);

@@ -91,7 +91,7 @@ TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
         // each region's prefix meets its size: its covering radius is within the pixel scale's share
         const std::size_t prefix = selector.regionPrefix(r, f.patchSizes[patch]);
         if (prefix > 0 && prefix < samples[patch].samples.size())
-          EXPECT_LE(samples[patch].prefixRadius(prefix), selector.coverShare() * selector.regionScale(r) * f.patchSizes[patch] * (1 + 1e-9));
+          EXPECT_LE(samples[patch].prefixRadius(prefix), 0.5 * selector.regionScale(r) * f.patchSizes[patch] * (1 + 1e-9));
         // and the count is that prefix's share of the region's samples, counted here by hand
         std::uint32_t inPrefix = 0;
         for (std::uint32_t k : regions.regions[r].samples) inPrefix += k < prefix;
@@ -133,7 +133,7 @@ TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
       EXPECT_LE(std::abs(bound[frame].sizes[i] - bound[frame - 1].sizes[i]), 1) << "frame " << frame << " patch " << i;
 }
 
-TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotOneBelow) {
+TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow) {
   // The chosen size d leaves no holes against the dense tessellation drawn with the same camera.
   std::vector<std::string> inputs = {kPatchDemoInput};
   if (const std::string data = test::dataDir(); !data.empty())
@@ -155,38 +155,35 @@ TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotOneBelow
     EXPECT_GE(double(covered) / double(referencePixels), 0.999) << covered << " of " << referencePixels;
     // and the splats stand on the surface: within the point size of the reference surface
     EXPECT_LE(points.spline->screenErrorMeanPx, 0.5 * points.spline->pointSizeMax);
-    // The paper's Fig. 9: one size smaller leaves holes. So d is the smallest size that leaves none.
-    s.pointSizeOffset = -1;
-    const RenderRun smaller = runRender(s);
-    std::size_t oneSmaller = 0;
-    for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
-      oneSmaller += reference.hits.position[i].w > 0.5f && smaller.hits.position[i].w > 0.5f;
-    std::printf("[ spline   ] %s: d %d-%d covers %zu of %zu reference pixels, d - 1 %zu\n", input.c_str(),
-                points.spline->pointSizeMin, points.spline->pointSizeMax, covered, referencePixels, oneSmaller);
-    EXPECT_LT(oneSmaller, referencePixels);
-    if (input == kPatchDemoInput) EXPECT_LT(double(oneSmaller) / double(referencePixels), 0.999);
+    // The paper's Fig. 9 has holes at d - 1; here the bounds leave more slack (README): d - 1 still
+    // covers, printed for the table, and holes must appear by d - 2, so d is within two sizes of
+    // the smallest size that leaves none.
+    auto coverageAt = [&](int offset) {
+      s.pointSizeOffset = offset;
+      const RenderRun smaller = runRender(s);
+      std::size_t c = 0;
+      for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
+        c += reference.hits.position[i].w > 0.5f && smaller.hits.position[i].w > 0.5f;
+      return c;
+    };
+    const std::size_t oneSmaller = coverageAt(-1), twoSmaller = coverageAt(-2);
+    std::printf("[ spline   ] %s: d %d-%d covers %zu of %zu reference pixels, d - 1 %zu, d - 2 %zu\n", input.c_str(),
+                points.spline->pointSizeMin, points.spline->pointSizeMax, covered, referencePixels, oneSmaller, twoSmaller);
+    EXPECT_LT(twoSmaller, referencePixels);
   }
 }
 
 TEST(SplineMethod, RoundPointsCoverOnlyPixelsTheirSquaresCoverAndFewer) {
-  // --point-shape round (its own shader variant, ROUND_POINTS) selects as --point-cover strict
-  // does (a disc holds nothing past d/2) and draws the same samples at the same sizes as discs of
-  // diameter d: every pixel a disc covers its square covers too, and the square's corners beyond
-  // d/2 are left out. Larger points (offset 2) make the corners several pixels.
+  // --point-shape round (its own shader variant, ROUND_POINTS) draws the same samples at the same
+  // sizes as discs of diameter d: every pixel a disc covers its square covers too, and the square's
+  // corners beyond d/2 are left out. Larger points (offset 2) make the corners several pixels.
   RenderSettings s = splineSettings(kPatchDemoInput, "spline");
   s.budget = 20000;
   s.pointSizeOffset = 2;
-  const RenderRun diagonal = runRender(s);
-  s.strictPointCover = true;
   const RenderRun square = runRender(s);
-  s.strictPointCover = false;
   s.roundPoints = true;
   const RenderRun round = runRender(s);
-  ASSERT_TRUE(diagonal.spline && square.spline && round.spline);
-  EXPECT_DOUBLE_EQ(diagonal.spline->coverShare, BudgetSelector::kSquareCoverShare);
-  EXPECT_DOUBLE_EQ(round.spline->coverShare, BudgetSelector::kDiscCoverShare);
-  // the strict share needs the larger points for the same budget
-  EXPECT_GT(square.spline->pointSizeMax, diagonal.spline->pointSizeMax);
+  ASSERT_TRUE(square.spline && round.spline);
   EXPECT_EQ(round.spline->pointsDrawn, square.spline->pointsDrawn);
   EXPECT_EQ(round.spline->pointSizeMax, square.spline->pointSizeMax);
   std::size_t roundOnly = 0, squareHits = 0, roundHits = 0;
