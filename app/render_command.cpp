@@ -413,6 +413,7 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   st.screenErrorMaxPx = e.maxPx;
   st.referenceCoverage = e.coverage;
   st.referenceHoles = e.holes;
+  st.referenceSeeThrough = e.seeThrough;
   return st;
 }
 

@@ -147,7 +147,8 @@ struct SplineStats {
   double boundMeanPx = 0, boundMaxPx = 0;  ///< the drawn prefixes' covering radii in pixels
   /// Measured against the dense tessellation drawn with the same camera (core/metrics.h).
   double screenErrorMeanPx = 0, screenErrorMaxPx = 0, referenceCoverage = 0;
-  std::uint64_t referenceHoles = 0;
+  std::uint64_t referenceHoles = 0;      ///< reference pixels left empty or seen through
+  std::uint64_t referenceSeeThrough = 0; ///< of those, where a farther surface shows through a gap
 };
 
 /// One surface of a composite (the report's "surfaces" list).

@@ -107,6 +107,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("bound_mean_px", sp.boundMeanPx).value("bound_max_px", sp.boundMaxPx);
     j.value("screen_error_mean_px", sp.screenErrorMeanPx).value("screen_error_max_px", sp.screenErrorMaxPx);
     j.value("reference_coverage", sp.referenceCoverage).value("reference_holes", sp.referenceHoles);
+    j.value("reference_see_through", sp.referenceSeeThrough);
     j.endObject();
   }
   j.beginObject("bricks");

@@ -104,6 +104,13 @@ ReferenceError compareWithReference(const HitImage& image, const HitImage& refer
           best = std::min(best, glm::length(p - q) / pixelScale(camera, q));
         }
       const double px = best == std::numeric_limits<double>::max() ? windowPx + 1.0 : best;
+      if (inReference && px > windowPx) {
+        const glm::dvec3 q(reference.position[std::size_t(y) * image.width + x]);
+        if (camera.depth(p) > camera.depth(q)) {
+          ++e.seeThrough;
+          ++e.holes;
+        }
+      }
       sum += px;
       e.maxPx = std::max(e.maxPx, px);
       ++hits;

@@ -34,7 +34,11 @@ struct ImageError {
 /// its dense tessellation).
 struct ReferenceError {
   std::size_t referencePixels = 0;  ///< pixels the reference hits
-  std::size_t holes = 0;            ///< of those, the ones the image leaves empty
+  std::size_t holes = 0;            ///< of those, the ones the image leaves empty or sees through
+  /// Of the holes, those the image fills with a farther surface (a gap in a closed model shows its
+  /// inside): the hit is behind the reference's point at that pixel and further than the window
+  /// from every reference point around it.
+  std::size_t seeThrough = 0;
   double coverage = 0;              ///< 1 - holes / referencePixels
   double meanPx = 0, maxPx = 0;     ///< over the image's hits: distance to the reference surface in pixels (at its scale)
 };

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "app/render_command.h"
+#include "core/metrics.h"
 #include "core/patch_sampling.h"
 #include "core/spline_select.h"
 #include "test_support.h"
@@ -59,6 +60,36 @@ TEST(PixelScale, MovingAPointByTheScaleMovesItsImageByOnePixelAtLeast) {
       }
     EXPECT_NEAR(longest, 1.0, 0.02) << p.x << " " << p.y << " " << p.z;
   }
+}
+
+TEST(ReferenceError, AGapThatShowsAFartherSurfaceIsAHoleAndAnOverhangIsNot) {
+  // Two planes facing the camera, the reference showing the near one on every pixel. The image
+  // shows the near plane except: one pixel empty (a hole), one pixel the far plane (a gap seen
+  // through: a hole), and one pixel a splat standing in front of the near plane (an overhang, no
+  // hole).
+  CameraSpec spec;
+  const Camera camera(spec, glm::dvec3(-1.0), glm::dvec3(1.0), 16, 16);
+  const auto planeAt = [&](double t) {
+    HitImage img = HitImage::empty(16, 16);
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) {
+        const Ray r = camera.ray(x + 0.5, y + 0.5);
+        const double along = t / glm::dot(r.dir, camera.forward());
+        img.position[std::size_t(y) * 16 + x] = glm::vec4(glm::vec3(r.origin + along * r.dir), 1.0f);
+      }
+    return img;
+  };
+  const double nearDepth = camera.depth(glm::dvec3(0.0));
+  const HitImage reference = planeAt(nearDepth), farPlane = planeAt(nearDepth + 1.5), inFront = planeAt(nearDepth - 0.02);
+  HitImage image = reference;
+  image.position[3 * 16 + 3] = glm::vec4(0.0f);
+  image.position[8 * 16 + 8] = farPlane.position[8 * 16 + 8];
+  image.position[12 * 16 + 5] = inFront.position[12 * 16 + 5];
+  const ReferenceError e = compareWithReference(image, reference, camera, 1);
+  EXPECT_EQ(e.referencePixels, 256u);
+  EXPECT_EQ(e.holes, 2u);
+  EXPECT_EQ(e.seeThrough, 1u);
+  EXPECT_NEAR(e.coverage, 1.0 - 2.0 / 256.0, 1e-12);
 }
 
 TEST(BudgetSelector, AnOrbitNeverExceedsTheBudgetAndKeepsThePapersGuarantees) {
@@ -148,28 +179,26 @@ TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow
     EXPECT_LE(points.spline->pointsDrawn, s.budget);
     EXPECT_EQ(points.counter("points_drawn"), points.spline->pointsDrawn);
     EXPECT_EQ(points.nanPixels, 0u);
-    std::size_t covered = 0, referencePixels = 0;
-    for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
-      if (reference.hits.position[i].w > 0.5f) ++referencePixels, covered += points.hits.position[i].w > 0.5f;
+    // Holes are the reference's pixels the points leave empty or let a farther surface show through
+    // (the render's own comparison with its tessellation, core/metrics.h).
+    const std::size_t referencePixels = reference.hitPixels;
     ASSERT_GT(referencePixels, 5000u);
-    EXPECT_GE(double(covered) / double(referencePixels), 0.999) << covered << " of " << referencePixels;
+    EXPECT_GE(points.spline->referenceCoverage, 0.999) << points.spline->referenceHoles << " holes";
     // and the splats stand on the surface: within the point size of the reference surface
     EXPECT_LE(points.spline->screenErrorMeanPx, 0.5 * points.spline->pointSizeMax);
-    // The paper's Fig. 9 has holes at d - 1; here the bounds leave more slack (README): d - 1 still
-    // covers, printed for the table, and holes must appear by d - 2, so d is within two sizes of
-    // the smallest size that leaves none.
-    auto coverageAt = [&](int offset) {
+    // The paper's Fig. 9 has holes at d - 1. Here the teapot, teacup and teaspoon show a few there
+    // (mostly a model's inside through gaps in its wall), the sphere first at d - 2 (README).
+    auto holesAt = [&](int offset) {
       s.pointSizeOffset = offset;
       const RenderRun smaller = runRender(s);
-      std::size_t c = 0;
-      for (std::size_t i = 0; i < reference.hits.position.size(); ++i)
-        c += reference.hits.position[i].w > 0.5f && smaller.hits.position[i].w > 0.5f;
-      return c;
+      return smaller.spline ? smaller.spline->referenceHoles : 0;
     };
-    const std::size_t oneSmaller = coverageAt(-1), twoSmaller = coverageAt(-2);
-    std::printf("[ spline   ] %s: d %d-%d covers %zu of %zu reference pixels, d - 1 %zu, d - 2 %zu\n", input.c_str(),
-                points.spline->pointSizeMin, points.spline->pointSizeMax, covered, referencePixels, oneSmaller, twoSmaller);
-    EXPECT_LT(twoSmaller, referencePixels);
+    const std::uint64_t oneSmaller = holesAt(-1), twoSmaller = holesAt(-2);
+    std::printf("[ spline   ] %s: d %d-%d leaves %llu holes of %zu reference pixels, d - 1 %llu, d - 2 %llu\n", input.c_str(),
+                points.spline->pointSizeMin, points.spline->pointSizeMax, (unsigned long long)points.spline->referenceHoles,
+                referencePixels, (unsigned long long)oneSmaller, (unsigned long long)twoSmaller);
+    if (input == kPatchDemoInput) EXPECT_GT(oneSmaller, 0u);
+    EXPECT_GT(twoSmaller, 0u);
   }
 }
 
