@@ -63,7 +63,7 @@ void applyLoadText(const LoadText& t, LoadOptions& o) {
   if (!t.maxMemory.empty()) o.maxMemory = parseMemorySize(t.maxMemory);
 }
 
-std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", normals = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
+std::string lengthUnit = "max", fallback = "on", fitSmooth = "auto", normals = "auto", silhouette = "auto", viewName = "auto", spaceName = "patient", colourMapText = "viridis", colourRange;
 std::vector<std::string> surfaceTexts;
 std::string scheme = "cells", pointPss = "grid", splineSampling = "budget", pointShape = "square", presampleMetric = "local";
 
@@ -129,6 +129,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--normals", normals, "iso-surfaces, the cell scheme: the hits' normals from the fits' blend or from the volume's "
                  "gradient there: auto (default: gradient on voxels of 2:1 or more without noise) | fit | gradient")
       ->check(CLI::IsMember({"auto", "fit", "gradient"}));
+  cmd.add_option("--silhouette", silhouette, "iso-surfaces, the cell scheme: rays without a trilinear crossing try the fits' surface "
+                 "beside their nearest sample: auto (default: on voxels of 2:1 or more) | fits | trilinear")
+      ->check(CLI::IsMember({"auto", "fits", "trilinear"}));
   cmd.add_option("--step", s.raycastParams.step, "raycast: march step in voxels (default 0.5)")->check(CLI::Range(0.01, 2.0))->check(kFinite);
   cmd.add_option("--corrector-iterations", s.pss.correctorIterations, "corrector passes for --method pss")->check(CLI::Range(1, 8));
   if (!viewer) cmd.add_option("--backend", s.backend, "gpu | cpu (the double-precision reference)")->check(CLI::IsMember({"gpu", "cpu"}));
@@ -369,6 +372,8 @@ int main(int argc, char** argv) {
     s.pss.fallback = fallback == "on";
     s.fitSmooth = fitSmooth == "on" ? FitSmooth::On : fitSmooth == "off" ? FitSmooth::Off : FitSmooth::Auto;
     s.normals = normals == "fit" ? NormalSource::Fit : normals == "gradient" ? NormalSource::Gradient : NormalSource::Auto;
+    s.silhouette = silhouette == "fits" ? RenderSettings::Silhouette::Fits
+                   : silhouette == "trilinear" ? RenderSettings::Silhouette::Trilinear : RenderSettings::Silhouette::Auto;
     s.pointPasses = pointPss == "passes";
     s.uniformSampling = splineSampling == "uniform";
     s.roundPoints = pointShape == "round";

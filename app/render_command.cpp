@@ -128,6 +128,11 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   run.pss.gradientNormals = cellScheme && (s.normals == NormalSource::Gradient ||
                                            (s.normals == NormalSource::Auto && spacingIsAnisotropic(grid.spacing) &&
                                             whiteNoise < kFitSmoothNoiseFraction));
+  // Past the trilinear silhouette: coverage 0.9937 -> 1.0000 on the 5 : 1 torus, but each ray that
+  // passes a crossing brick without crossing pays for the look (the 512^2 demo's frame 1.2-1.4x for
+  // 4 more pixels), so by default only where the coarse axis makes the shortfall worth it (README).
+  run.pss.fitSilhouettes = cellScheme && (s.silhouette == RenderSettings::Silhouette::Fits ||
+                                          (s.silhouette == RenderSettings::Silhouette::Auto && spacingIsAnisotropic(grid.spacing)));
   if (run.fitSmoothed) {
     // The smoothed fits take the smooth window (the box's equal weights bias a curved fit inward)
     // and, on voxels under 2 : 1, the widest one: its error fell with the radius up to 4 under

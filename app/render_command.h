@@ -94,6 +94,9 @@ struct RenderSettings {
   /// --normals: the cell scheme's normals from the fits' blend or from the volume's gradient at
   /// the hit; auto: the gradient on voxels of 2 : 1 or more whose noise does not smooth the fits.
   NormalSource normals = NormalSource::Auto;
+  /// --silhouette: rays without a trilinear crossing try the fits' surface (fits), or not
+  /// (trilinear); auto: fits on voxels of 2 : 1 or more (README "Hard cases").
+  enum class Silhouette { Auto, Fits, Trilinear } silhouette = Silhouette::Auto;
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   int slimSlabs = 0;          ///< --slabs: the SLIM build's slabs (0: from the memory budget)

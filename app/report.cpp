@@ -63,6 +63,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("profile_sharpness", run.sharpness);
   j.value("fit_smoothed", run.fitSmoothed);
   j.value("normals", run.pss.gradientNormals ? "gradient" : "fit");
+  j.value("silhouette", run.pss.fitSilhouettes ? "fits" : "trilinear");
   j.endObject();
   j.beginObject("camera");
   const CameraSpec& cam = run.cameraSpec;

@@ -183,8 +183,8 @@ bool cellRayHit(const Grid& grid, const CellFitTable& table, const PssConstants&
   return cellRayOutcome(grid, table, c, ray, tSeed, hit, normal) == kernel::CELL_HIT;
 }
 
-int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray, double tSeed,
-                   glm::dvec3& hit, glm::dvec3& normal) {
+namespace {
+kernel::CellSurface cellSurfaceKernel(const Grid& grid, const CellFitTable& table, const PssConstants& c) {
   kernel::CellSurface k;
   k.uOrigin = grid.origin;
   k.uSpacing = grid.spacing;
@@ -192,8 +192,33 @@ int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstan
   k.uCellTolerance = cellTolerance(c);
   k.uCellMaxShift = cellMaxShift(c);
   k.table = &table;
-  return k.cellSurfaceHit(ray.origin, ray.dir, tSeed, hit, normal);
+  return k;
 }
+}  // namespace
+
+int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray, double tSeed,
+                   glm::dvec3& hit, glm::dvec3& normal) {
+  return cellSurfaceKernel(grid, table, c).cellSurfaceHit(ray.origin, ray.dir, tSeed, hit, normal);
+}
+
+int cellSilhouetteOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray,
+                          double tClosest, double across, glm::dvec3& hit, glm::dvec3& normal) {
+  return cellSurfaceKernel(grid, table, c).cellSilhouetteHit(ray.origin, ray.dir, tClosest, across, hit, normal);
+}
+
+namespace {
+// pss_cells.frag writeCellHit: a hit of the fits' blend, its normal the gradient's where asked.
+void writeCellHit(HitImage& img, std::size_t id, const PssVolume& vol, const PssParams& params, const Ray& ray,
+                  const glm::dvec3& hit, glm::dvec3 normal) {
+  if (params.gradientNormals) {
+    const glm::dvec3 g = trilinearGradientAt(vol.grid, vol.gradient, hit);
+    if (glm::dot(g, g) > 0.0) normal = glm::normalize(g);
+    if (glm::dot(normal, ray.dir) > 0.0) normal = -normal;
+  }
+  img.position[id] = glm::vec4(glm::vec3(hit), 1.0f);
+  img.normal[id] = glm::vec4(glm::vec3(normal), 0.0f);
+}
+}  // namespace
 
 HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const CellFitTable& table, const Camera& camera,
                          const BrickOccupancy& occupancy, CellExtractStats& stats) {
@@ -207,10 +232,21 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
     for (int x = 0; x < img.width; ++x) {
       const Ray ray = camera.ray(x, y);
       glm::dvec3 p, n;
-      if (!raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{}, ray, p, n)) continue;
-      ++rowSeeded;
+      RayApproach closest;
       const std::size_t id = std::size_t(y) * img.width + x;
-      glm::dvec3 hit, normal, seed = p, ignored;
+      glm::dvec3 hit, normal, seed, ignored;
+      if (!raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{}, ray, p, n, 1e300, &closest)) {
+        // pss_cells.frag: the fits' surface beside the sample nearest the iso-value
+        if (!params.fitSilhouettes || !std::isfinite(closest.absValue)) continue;
+        const glm::dvec3 g = trilinearGradientAt(vol.grid, vol.gradient, ray.origin + closest.t * ray.dir);
+        const double across = glm::dot(g, g) > 0.0 ? closest.absValue / glm::length(g) : 1e30;
+        if (cellSilhouetteOutcome(vol.grid, table, c, ray, closest.t, across, hit, normal) != kernel::CELL_HIT) continue;
+        ++rowBlended;
+        writeCellHit(img, id, vol, params, ray, hit, normal);
+        continue;
+      }
+      ++rowSeeded;
+      seed = p;
       bool found = false;
       for (int attempt = 0; attempt < kernel::CELL_SEED_ATTEMPTS; ++attempt) {
         if (attempt > 0 && !raycastFirstHit(vol.grid, vol.gradient, occupancy, vol.surface.iso, RaycastParams{},
@@ -222,13 +258,7 @@ HitImage extractCellsCpu(const PssVolume& vol, const PssParams& params, const Ce
       }
       if (found) {
         ++rowBlended;
-        if (params.gradientNormals) {  // pss_cells.frag's uGradientNormals
-          const glm::dvec3 g = trilinearGradientAt(vol.grid, vol.gradient, hit);
-          if (glm::dot(g, g) > 0.0) normal = glm::normalize(g);
-          if (glm::dot(normal, ray.dir) > 0.0) normal = -normal;
-        }
-        img.position[id] = glm::vec4(glm::vec3(hit), 1.0f);
-        img.normal[id] = glm::vec4(glm::vec3(normal), 0.0f);
+        writeCellHit(img, id, vol, params, ray, hit, normal);
       } else if (params.fallback) {
         ++rowFallback;
         img.position[id] = glm::vec4(glm::vec3(p), 1.0f);

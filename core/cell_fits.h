@@ -76,6 +76,11 @@ inline constexpr double kMaxPrefilterShift = 0.25;
 /// The same, with its outcome: kernel::CELL_HIT, CELL_NO_FITS (no fit covers the crossing) or CELL_FAILED.
 [[nodiscard]] int cellRayOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray,
                                  double tSeed, glm::dvec3& hit, glm::dvec3& normal);
+/// Where a ray has no trilinear crossing: the blend's zero from the march's sample nearest the
+/// iso-value (ray parameter tClosest, `across` = |f - iso| / |grad f| there in mm), kept only where
+/// F changes sign across it (kernel/cell_surface.glsl cellSilhouetteHit).
+[[nodiscard]] int cellSilhouetteOutcome(const Grid& grid, const CellFitTable& table, const PssConstants& c, const Ray& ray,
+                                        double tClosest, double across, glm::dvec3& hit, glm::dvec3& normal);
 
 /// Pixel counts of one cell-scheme extraction.
 struct CellExtractStats {

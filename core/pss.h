@@ -70,6 +70,10 @@ struct PssParams {
   /// caster's normal at the PSS's point) instead of the normal of the fits' blend: chosen by
   /// render (--normals, auto: clean anisotropic voxels, where the fits' normals lose; README).
   bool gradientNormals = false;
+  /// The cell scheme: a ray with no trilinear crossing may still meet the fits' surface beside its
+  /// sample nearest the iso-value (kernel/cell_surface.glsl cellSilhouetteHit); chosen by render
+  /// (--silhouette, auto: voxels of 2 : 1 or more, where the trilinear silhouette falls short).
+  bool fitSilhouettes = false;
   /// What a "voxel" of the lengths above is on an anisotropic grid: the smallest, the geometric
   /// mean or the largest spacing (the default: README "Anisotropic voxels").
   enum class LengthUnit { MinSpacing, MeanSpacing, MaxSpacing } lengthUnit = LengthUnit::MaxSpacing;

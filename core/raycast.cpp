@@ -16,7 +16,16 @@ glm::dvec3 trilinearGradientAt(const Grid& grid, GradientView gradient, const gl
 }
 
 bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy, double iso,
-                     const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal, double tMax) {
+                     const RaycastParams& params, const Ray& ray, glm::dvec3& hit, glm::dvec3& normal, double tMax,
+                     RayApproach* closest) {
+  RayApproach nearest;
+  struct Report {
+    RayApproach* to;
+    const RayApproach& from;
+    ~Report() {
+      if (to) *to = from;
+    }
+  } report{closest, nearest};
   double t0, t1;
   if (!rayBox(ray, grid.boxMin(), grid.boxMax(), t0, t1)) return false;
   t1 = std::min(t1, tMax);
@@ -43,6 +52,7 @@ bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupan
       continue;
     }
     double s = grid.trilinear(here) - iso;
+    if (std::abs(s) < nearest.absValue) nearest = RayApproach{t, std::abs(s)};
     if (!sPrevKnown) {
       sPrev = grid.trilinear(ray.origin + tPrev * ray.dir) - iso;
       sPrevKnown = true;

@@ -4,6 +4,7 @@
 // skipped. CPU twin of share/shaders/raycast.frag.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -25,11 +26,18 @@ struct RaycastParams {
 /// unnormalised; borders clamp).
 [[nodiscard]] glm::dvec3 trilinearGradientAt(const Grid& grid, GradientView gradient, const glm::dvec3& p);
 
+/// The march's sample nearest the iso-value: the smallest |f - iso| over the samples in bricks the
+/// iso-value crosses and its ray parameter (absValue infinite when no sample was taken).
+struct RayApproach {
+  double t = 0.0, absValue = std::numeric_limits<double>::infinity();
+};
+
 /// First crossing of the iso-value along a ray inside the box and before the ray parameter
-/// `tMax`, or false.
+/// `tMax`, or false; `closest`, when given, receives the march's sample nearest the iso-value
+/// (share/shaders/raycast_march.glsl marchClosestT / marchClosestAbs).
 [[nodiscard]] bool raycastFirstHit(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy,
                                    double iso, const RaycastParams& params, const Ray& ray, glm::dvec3& hit,
-                                   glm::dvec3& normal, double tMax = 1e300);
+                                   glm::dvec3& normal, double tMax = 1e300, RayApproach* closest = nullptr);
 
 /// Every pixel of the camera, in parallel.
 [[nodiscard]] HitImage raycastCpu(const Grid& grid, GradientView gradient, const BrickOccupancy& occupancy,

@@ -10,7 +10,7 @@ namespace {
 
 std::vector<std::string> uniformNames() {
   std::vector<std::string> u = rayMarchUniformNames();
-  for (const char* n : {"uCellBricks", "uCellTolerance", "uCellMaxShift", "uFallback", "uGradientNormals"}) u.emplace_back(n);
+  for (const char* n : {"uCellBricks", "uCellTolerance", "uCellMaxShift", "uFallback", "uGradientNormals", "uFitSilhouettes"}) u.emplace_back(n);
   return u;
 }
 
@@ -48,6 +48,7 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
   program_.set("uCellMaxShift", float(cellMaxShift(c)));
   program_.set("uFallback", params.fallback ? 1 : 0);
   program_.set("uGradientNormals", params.gradientNormals ? 1 : 0);
+  program_.set("uFitSilhouettes", params.fitSilhouettes ? 1 : 0);
   checkGlError("PSS cell method set-up");
 }
 

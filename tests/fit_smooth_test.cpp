@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "app/render_command.h"
 #include "core/cell_fits.h"
@@ -301,4 +302,40 @@ TEST(CrossingWeights, IsotropicVoxelsWeighEveryCrossingAlike) {
   EXPECT_EQ(weighed.error->rmsVox, uniform.error->rmsVox);
   EXPECT_EQ(weighed.error->normalMeanDeg, uniform.error->normalMeanDeg);
   EXPECT_EQ(weighed.hitPixels, uniform.hitPixels);
+}
+
+// Issue 12's coverage goal (README "Hard cases"): where a ray finds no trilinear crossing, the fits'
+// surface beside its sample nearest the iso-value is drawn when it crosses the ray
+// (cellSilhouetteHit; --silhouette fits, the default on anisotropic voxels). The trilinear silhouette of these tori and spheres falls short of the truth,
+// so the ray caster covers less than 0.999 of the truth's pixels on some; the PSS covers at least
+// 0.999 on every one at 256^2, with false hits (a hit off the true surface or on a ray that misses
+// it) at most half a percent of the pixels above the ray caster's.
+TEST(CellSilhouette, TheFitsReachPastTheTrilinearSilhouette) {
+  RenderSettings s = hardCaseSettings();
+  s.countFragments = false;
+  s.width = s.height = 256;  // the README's table: at 160^2 the silhouettes' share of the pixels is larger
+  for (const char* spec : {"synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=0.5", "synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=1.5",
+                           "synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=2.5", "synthetic:sphere,n=64,radius=12,sx=0.5,sy=0.5,sz=2.5",
+                           "synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=2.5,noise=0.05"}) {
+    const Grid grid = makeSynthetic(spec);
+    RenderSettings ray = s, fits = s;
+    ray.method = "raycast";
+    fits.silhouette = RenderSettings::Silhouette::Fits;
+    const bool anisotropic = spacingIsAnisotropic(grid.spacing);
+    // auto takes it on 2 : 1 voxels and more only (each ray beside the surface pays for the look)
+    EXPECT_EQ(renderGrid(grid, s, &context()).pss.fitSilhouettes, anisotropic) << spec;
+    const RenderRun pss = renderGrid(grid, fits, &context()), plain = renderGrid(grid, ray, &context());
+    ASSERT_TRUE(pss.error && plain.error) << spec;
+    std::printf("[ cells    ] %s: coverage %.4f (ray caster %.4f), false hits %.4f (%.4f)\n", spec, pss.error->coverage,
+                plain.error->coverage, pss.error->falseHitRate, plain.error->falseHitRate);
+    EXPECT_GE(pss.error->coverage, 0.999) << spec;
+    EXPECT_GE(pss.error->coverage, plain.error->coverage) << spec;
+    EXPECT_LE(pss.error->falseHitRate, plain.error->falseHitRate + 0.005) << spec;
+    EXPECT_LE(pss.error->rmsVox, plain.error->rmsVox) << spec;
+    RenderSettings trilinear = s;
+    trilinear.silhouette = RenderSettings::Silhouette::Trilinear;
+    const RenderRun without = renderGrid(grid, trilinear, &context());
+    ASSERT_TRUE(without.error) << spec;
+    EXPECT_LT(without.error->coverage, pss.error->coverage) << spec << ": the fits' silhouette is what covers them";
+  }
 }

@@ -4,9 +4,22 @@
 // where none does the first crossing itself is drawn, flagged in the normal's w (the fallback,
 // counted and tinted like the slice scheme's).
 uniform int uFallback;
+uniform int uFitSilhouettes;  // 1: rays without a trilinear crossing try the fits' surface (core/pss.h fitSilhouettes)
 uniform int uGradientNormals;  // 1: the hit's normal is the volume's gradient there (core/pss.h gradientNormals)
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
+
+// A hit of the fits' blend, its normal the gradient's where uGradientNormals asks.
+void writeCellHit(vec3 hit, vec3 n, vec3 d) {
+  outPosition = vec4(hit, 1.0);
+  if (uGradientNormals != 0) {
+    vec3 g = gradientAt(hit);
+    n = dot(g, g) > 0.0 ? normalize(g) : n;
+    if (dot(n, d) > 0.0) n = -n;
+  }
+  outNormal = vec4(n, 0.0);
+  gl_FragDepth = depthOf(hit);
+}
 
 void main() {
   vec3 o, d;
@@ -15,7 +28,16 @@ void main() {
   float t0, t1;
   if (!rayBox(o, d, uOrigin, boxMax, t0, t1)) discard;
   vec3 first, firstNormal;
-  if (!marchFirstCrossing(o, d, t0, t1, first, firstNormal)) discard;
+  if (!marchFirstCrossing(o, d, t0, t1, first, firstNormal)) {
+    // No trilinear crossing: the fits' surface may still cross the ray beside the nearest sample
+    // (kernel/cell_surface.glsl cellSilhouetteHit).
+    if (uFitSilhouettes == 0 || !(marchClosestAbs < 1e30)) discard;
+    vec3 near = o + marchClosestT * d, g = gradientAt(near), hit, n;
+    float across = dot(g, g) > 0.0 ? marchClosestAbs / length(g) : 1e30;
+    if (cellSilhouetteHit(o, d, marchClosestT, across, hit, n) != CELL_HIT) discard;
+    writeCellHit(hit, n, d);
+    return;
+  }
   // A crossing that no fit covers (a noise blob the PSS smooths away) hands over to the next one
   // along the ray, as the slice passes move on to the next slice; one the fits cover but Newton
   // cannot settle on keeps the fallback at the first crossing (a thin wall seen edge-on must not
@@ -29,14 +51,7 @@ void main() {
     }
     int outcome = cellSurfaceHit(o, d, dot(seed - o, d), hit, n);
     if (outcome == CELL_HIT) {
-      outPosition = vec4(hit, 1.0);
-      if (uGradientNormals != 0) {
-        vec3 g = gradientAt(hit);
-        n = dot(g, g) > 0.0 ? normalize(g) : n;
-        if (dot(n, d) > 0.0) n = -n;
-      }
-      outNormal = vec4(n, 0.0);
-      gl_FragDepth = depthOf(hit);
+      writeCellHit(hit, n, d);
       return;
     }
     if (outcome != CELL_NO_FITS) break;

@@ -58,11 +58,19 @@ float emptyExitDistance(vec3 p, vec3 d, ivec3 b, int r) {
 }
 
 
+// The last march's sample nearest the iso-value (|f - iso| smallest, over the samples in bricks the
+// iso-value crosses; core/raycast.h RayApproach): where a ray finds no crossing, the cell scheme
+// looks for the fits' surface beside it (a silhouette the trilinear surface falls short of).
+float marchClosestT;
+float marchClosestAbs;
+
 // The first crossing of the ray o + t d with the iso-surface for t in [t0, tEnd] (tEnd within the
 // box); false when there is none.
 bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out vec3 normal) {
   hit = vec3(0.0);
   normal = vec3(0.0);
+  marchClosestT = t0;
+  marchClosestAbs = 1e30;
   float dt = uStep;
   float tPrev = t0, sPrev = 0.0;
   bool sPrevKnown = true;  // after a skip the bracketing value is read only if it is needed
@@ -82,6 +90,10 @@ bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out 
       continue;
     }
     float s = valueAt(here) - uIso;
+    if (abs(s) < marchClosestAbs) {
+      marchClosestAbs = abs(s);
+      marchClosestT = t;
+    }
     if (!sPrevKnown) {
       sPrev = valueAt(o + tPrev * d) - uIso;
       sPrevKnown = true;

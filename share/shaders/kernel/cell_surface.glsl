@@ -171,3 +171,60 @@ int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) 
   }
   return cellScanHit(seed, d, hit, normal);
 }
+
+// Where a ray has no trilinear crossing, the fits' surface may still lie on it: the trilinear
+// iso-surface of a smooth profile falls short of the truth at silhouettes (by a fraction of a pixel
+// on isotropic voxels, more across coarse slices), and the fits, nearer the truth, reach past it.
+// From the march's sample nearest the iso-value x, within uCellMaxShift of the trilinear surface
+// (|f - iso| / |grad f|), F is sampled at five points from CELL_SILHOUETTE_REACH uCellMaxShift
+// before x to as far after it along the ray, and the first sign change (the ray entering the
+// blend's surface) is bisected. Only a real crossing counts (not the scan's closest approach: a ray
+// that only passes near the blend here is a miss, or silhouettes would grow), and no Newton or
+// scan runs: most such rays pass beside the surface, and they are many. Not in paper 001.
+int cellSilhouetteHit(vec3 o, vec3 d, real tClosest, real across, OUT(vec3) hit, OUT(vec3) normal) {
+  hit = o + tClosest * d;
+  normal = vec3(0.0);
+  if (!(across <= uCellMaxShift)) return CELL_FAILED;
+  real reach = CELL_SILHOUETTE_REACH * uCellMaxShift;
+  vec3 x = o + tClosest * d;
+  // five samples from -reach to +reach: the first sign change between two with fits, in ray order
+  real lo = 0.0, hi = 0.0, fLo = 0.0;
+  bool found = false, have = false;
+  real sPrev = 0.0, fPrev = 0.0;
+  for (int k = 0; k < 5 && !found; ++k) {
+    real sk = reach * (real(k) * 0.5 - 1.0);
+    CellBlend b = cellBlendAt(x + sk * d);
+    if (!(b.W >= CELL_WEIGHT_FLOOR)) {
+      have = false;
+      continue;
+    }
+    if (have && (fPrev < 0.0) != (b.F < 0.0)) {
+      lo = sPrev;
+      hi = sk;
+      fLo = fPrev;
+      found = true;
+    }
+    have = true;
+    sPrev = sk;
+    fPrev = b.F;
+  }
+  if (!found) return CELL_FAILED;
+  for (int i = 0; i < CELL_SCAN_BISECTIONS; ++i) {
+    real mid = 0.5 * (lo + hi);
+    CellBlend m = cellBlendAt(x + mid * d);
+    if ((m.F < 0.0) == (fLo < 0.0)) {
+      lo = mid;
+      fLo = m.F;
+    } else {
+      hi = mid;
+    }
+  }
+  real sHit = 0.5 * (lo + hi);
+  CellBlend e = cellBlendAt(x + sHit * d);
+  // a sign change across a jump of the blend (corners without fits dropping out) is no surface
+  if (!(e.W >= CELL_WEIGHT_FLOOR) || !(length(e.G) > 0.0) || !(abs(e.F) <= CELL_SCAN_RESIDUAL * uCellMaxShift)) return CELL_FAILED;
+  hit = x + sHit * d;
+  normal = normalize(e.G);
+  if (dot(normal, d) > 0.0) normal = -normal;
+  return CELL_HIT;
+}

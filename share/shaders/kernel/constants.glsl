@@ -82,6 +82,7 @@ KCONST real CELL_SCAN_STEP = 0.25;         // of the largest shift: the scan's s
 KCONST int CELL_SCAN_STEPS = 64;           // bound on the scan's samples
 KCONST int CELL_SCAN_BISECTIONS = 16;      // bisections of a sign change the scan found
 KCONST real CELL_GRAZE = 0.25;            // of the largest shift: a ray passing the blend this close without crossing is drawn at its closest approach
+KCONST real CELL_SILHOUETTE_REACH = 1.0;  // of the largest shift: how far along the ray from its sample nearest the iso-value a silhouette ray looks for the fits' surface
 KCONST real CELL_SCAN_RESIDUAL = 0.05;     // of the largest shift: |F| at a scan's zero above it is a jump of the blend, not a surface
 KCONST int CELL_HIT = 0;                   // outcomes of cellSurfaceHit
 KCONST int CELL_NO_FITS = 1;
