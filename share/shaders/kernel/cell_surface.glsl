@@ -60,6 +60,22 @@ CellBlend cellBlendAt(vec3 x) {
   return b;
 }
 
+// The zero of F on x + s d between s = lo and hi, where F changes sign (F(lo) = fLo), by
+// CELL_SCAN_BISECTIONS bisections: the offset s at the middle of the last bracket.
+real bisectBlendSign(vec3 x, vec3 d, real lo, real hi, real fLo) {
+  for (int i = 0; i < CELL_SCAN_BISECTIONS; ++i) {
+    real mid = 0.5 * (lo + hi);
+    CellBlend m = cellBlendAt(x + mid * d);
+    if ((m.F < 0.0) == (fLo < 0.0)) {
+      lo = mid;
+      fLo = m.F;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
 // Where Newton fails from the crossing (a ray grazing the blend at a silhouette, where F along the
 // ray is nearly quadratic and a step overshoots, or a step that leaves the fits): the first sign
 // change of F along the ray within the shift bounds around the crossing, sampled every
@@ -93,18 +109,7 @@ int cellScanHit(vec3 seed, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
       sNear = s;
     }
     if (have && ((fPrev < 0.0) != (b.F < 0.0))) {
-      real lo = sPrev, hi = s, fLo = fPrev;
-      for (int i = 0; i < CELL_SCAN_BISECTIONS; ++i) {
-        real mid = 0.5 * (lo + hi);
-        CellBlend m = cellBlendAt(seed + mid * d);
-        if ((m.F < 0.0) == (fLo < 0.0)) {
-          lo = mid;
-          fLo = m.F;
-        } else {
-          hi = mid;
-        }
-      }
-      real sHit = 0.5 * (lo + hi);
+      real sHit = bisectBlendSign(seed, d, sPrev, s, fPrev);
       CellBlend e = cellBlendAt(seed + sHit * d);
       if (e.W >= CELL_WEIGHT_FLOOR && length(e.G) > 0.0 && abs(e.F) <= CELL_SCAN_RESIDUAL * uCellMaxShift &&
           abs(sHit) * abs(dot(e.G, d)) / length(e.G) <= uCellMaxShift) {
@@ -209,17 +214,7 @@ int cellSilhouetteHit(vec3 o, vec3 d, real tClosest, real across, OUT(vec3) hit,
     fPrev = b.F;
   }
   if (!found) return CELL_FAILED;
-  for (int i = 0; i < CELL_SCAN_BISECTIONS; ++i) {
-    real mid = 0.5 * (lo + hi);
-    CellBlend m = cellBlendAt(x + mid * d);
-    if ((m.F < 0.0) == (fLo < 0.0)) {
-      lo = mid;
-      fLo = m.F;
-    } else {
-      hi = mid;
-    }
-  }
-  real sHit = 0.5 * (lo + hi);
+  real sHit = bisectBlendSign(x, d, lo, hi, fLo);
   CellBlend e = cellBlendAt(x + sHit * d);
   // a sign change across a jump of the blend (corners without fits dropping out) is no surface
   if (!(e.W >= CELL_WEIGHT_FLOOR) || !(length(e.G) > 0.0) || !(abs(e.F) <= CELL_SCAN_RESIDUAL * uCellMaxShift)) return CELL_FAILED;
