@@ -279,15 +279,19 @@ TEST(CrossingWeights, OnAnisotropicVoxelsThePssIsNearerTheTruthThanTheRayCaster)
         EXPECT_LE(pss.error->normalMeanDeg, 1.5 * plain.error->normalMeanDeg) << spec;
         EXPECT_GE(pss.error->coverage, plain.error->coverage - 1e-4) << spec;
         EXPECT_EQ(pss.nanPixels, 0u) << spec;
-        if (std::string(shape).rfind("torus", 0) == 0 && std::string(sz) == "2.5") {
-          RenderSettings alike = s;
-          alike.pss.crossingError = 0;
-          const RenderRun uniform = renderGrid(grid, alike, &context());
-          ASSERT_TRUE(uniform.error) << spec;
-          EXPECT_GT(uniform.error->rmsVox, plain.error->rmsVox) << spec;
-          EXPECT_LT(pss.error->rmsVox, 0.85 * uniform.error->rmsVox) << spec;
-        }
       }
+  for (const char* noise : {"0", "0.05"}) {
+    const std::string spec = std::string("synthetic:torus,n=64,R=12,r=4,sx=0.5,sy=0.5,sz=2.5,noise=") + noise;
+    const Grid grid = makeSynthetic(spec);
+    RenderSettings ray = s, alike = s;
+    ray.method = "raycast";
+    alike.pss.crossingError = 0;
+    const RenderRun pss = renderGrid(grid, s, &context()), plain = renderGrid(grid, ray, &context()),
+                    uniform = renderGrid(grid, alike, &context());
+    ASSERT_TRUE(pss.error && plain.error && uniform.error) << spec;
+    EXPECT_GT(uniform.error->rmsVox, plain.error->rmsVox) << spec;
+    EXPECT_LT(pss.error->rmsVox, 0.85 * uniform.error->rmsVox) << spec;
+  }
 }
 
 // On isotropic voxels every edge is the finest, so the weights change nothing: the same hits.

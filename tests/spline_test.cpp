@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <vector>
 
 #include "app/render_command.h"
 #include "core/metrics.h"
@@ -169,6 +170,7 @@ TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow
   std::vector<std::string> inputs = {kPatchDemoInput};
   if (const std::string data = test::dataDir(); !data.empty())
     for (const char* f : {"teacup.bpt", "teaspoon.bpt", "sphere.bpt"}) inputs.push_back(data + "/bezier/bpt/" + f);
+  std::vector<std::uint64_t> holesOneSmaller;
   for (const std::string& input : inputs) {
     SCOPED_TRACE(input);
     const RenderRun reference = runRender(splineSettings(input, "tessellate"));
@@ -197,9 +199,12 @@ TEST(SplineMethod, TheTeasetsPointsCoverTheTessellationAtTheirSizeAndNotTwoBelow
     std::printf("[ spline   ] %s: d %d-%d leaves %llu holes of %zu reference pixels, d - 1 %llu, d - 2 %llu\n", input.c_str(),
                 points.spline->pointSizeMin, points.spline->pointSizeMax, (unsigned long long)points.spline->referenceHoles,
                 referencePixels, (unsigned long long)oneSmaller, (unsigned long long)twoSmaller);
-    if (input == kPatchDemoInput) EXPECT_GT(oneSmaller, 0u);
+    holesOneSmaller.push_back(oneSmaller);
     EXPECT_GT(twoSmaller, 0u);
   }
+  // the embedded teapot (always the first input) already leaves holes one size smaller
+  ASSERT_FALSE(holesOneSmaller.empty());
+  EXPECT_GT(holesOneSmaller.front(), 0u);
 }
 
 TEST(SplineMethod, RoundPointsCoverOnlyPixelsTheirSquaresCoverAndFewer) {
