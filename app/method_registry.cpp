@@ -118,16 +118,21 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
     }
     PssParams params = run.pss;
     params.method = which;
-    const PssVolume volume = p.volume->volume();
+    const PssVolume volume = p.volume->uploadVolume();
+    std::unique_ptr<gpu::SceneMethod> method;
     if (cellSchemeApplies(params, volume)) {
       CellFitTable table = timedCellFits(p.volume->fitVolume(), params, run);
       gpu::Counters counters = cellCounters(table);
       p.volume->releaseDisposableGradients();
-      return std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, std::move(table), std::move(counters),
-                                                  s.precision);
+      PreparedVolume::trimHeap();
+      method = std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, std::move(table), std::move(counters),
+                                                    s.precision);
+    } else {
+      p.volume->releaseDisposableGradients();
+      method = std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
     }
-    p.volume->releaseDisposableGradients();
-    return std::make_unique<gpu::PssSliceMethod>(volume, *p.volume->occupancy, params, s.precision);
+    p.volume->releaseDisposableValues();
+    return method;
   };
   e.runCpu = [which](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run,
                      const ProgressFn& progress) {
@@ -248,7 +253,9 @@ std::vector<MethodEntry> makeRegistry() {
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun&) -> std::unique_ptr<gpu::SceneMethod> {
       p.volume->releaseDisposableGradients();
-      return std::make_unique<gpu::RaycastMethod>(p.volume->volume(), *p.volume->occupancy, s.raycastParams, s.precision);
+      auto method = std::make_unique<gpu::RaycastMethod>(p.volume->uploadVolume(), *p.volume->occupancy, s.raycastParams, s.precision);
+      p.volume->releaseDisposableValues();
+      return method;
     };
     e.runCpu = [](const PreparedScene& p, const RenderSettings& s, const Camera& camera, RenderRun& run, const ProgressFn&) {
       return raycastCpu(p.volume->grid, p.volume->gradient, *p.volume->occupancy, run.surface.iso, s.raycastParams, camera);

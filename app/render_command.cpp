@@ -1,5 +1,9 @@
 #include "app/render_command.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "core/slim_lod.h"
 
 #include <algorithm>
@@ -190,7 +194,20 @@ std::uint64_t RenderRun::counter(const std::string& name) const {
 void PreparedVolume::releaseDisposableGradients() {
   if (!hostGradientsDisposable) return;
   gradient.release();
-  if (fitSource) fitSource->gradient.release();
+  if (!fitSource) return;
+  fitSource->gradient.release();
+  // The smoothed copy feeds only the fits, which are built by now.
+  if (hostValuesDisposable) std::vector<float>().swap(fitSource->grid.values);
+}
+
+void PreparedVolume::releaseDisposableValues() {
+  if (hostValuesDisposable) std::vector<float>().swap(grid.values);
+}
+
+void PreparedVolume::trimHeap() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 PssVolume PreparedVolume::fitVolume() const {
@@ -441,7 +458,12 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
   std::unique_ptr<PreparedScene> prepared = prepareScene(std::move(scene), s, run);
   const MethodEntry& entry = resolveMethod(s.method, prepared->kind);
   // One GL method, then only frames: its host gradients can go before the texture upload.
-  if (prepared->volume && s.backend != "cpu") prepared->volume->hostGradientsDisposable = true;
+  if (prepared->volume && s.backend != "cpu") {
+    prepared->volume->hostGradientsDisposable = true;
+    const bool colourReadsOwnValues =
+        (s.shading.colourMap == ColourMap::Value || s.shading.colourMap == ColourMap::Labels) && !colours.grid;
+    prepared->volume->hostValuesDisposable = !colourReadsOwnValues;
+  }
   if (isSlimCurvatureMap(s.shading.colourMap) && entry.name != "slim")
     throw UsageError("--colour mean, gaussian and kmax show SLIM's blended curvature: use --method slim");
   Camera camera = prepared->camera(s.camera, s.width, s.height);

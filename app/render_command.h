@@ -236,9 +236,24 @@ struct PreparedVolume {
   /// method releases the host gradients once its CPU work is done, before the texture upload that
   /// is the render's memory peak (the texture computes the gradient again, bit for bit).
   bool hostGradientsDisposable = false;
-  /// Releases the gradients (GradientField::release) when hostGradientsDisposable is set.
+  /// Releases the gradients (GradientField::release) when hostGradientsDisposable is set, and the
+  /// smoothed copy's values when hostValuesDisposable is.
   void releaseDisposableGradients();
+  /// Set with hostGradientsDisposable where nothing after the method reads the grid's values (no
+  /// --colour value or labels of the scene's own volume): the texture upload gives them back slab
+  /// by slab (uploadVolume()) and the grid keeps only its geometry, so the upload's peak does not
+  /// hold the grid and the texture whole.
+  bool hostValuesDisposable = false;
+  /// Empties grid.values when hostValuesDisposable is set (after the upload gave them back).
+  void releaseDisposableValues();
+  static void trimHeap();
   [[nodiscard]] PssVolume volume() const { return {grid, gradient, maxGradient, surface}; }
+  /// volume(), marked for an upload that gives the values back when they are disposable.
+  [[nodiscard]] PssVolume uploadVolume() const {
+    PssVolume v = volume();
+    v.uploadGivesBackValues = hostValuesDisposable;
+    return v;
+  }
   /// What the cell fits are made from: the smoothed copy with its filter's variance, else volume().
   [[nodiscard]] PssVolume fitVolume() const;
 };

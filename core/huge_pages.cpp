@@ -35,4 +35,16 @@ void adviseHugePages([[maybe_unused]] void* p, [[maybe_unused]] std::size_t byte
 #endif
 }
 
+void releasePages([[maybe_unused]] const void* p, [[maybe_unused]] std::size_t bytes) {
+#if defined(__linux__)
+  const std::uintptr_t page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+  const std::uintptr_t lo = (std::uintptr_t(p) + page - 1) / page * page;
+  const std::uintptr_t hi = (std::uintptr_t(p) + bytes) / page * page;
+  if (hi <= lo) return;
+  // Private anonymous pages: MADV_DONTNEED drops them now (posix_madvise's DONTNEED is a no-op in
+  // glibc), and a later read maps the zero page.
+  (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+#endif
+}
+
 }  // namespace isopoint

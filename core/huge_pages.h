@@ -1,4 +1,5 @@
-// Transparent huge pages for the large per-voxel buffers the fields stage fills.
+// Page advice for the large per-voxel buffers: huge pages for the ones the fields stage fills,
+// and giving back the pages of a buffer whose contents are no longer needed.
 #pragma once
 
 #include <cstddef>
@@ -14,6 +15,11 @@ void adviseHugePages(void* p, std::size_t bytes);
 /// Reserves room for n elements and prepares its pages before the vector's own zeroing touches
 /// them: that zeroing of a 256^3 gradient faults 50,000 small pages, 0.6 s on this VM where a
 /// fault costs 12 us, against about 20 ms in 2 MiB pages once the memory is warm.
+/// Gives the whole pages of [p, p + bytes) back to the kernel (Linux; a no-op elsewhere): resident
+/// memory falls at once and the range then reads as zeros. For a buffer its owner is about to
+/// free, consumed piece by piece (the volume texture's upload), so its peak is not held whole.
+void releasePages(const void* p, std::size_t bytes);
+
 template <class T>
 void reserveHugePages(std::vector<T>& v, std::size_t n) {
   v.reserve(n);

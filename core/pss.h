@@ -88,6 +88,10 @@ struct PssVolume {
   /// Per-axis variance (mm^2) of the low-pass filter the grid went through before the fits, zero
   /// when none: the cell fits correct the iso-surface's shrink by it (core/cell_fits.h).
   glm::dvec3 prefilterVariance{0.0};
+  /// Set by a caller that reads none of grid.values once a GL method is made from this volume
+  /// (`render`'s one method): the texture upload gives the values' pages back to the kernel as it
+  /// passes them (they read as zeros after), and the caller empties the vector.
+  bool uploadGivesBackValues = false;
 };
 
 /// Whether the renderer's trilinear fallback runs: on iso-surfaces of a volume that has a gradient

@@ -31,7 +31,7 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
       brickBase_(storedAndFreed(table.brickBase)),
       slots_(storedAndFreed(table.slots)),
       fits_(storedAndFreed(table.fits)),
-      volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+      volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER,

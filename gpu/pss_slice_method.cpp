@@ -41,7 +41,7 @@ PssSliceMethod::PssSliceMethod(const PssVolume& volume, const BrickOccupancy& oc
       params_(params),
       constants_(pssConstants(params, volume.grid)),
       surface_(volume.surface),
-      volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+      volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues),
       program_(stages(), shaderDefines(params, pssConstants(params, volume.grid), volume.surface, false), pssUniformNames()),
       vao_(VertexArray::create()),
       vertices_(Buffer::create()),

@@ -8,7 +8,7 @@ namespace isopoint::gpu {
 
 RaycastMethod::RaycastMethod(const PssVolume& volume, const BrickOccupancy& occupancy,
                              const RaycastParams& params, TexturePrecision precision)
-    : volume_(volume.grid, volume.gradient, volume.maxGradient, precision),
+    : volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER, {"camera.glsl", "volume_texture.glsl", "raycast_march.glsl", "raycast.frag"}}},

@@ -9,6 +9,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/huge_pages.h"
+
 namespace isopoint::gpu {
 
 TexturePrecision parsePrecision(const std::string& s) {
@@ -23,7 +25,7 @@ const char* precisionName(TexturePrecision p) {
 }
 
 VolumeTexture::VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient,
-                             TexturePrecision precision) {
+                             TexturePrecision precision, bool giveBackValues) {
   GLint maxSize = 0;
   glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &maxSize);
   if (grid.dims.x > maxSize || grid.dims.y > maxSize || grid.dims.z > maxSize)
@@ -75,6 +77,9 @@ VolumeTexture::VolumeTexture(const Grid& grid, GradientView gradient, double max
     });
     const GLenum type = precision == TexturePrecision::F32 ? GL_FLOAT : precision == TexturePrecision::F16 ? GL_HALF_FLOAT : GL_UNSIGNED_BYTE;
     glTextureSubImage3D(t, 0, 0, 0, z0, grid.dims.x, grid.dims.y, slices, GL_RGBA, type, slab.data());
+    // The next slab's Sobel rows read from its first slice minus one: everything before is done.
+    const int done = z0 + slices < grid.dims.z ? z0 + slices - 1 : grid.dims.z;
+    if (giveBackValues) releasePages(grid.values.data(), std::size_t(done) * sliceVoxels * sizeof(float));
   }
   glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_LINEAR);

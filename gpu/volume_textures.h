@@ -25,9 +25,13 @@ struct VolumeEncoding {
 };
 
 /// A grid and its gradient uploaded as one 3D texture with linear filtering and edge clamping.
+/// With giveBackValues the caller gives up grid.values: each slab's pages go back to the kernel
+/// once no later slab's gradient reads them, so the upload's peak holds the texture and a slab,
+/// not the texture and the whole grid (PssVolume::uploadGivesBackValues).
 class VolumeTexture {
  public:
-  VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient, TexturePrecision precision);
+  VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient, TexturePrecision precision,
+                bool giveBackValues = false);
   [[nodiscard]] const Texture& texture() const { return texture_; }
   [[nodiscard]] const VolumeEncoding& encoding() const { return encoding_; }
   [[nodiscard]] std::size_t bytes() const { return bytes_; }

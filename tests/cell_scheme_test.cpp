@@ -380,6 +380,59 @@ TEST(CellFits, AReleasedHostGradientUploadsTheSameTexture) {
   same(cellsHeld, cellsReleased);
 }
 
+TEST(CellFits, AnUploadThatGivesBackTheValuesDrawsTheSameImageAndFreesTheSlicesItPassed) {
+  // `render` lets the texture upload give the grid's pages back slab by slab (README "Memory"):
+  // the GL images equal, bit for bit, those of an upload that keeps the grid, and the slices no
+  // later slab reads are gone (zero pages) where the kept grid's signed distances are not.
+  Grid grid;
+  // 200 KiB of f16 texels a slice: 81 slices in the first 16 MiB slab, and the sphere across its end.
+  grid.dims = {160, 160, 120};
+  grid.values.resize(grid.voxelCount());
+  for (int k = 0; k < grid.dims.z; ++k)
+    for (int j = 0; j < grid.dims.y; ++j)
+      for (int i = 0; i < grid.dims.x; ++i)
+        grid.values[grid.index(i, j, k)] = float(30.0 - glm::length(glm::dvec3(i - 79.5, j - 79.5, k - 72.0)));
+  VolumeFixture held(grid, 0.0);
+  const BrickOccupancy occupancy(held.grid, {}, held.surface, 0.0);
+  // As in `render`: the host gradient released, so each slab's Sobel rows read the grid as it goes.
+  Grid givenGrid = grid;
+  GradientField released = GradientField::nearSurface(givenGrid, occupancy);
+  released.release();
+  PssVolume given{givenGrid, released, held.maxGradient, held.surface};
+  given.uploadGivesBackValues = true;
+  const Camera camera(CameraSpec{}, held.grid.boxMin(), held.grid.boxMax(), 64, 64);
+  (void)context();
+  gpu::Renderer renderer(64, 64);
+  auto same = [&](gpu::SceneMethod& a, gpu::SceneMethod& b) {
+    const HitImage ha = renderer.render(a, camera).hits, hb = renderer.render(b, camera).hits;
+    ASSERT_EQ(ha.position.size(), hb.position.size());
+    EXPECT_GT(ha.hitCount(), 200u);
+    for (std::size_t i = 0; i < ha.position.size(); ++i) {
+      ASSERT_EQ(ha.position[i], hb.position[i]) << i;
+      ASSERT_EQ(ha.normal[i], hb.normal[i]) << i;
+    }
+  };
+  // Slices 1-78 lie wholly inside pages the first slab passed (it ends at 81, the next reads 80).
+  const std::size_t slice = std::size_t(grid.dims.x) * grid.dims.y;
+  auto absSum = [&](const Grid& g) {
+    double sum = 0;
+    for (std::size_t v = slice; v < 79 * slice; ++v) sum += std::abs(double(g.values[v]));
+    return sum;
+  };
+  const PssParams params;
+  const CellFitTable table = buildCellFits(held.volume(), params);
+  gpu::PssCellMethod cellsHeld(held.volume(), occupancy, params, table, {}, gpu::TexturePrecision::F16);
+  gpu::PssCellMethod cellsGiven(given, occupancy, params, table, {}, gpu::TexturePrecision::F16);
+  EXPECT_GT(absSum(held.grid), 1e6);
+  EXPECT_EQ(absSum(givenGrid), 0.0);
+  same(cellsHeld, cellsGiven);
+  givenGrid.values = grid.values;
+  gpu::RaycastMethod rayHeld(held.volume(), occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
+  gpu::RaycastMethod rayGiven(given, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
+  EXPECT_EQ(absSum(givenGrid), 0.0);
+  same(rayHeld, rayGiven);
+}
+
 TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {
   // Heavy noise puts every brick near the surface: the load's check (grid, texture, table) passes
   // a 45 MiB budget, the kept gradient (12 B for each of the 128^3 voxels, 24 MiB) does not, and
