@@ -124,7 +124,6 @@ MethodEntry pssEntry(const std::string& name, PssMethod which, const std::string
       CellFitTable table = timedCellFits(p.volume->fitVolume(), params, run);
       gpu::Counters counters = cellCounters(table);
       p.volume->releaseDisposableGradients();
-      PreparedVolume::trimHeap();
       method = std::make_unique<gpu::PssCellMethod>(volume, *p.volume->occupancy, params, std::move(table), std::move(counters),
                                                     s.precision);
     } else {

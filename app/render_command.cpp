@@ -1,9 +1,6 @@
 #include "app/render_command.h"
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
+#include "core/huge_pages.h"
 #include "core/slim_lod.h"
 
 #include <algorithm>
@@ -194,20 +191,18 @@ std::uint64_t RenderRun::counter(const std::string& name) const {
 void PreparedVolume::releaseDisposableGradients() {
   if (!hostGradientsDisposable) return;
   gradient.release();
-  if (!fitSource) return;
-  fitSource->gradient.release();
-  // The smoothed copy feeds only the fits, which are built by now.
-  if (hostValuesDisposable) std::vector<float>().swap(fitSource->grid.values);
+  if (fitSource) {
+    fitSource->gradient.release();
+    // The smoothed copy feeds only the fits, which are built by now.
+    if (hostValuesDisposable) std::vector<float>().swap(fitSource->grid.values);
+  }
+  // The fits' per-thread work is freed too: without the trim the arenas keep ~130 MB of it (the
+  // CT-sized crop) resident through the upload.
+  trimHeap();
 }
 
 void PreparedVolume::releaseDisposableValues() {
   if (hostValuesDisposable) std::vector<float>().swap(grid.values);
-}
-
-void PreparedVolume::trimHeap() {
-#if defined(__GLIBC__)
-  malloc_trim(0);
-#endif
 }
 
 PssVolume PreparedVolume::fitVolume() const {
@@ -608,16 +603,18 @@ RenderRun renderGrid(Grid grid, const RenderSettings& s, gpu::Context* context) 
 }
 
 double renderBytesPerVoxel(const RenderSettings& s) {
-  const double texture = s.precision == gpu::TexturePrecision::F32 ? 16 : s.precision == gpu::TexturePrecision::F16 ? 8 : 4;
-  // The texels are encoded and uploaded a slab of slices at a time (no staging copy of the volume).
-  // An iso-surface keeps its gradient near the surface only, checked once the occupancy is known
-  // (prepareVolume); a gradient surface holds it for every voxel.
-  const double gradient = s.gradientThreshold ? 12 : 0;
-  double bytes = 4 /* grid */ + gradient + texture;
   // The cell scheme's fits: 48 bytes per crossing cell and 4 per cell of a brick holding one (the
   // demo: 4.6 % of the cells cross, 3.2 bytes a voxel in all).
   const bool cells = (s.method.empty() || s.method == "pss" || s.method == "predictor") && s.pss.scheme == PssScheme::Cells &&
                      !s.gradientThreshold;
+  // The cell scheme and the ray caster upload values only (gpu/volume_textures.h); the texels are
+  // encoded and uploaded a slab of slices at a time (no staging copy of the volume).
+  const double texture = double(gpu::VolumeTexture::texelBytes(
+      s.precision, cells || s.method == "raycast" ? gpu::TextureLayout::ValueOnly : gpu::TextureLayout::ValueAndGradient));
+  // An iso-surface keeps its gradient near the surface only, checked once the occupancy is known
+  // (prepareVolume); a gradient surface holds it for every voxel.
+  const double gradient = s.gradientThreshold ? 12 : 0;
+  double bytes = 4 /* grid */ + gradient + texture;
   if (s.smooth) bytes += 4;
   if (s.surfaces.size() > 1) bytes += 4;  // the loaded grid is kept for the next surface while one is prepared
   if (s.method == "mesh") bytes += 8;  // OpenVDB's copy of the grid for volumeToMesh

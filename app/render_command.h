@@ -246,7 +246,6 @@ struct PreparedVolume {
   bool hostValuesDisposable = false;
   /// Empties grid.values when hostValuesDisposable is set (after the upload gave them back).
   void releaseDisposableValues();
-  static void trimHeap();
   [[nodiscard]] PssVolume volume() const { return {grid, gradient, maxGradient, surface}; }
   /// volume(), marked for an upload that gives the values back when they are disposable.
   [[nodiscard]] PssVolume uploadVolume() const {

@@ -5,6 +5,9 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #if defined(__linux__)
 #include <sys/mman.h>
 #include <unistd.h>
@@ -44,6 +47,12 @@ void releasePages([[maybe_unused]] const void* p, [[maybe_unused]] std::size_t b
   // Private anonymous pages: MADV_DONTNEED drops them now (posix_madvise's DONTNEED is a no-op in
   // glibc), and a later read maps the zero page.
   (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+#endif
+}
+
+void trimHeap() {
+#if defined(__GLIBC__)
+  (void)malloc_trim(0);
 #endif
 }
 

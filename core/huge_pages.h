@@ -20,6 +20,10 @@ void adviseHugePages(void* p, std::size_t bytes);
 /// free, consumed piece by piece (the volume texture's upload), so its peak is not held whole.
 void releasePages(const void* p, std::size_t bytes);
 
+/// Returns the allocator's free memory to the kernel (glibc's malloc_trim; a no-op elsewhere):
+/// freed fits and tables otherwise stay resident in its arenas up to a later peak.
+void trimHeap();
+
 template <class T>
 void reserveHugePages(std::vector<T>& v, std::size_t n) {
   v.reserve(n);

@@ -31,13 +31,14 @@ PssCellMethod::PssCellMethod(const PssVolume& volume, const BrickOccupancy& occu
       brickBase_(storedAndFreed(table.brickBase)),
       slots_(storedAndFreed(table.slots)),
       fits_(storedAndFreed(table.fits)),
-      volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues),
+      volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues,
+              TextureLayout::ValueOnly),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER,
                  {"camera.glsl", "kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl",
                   "volume_texture.glsl", "raycast_march.glsl", "cell_fits.glsl", "kernel/cell_surface.glsl", "pss_cells.frag"}}},
-               {}, uniformNames()),
+               VolumeTexture::shaderDefines(TextureLayout::ValueOnly), uniformNames()),
       vao_(VertexArray::create()),
       counters_(std::move(counters)) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the cell scheme draws iso-surfaces only");

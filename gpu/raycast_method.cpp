@@ -8,11 +8,12 @@ namespace isopoint::gpu {
 
 RaycastMethod::RaycastMethod(const PssVolume& volume, const BrickOccupancy& occupancy,
                              const RaycastParams& params, TexturePrecision precision)
-    : volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues),
+    : volume_(volume.grid, volume.gradient, volume.maxGradient, precision, volume.uploadGivesBackValues,
+              TextureLayout::ValueOnly),
       bricks_(brickTexture(occupancy)),
       program_({{GL_VERTEX_SHADER, {"fullscreen.vert"}},
                 {GL_FRAGMENT_SHADER, {"camera.glsl", "volume_texture.glsl", "raycast_march.glsl", "raycast.frag"}}},
-               {}, rayMarchUniformNames()),
+               VolumeTexture::shaderDefines(TextureLayout::ValueOnly), rayMarchUniformNames()),
       vao_(VertexArray::create()) {
   if (volume.surface.kind != SurfaceKind::Iso) throw std::invalid_argument("the ray caster renders iso-surfaces only");
   setRayMarchUniforms(program_, volume_, volume.grid, volume.surface.iso, occupancy, params);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -24,6 +25,12 @@ struct VolumeEncoding {
   float valueMin = 0, valueScale = 1, gradScale = 1, gradBias = 0, maxGradient = 0;
 };
 
+/// What a texel holds: the value and the Sobel gradient (RGBA: the slice passes, whose lattice
+/// reads the gradient at every voxel it projects with), or the value alone (R: the cell scheme and
+/// the ray caster, which read the gradient at a hit only and compute it there from the 4^3 values
+/// around it, volume_texture.glsl; a quarter of the RGBA texture's memory).
+enum class TextureLayout { ValueAndGradient, ValueOnly };
+
 /// A grid and its gradient uploaded as one 3D texture with linear filtering and edge clamping.
 /// With giveBackValues the caller gives up grid.values: each slab's pages go back to the kernel
 /// once no later slab's gradient reads them, so the upload's peak holds the texture and a slab,
@@ -31,7 +38,12 @@ struct VolumeEncoding {
 class VolumeTexture {
  public:
   VolumeTexture(const Grid& grid, GradientView gradient, double maxGradient, TexturePrecision precision,
-                bool giveBackValues = false);
+                bool giveBackValues = false, TextureLayout layout = TextureLayout::ValueAndGradient);
+  [[nodiscard]] TextureLayout layout() const { return layout_; }
+  /// The #defines a program reading this layout compiles with (VOLUME_VALUES_ONLY).
+  [[nodiscard]] static std::vector<std::pair<std::string, std::string>> shaderDefines(TextureLayout layout);
+  /// Bytes a voxel of the texture.
+  [[nodiscard]] static std::size_t texelBytes(TexturePrecision precision, TextureLayout layout);
   [[nodiscard]] const Texture& texture() const { return texture_; }
   [[nodiscard]] const VolumeEncoding& encoding() const { return encoding_; }
   [[nodiscard]] std::size_t bytes() const { return bytes_; }
@@ -45,6 +57,7 @@ class VolumeTexture {
   Texture texture_;
   VolumeEncoding encoding_;
   std::size_t bytes_ = 0;
+  TextureLayout layout_ = TextureLayout::ValueAndGradient;
 };
 
 }  // namespace isopoint::gpu

@@ -19,8 +19,9 @@ void main() {
   // Only a crossing clearly in front of the slices' hit replaces it.
   float tEnd = pss.w > 0.5 ? min(t1, dot(pss.xyz - o, d) - uFallbackSlack) : t1;
   if (!(tEnd > t0)) discard;
-  vec3 hit, n;
-  if (!marchFirstCrossing(o, d, t0, tEnd, hit, n)) discard;
+  vec3 hit;
+  if (!marchFirstCrossing(o, d, t0, tEnd, hit)) discard;
+  vec3 n = crossingNormal(hit, d);
   outPosition = vec4(hit, 1.0);
   outNormal = vec4(n, 1.0);
 }

@@ -8,8 +8,9 @@ void main() {
   vec3 boxMax = uOrigin + vec3(uDims - 1) * uSpacing;
   float t0, t1;
   if (!rayBox(o, d, uOrigin, boxMax, t0, t1)) discard;
-  vec3 hit, n;
-  if (!marchFirstCrossing(o, d, t0, t1, hit, n)) discard;
+  vec3 hit;
+  if (!marchFirstCrossing(o, d, t0, t1, hit)) discard;
+  vec3 n = crossingNormal(hit, d);
   outPosition = vec4(hit, 1.0);
   outNormal = vec4(n, 0.0);
   gl_FragDepth = depthOf(hit);  // so that methods drawn after it are depth-tested against the hit

@@ -1,6 +1,6 @@
 // First-hit iso-surface ray marching through the trilinear volume: a fixed step, bricks the
 // iso-value does not cross skipped a cube at a time, the first crossing refined by bisection, the
-// normal from the interpolated gradient.
+// normal from the interpolated gradient (crossingNormal).
 // The GLSL twin of core/raycast.cpp; the ray-cast baseline (raycast.frag) and the PSS's fallback
 // (fallback.frag) share it.
 // The volume texture and its uniforms: volume_texture.glsl.
@@ -17,8 +17,12 @@ float valueAt(vec3 p) {
 }
 
 vec3 gradientAt(vec3 p) {
+#ifdef VOLUME_VALUES_ONLY
+  return sobelGradientAtIndex((p - uOrigin) / uSpacing);
+#else
   vec3 tc = ((p - uOrigin) / uSpacing + 0.5) / vec3(uDims);
   return uMaxGradient * (texture(uVolume, tc).gba * uGradScale + uGradBias);
+#endif
 }
 
 bool rayBox(vec3 o, vec3 d, vec3 lo, vec3 hi, out float t0, out float t1) {
@@ -64,11 +68,19 @@ float emptyExitDistance(vec3 p, vec3 d, ivec3 b, int r) {
 float marchClosestT;
 float marchClosestAbs;
 
+// The normal at a crossing: the interpolated gradient, facing the ray (-d where it vanishes).
+// Apart from the march so a shader computes it once, where it draws.
+vec3 crossingNormal(vec3 hit, vec3 d) {
+  vec3 g = gradientAt(hit);
+  float len = length(g);
+  vec3 normal = len > 0.0 ? g / len : -d;
+  return dot(normal, d) > 0.0 ? -normal : normal;
+}
+
 // The first crossing of the ray o + t d with the iso-surface for t in [t0, tEnd] (tEnd within the
-// box); false when there is none.
-bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out vec3 normal) {
+// box); false when there is none. Its normal: crossingNormal.
+bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit) {
   hit = vec3(0.0);
-  normal = vec3(0.0);
   marchClosestT = t0;
   marchClosestAbs = 1e30;
   float dt = uStep;
@@ -111,10 +123,6 @@ bool marchFirstCrossing(vec3 o, vec3 d, float t0, float tEnd, out vec3 hit, out 
         }
       }
       hit = o + 0.5 * (a + b) * d;
-      vec3 g = gradientAt(hit);
-      float len = length(g);
-      normal = len > 0.0 ? g / len : -d;
-      if (dot(normal, d) > 0.0) normal = -normal;
       return true;
     }
     if (t >= tEnd) return false;
