@@ -165,11 +165,12 @@ int cellSurfaceHit(vec3 o, vec3 d, real tSeed, OUT(vec3) hit, OUT(vec3) normal) 
     if (!(across <= uCellMaxShift) || !(abs(s) <= CELL_MAX_ALONG * uCellMaxShift)) break;
     // Converged when the step moves the point less than the tolerance across the surface (at a
     // grazing angle float resolves the step along the ray no better than its noise / cos).
+    // The normal is the blend's at the point before this last step: it moved less than the
+    // tolerance (1e-4 h), which turns the normal by about that times the curvature, and a blend
+    // there would be a quarter of the pass's Newton work.
     if (abs(ds) * abs(slope) / length(b.G) <= uCellTolerance) {
-      CellBlend at = cellBlendAt(seed + s * d);
-      if (!(at.W >= CELL_WEIGHT_FLOOR) || !(length(at.G) > 0.0)) break;
       hit = seed + s * d;
-      normal = normalize(at.G);
+      normal = normalize(b.G);
       if (dot(normal, d) > 0.0) normal = -normal;
       return CELL_HIT;
     }
