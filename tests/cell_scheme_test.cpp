@@ -348,6 +348,22 @@ TEST(CellFits, TheNearSurfaceGradientDrawsWhatTheDenseOneDraws) {
        raycastCpu(dense.grid, nearField, occupancy, 0.5, RaycastParams{}, camera));
 }
 
+namespace {
+
+// Two GL methods draw the same hits, bit for bit, and more than `atLeast` of them.
+void expectSameImage(gpu::Renderer& renderer, const Camera& camera, gpu::SceneMethod& a, gpu::SceneMethod& b,
+                     std::size_t atLeast) {
+  const HitImage ha = renderer.render(a, camera).hits, hb = renderer.render(b, camera).hits;
+  ASSERT_EQ(ha.position.size(), hb.position.size());
+  EXPECT_GT(ha.hitCount(), atLeast);
+  for (std::size_t i = 0; i < ha.position.size(); ++i) {
+    ASSERT_EQ(ha.position[i], hb.position[i]) << i;
+    ASSERT_EQ(ha.normal[i], hb.normal[i]) << i;
+  }
+}
+
+}  // namespace
+
 TEST(CellFits, AReleasedHostGradientUploadsTheSameTexture) {
   // `render` releases the host gradient once the fits are built and the texture computes it again
   // (README "Memory"): the GL images of the cell scheme and the ray caster equal, bit for bit,
@@ -361,23 +377,14 @@ TEST(CellFits, AReleasedHostGradientUploadsTheSameTexture) {
   const Camera camera(CameraSpec{}, fx.grid.boxMin(), fx.grid.boxMax(), 64, 64);
   (void)context();
   gpu::Renderer renderer(64, 64);
-  auto same = [&](gpu::SceneMethod& a, gpu::SceneMethod& b) {
-    const HitImage ha = renderer.render(a, camera).hits, hb = renderer.render(b, camera).hits;
-    ASSERT_EQ(ha.position.size(), hb.position.size());
-    EXPECT_GT(ha.hitCount(), 300u);
-    for (std::size_t i = 0; i < ha.position.size(); ++i) {
-      ASSERT_EQ(ha.position[i], hb.position[i]) << i;
-      ASSERT_EQ(ha.normal[i], hb.normal[i]) << i;
-    }
-  };
   gpu::RaycastMethod rayHeld(heldVolume, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
   gpu::RaycastMethod rayReleased(releasedVolume, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
-  same(rayHeld, rayReleased);
+  expectSameImage(renderer, camera, rayHeld, rayReleased, 300);
   const PssParams params;
   const CellFitTable table = buildCellFits(heldVolume, params);
   gpu::PssCellMethod cellsHeld(heldVolume, occupancy, params, table, {}, gpu::TexturePrecision::F16);
   gpu::PssCellMethod cellsReleased(releasedVolume, occupancy, params, table, {}, gpu::TexturePrecision::F16);
-  same(cellsHeld, cellsReleased);
+  expectSameImage(renderer, camera, cellsHeld, cellsReleased, 300);
 }
 
 TEST(CellFits, AnUploadThatGivesBackTheValuesDrawsTheSameImageAndFreesTheSlicesItPassed) {
@@ -403,15 +410,6 @@ TEST(CellFits, AnUploadThatGivesBackTheValuesDrawsTheSameImageAndFreesTheSlicesI
   const Camera camera(CameraSpec{}, held.grid.boxMin(), held.grid.boxMax(), 64, 64);
   (void)context();
   gpu::Renderer renderer(64, 64);
-  auto same = [&](gpu::SceneMethod& a, gpu::SceneMethod& b) {
-    const HitImage ha = renderer.render(a, camera).hits, hb = renderer.render(b, camera).hits;
-    ASSERT_EQ(ha.position.size(), hb.position.size());
-    EXPECT_GT(ha.hitCount(), 200u);
-    for (std::size_t i = 0; i < ha.position.size(); ++i) {
-      ASSERT_EQ(ha.position[i], hb.position[i]) << i;
-      ASSERT_EQ(ha.normal[i], hb.normal[i]) << i;
-    }
-  };
   // Slices 1-78 lie wholly inside pages the first slab passed (it ends at 81, the next reads 80).
   const std::size_t slice = std::size_t(grid.dims.x) * grid.dims.y;
   auto absSum = [&](const Grid& g) {
@@ -425,12 +423,12 @@ TEST(CellFits, AnUploadThatGivesBackTheValuesDrawsTheSameImageAndFreesTheSlicesI
   gpu::PssCellMethod cellsGiven(given, occupancy, params, table, {}, gpu::TexturePrecision::F16);
   EXPECT_GT(absSum(held.grid), 1e6);
   EXPECT_EQ(absSum(givenGrid), 0.0);
-  same(cellsHeld, cellsGiven);
+  expectSameImage(renderer, camera, cellsHeld, cellsGiven, 200);
   givenGrid.values = grid.values;
   gpu::RaycastMethod rayHeld(held.volume(), occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
   gpu::RaycastMethod rayGiven(given, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
   EXPECT_EQ(absSum(givenGrid), 0.0);
-  same(rayHeld, rayGiven);
+  expectSameImage(renderer, camera, rayHeld, rayGiven, 200);
 }
 
 TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {
