@@ -20,5 +20,5 @@ labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_r
 # So are the pre-sampling's teapot-scale property checks (20-30 s each under ASan): the same code
 # runs under the sanitizers in their small cases, in one whole teapot and in fuzz_patches' parses.
 heavy='^Cli\.Bench|^Metrics/PresampleUnderMetric\.(PrefixCoversTheSurface|PrefixForIsTheSmallestPrefix|PrefixRadiiAreNonIncreasingAndEndAtD0|CollapsedEdgesDoNotRunAway)/'
-heavy+='|^Metrics/PresampleUnderMetric\.TeapotHasNoNaNAndNoRepeatedSample/(Domain|Surface)$|^Presample\.(LocalMetricSpreadsTheSamplesOnTheSurface|SurfaceMetricsNeedFewerSamples|TeapotMatchesThePapersDensity)$'
+heavy+='|^Metrics/PresampleUnderMetric\.TeapotHasNoNaNAndNoRepeatedSample/(Domain|Surface)( |$)|^Presample\.(LocalMetricSpreadsTheSamplesOnTheSurface|SurfaceMetricsNeedFewerSamples|TeapotMatchesThePapersDensity)$'
 ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E "$heavy"
