@@ -278,6 +278,38 @@ TEST(Raycast, GpuAgreesWithCpuAndHitsTheSphere) {
   EXPECT_LT(worst, 0.01);
 }
 
+TEST(Raycast, GpuNormalsAreTheCpusSobelGradientUpToTheBoxFaces) {
+  // The ray caster's texture holds values only and the shader computes the gradient at each hit
+  // (volume_texture.glsl sobelGradientAtIndex): it must be the CPU twin's trilinear blend of
+  // sobelGradient, one-sided differences on the border voxels included. A sphere larger than the
+  // box on anisotropic voxels puts hits on every face's border layer.
+  Grid grid = makeSynthetic("synthetic:sphere,n=40,radius=23,sz=1.6");
+  RenderSettings s = settings(96, "predictor", "gpu");
+  s.method = "raycast";
+  s.precision = gpu::TexturePrecision::F32;  // the CPU twin reads the float grid
+  RenderRun g = renderGrid(grid, s, &context());
+  s.backend = "cpu";
+  RenderRun c = renderGrid(grid, s);
+  std::size_t both = 0, nearFace = 0;
+  double worst = 0, worstNearFace = 0;
+  const glm::dvec3 lo = grid.boxMin(), hi = grid.boxMax();
+  for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
+    if (!(g.hits.position[i].w > 0.5f && c.hits.position[i].w > 0.5f)) continue;
+    ++both;
+    const double angle = std::acos(std::min(1.0, double(glm::dot(glm::vec3(g.hits.normal[i]), glm::vec3(c.hits.normal[i]))))) * 180.0 / M_PI;
+    worst = std::max(worst, angle);
+    const glm::dvec3 p(glm::vec3(g.hits.position[i]));
+    const glm::dvec3 toFace = glm::min(p - lo, hi - p) / grid.spacing;
+    const bool onBorderLayer = std::min(toFace.x, std::min(toFace.y, toFace.z)) < 1.0;
+    nearFace += onBorderLayer;
+    worstNearFace = std::max(worstNearFace, onBorderLayer ? angle : 0.0);
+  }
+  EXPECT_GT(both, 2000u);
+  EXPECT_GT(nearFace, 50u);
+  EXPECT_LT(worst, 0.2);
+  EXPECT_LT(worstNearFace, 0.2);
+}
+
 TEST(Raycast, SmoothingHelpsUnderNoise) {
   Grid grid = makeSynthetic("synthetic:sphere,n=48,noise=0.05");
   RenderSettings s = settings(96, "predictor", "gpu");
