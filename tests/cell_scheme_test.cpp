@@ -12,6 +12,7 @@
 #include "core/raycast.h"
 #include "core/shapes.h"
 #include "gpu/pss_cell_method.h"
+#include "gpu/pss_slice_method.h"
 #include "gpu/raycast_method.h"
 #include "gpu/renderer.h"
 #include "test_support.h"
@@ -429,6 +430,39 @@ TEST(CellFits, AnUploadThatGivesBackTheValuesDrawsTheSameImageAndFreesTheSlicesI
   gpu::RaycastMethod rayGiven(given, occupancy, RaycastParams{}, gpu::TexturePrecision::F16);
   EXPECT_EQ(absSum(givenGrid), 0.0);
   expectSameImage(renderer, camera, rayHeld, rayGiven, 200);
+}
+
+TEST(CellFits, TheSlicePassesRgbaTextureFromAReleasedGradientAndGivenBackValuesDrawsTheSameImage) {
+  // The slice passes still upload value and gradient (RGBA): with the host gradient released and
+  // the values given back slab by slab, as `render` does, each slab's gradient is computed again
+  // from grid rows not yet given back. The image equals, bit for bit, that of a held field and
+  // grid: 400 KiB of f16 RGBA texels a slice, 40 slices a slab, a sphere across three slabs.
+  Grid grid;
+  grid.dims = {160, 160, 120};
+  grid.spacing = {1.0, 1.0, 1.4};
+  grid.values.resize(grid.voxelCount());
+  for (int k = 0; k < grid.dims.z; ++k)
+    for (int j = 0; j < grid.dims.y; ++j)
+      for (int i = 0; i < grid.dims.x; ++i)
+        grid.values[grid.index(i, j, k)] = float(40.0 - glm::length(glm::dvec3(i - 79.5, j - 79.5, (k - 60.0) * 1.4)));
+  VolumeFixture held(grid, 0.0);
+  const BrickOccupancy occupancy(held.grid, {}, held.surface, 0.0);
+  Grid givenGrid = grid;
+  GradientField released = GradientField::nearSurface(givenGrid, occupancy);
+  released.release();
+  PssVolume given{givenGrid, released, held.maxGradient, held.surface};
+  given.uploadGivesBackValues = true;
+  const Camera camera(CameraSpec{}, held.grid.boxMin(), held.grid.boxMax(), 48, 48);
+  (void)context();
+  gpu::Renderer renderer(48, 48);
+  PssParams params;
+  params.scheme = PssScheme::Slices;
+  gpu::PssSliceMethod slicesHeld(held.volume(), occupancy, params, gpu::TexturePrecision::F16);
+  gpu::PssSliceMethod slicesGiven(given, occupancy, params, gpu::TexturePrecision::F16);
+  const std::size_t slice = std::size_t(grid.dims.x) * grid.dims.y;
+  EXPECT_NE(held.grid.values[2 * slice], 0.0f);
+  EXPECT_EQ(givenGrid.values[2 * slice], 0.0f);  // the first slab's pages are given back
+  expectSameImage(renderer, camera, slicesHeld, slicesGiven, 200);
 }
 
 TEST(CellFits, TheBudgetCountsTheNearSurfaceGradientOnceTheOccupancyIsKnown) {
