@@ -52,6 +52,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   j.value("band", run.pss.band);
   j.value("fit_points", fitPointsName(run.pss.fitPoints));
   j.value("crossing_error", run.pss.crossingError);
+  j.value("crossing_order", run.pss.crossingOrder);
   j.value("scheme", run.pss.scheme == PssScheme::Cells ? "cells" : "slices");
   j.value("polish", run.pss.polish);
   j.value("fallback", run.pss.fallback);

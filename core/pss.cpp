@@ -71,6 +71,7 @@ LatticePss makeKernel(const PssVolume& vol, const PssParams& p, const PssConstan
   k.uProjectVoxels = c.projectVoxels ? 1 : 0;
   k.uFitCrossings = c.fitCrossings ? 1 : 0;
   k.uCrossingErrorScale = c.crossingErrorScale;
+  k.uCrossingOrder = c.crossingOrder;
   k.uPredictorIterations = c.predictorIterations;
   k.uCorrectorIterations = std::max(p.correctorIterations, 0);
   k.uCorrectorInnerIterations = c.correctorInnerIterations;
@@ -173,6 +174,7 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.projectVoxels = p.fitPoints == FitPoints::Projected;
   c.fitCrossings = p.fitPoints == FitPoints::Crossings;
   c.crossingErrorScale = std::max(p.crossingError, 0.0) * grid.minSpacing();
+  c.crossingOrder = std::clamp(p.crossingOrder, 1, 2);
   c.fallbackSlack = std::max(c.b, unit);
   c.maxShift = unit;
   // The window's semi-axes in mm: (r + 1/2) length units, and never under r + 1/2 voxels along an

@@ -19,7 +19,7 @@ std::vector<std::string> pssUniformNames() {
   std::vector<std::string> u = VolumeTexture::uniformNames();
   for (const char* n : {"uIso", "uThreshold", "uKappa", "uH", "uB", "uEpsilon", "uGuard", "uA1", "uBoxHalf",
                         "uPredictorIterations", "uCorrectorIterations", "uCorrectorInnerIterations", "uReintersections",
-                        "uWindowAxes", "uProjectVoxels", "uFitCrossings", "uCrossingErrorScale", "uMaxShift", "uPolish", "uBand"})
+                        "uWindowAxes", "uProjectVoxels", "uFitCrossings", "uCrossingErrorScale", "uCrossingOrder", "uMaxShift", "uPolish", "uBand"})
     u.emplace_back(n);
   return u;
 }
@@ -44,6 +44,7 @@ void setPssUniforms(Program& program, const VolumeTexture& texture, const Grid& 
   program.set("uProjectVoxels", c.projectVoxels ? 1 : 0);
   program.set("uFitCrossings", c.fitCrossings ? 1 : 0);
   program.set("uCrossingErrorScale", float(c.crossingErrorScale));
+  program.set("uCrossingOrder", c.crossingOrder);
   program.set("uMaxShift", float(c.maxShift));
   program.set("uPolish", params.polish ? 1 : 0);
   program.set("uBand", float(c.band));

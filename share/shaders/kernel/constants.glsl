@@ -34,6 +34,7 @@ KCONST int EIGENVECTOR_WORK = 8;   // EIGEN_ITERATIONS
 KCONST real WEIGHT_FLOOR = 1e-12;           // total weight below it: no neighbours worth fitting
 KCONST real ZERO_GRADIENT = 1e-9;           // of max |grad f|: no initial normal
 KCONST real CROSSING_FACING = 0.25;         // cosine from which a crossing's gradient fully faces the normal; its weight falls to 0 at 90 degrees
+KCONST real CROSSING_CURVATURE_CAP = 0.9;   // of |f1 - f0|: the most curvature a crossing's quadratic may take (it stays monotone on the edge)
 KCONST real SETTLE_TOLERANCE = 1e-3;        // of h: the predictor and corrector iterations stop when t moves less
 KCONST real GUARD_GRADIENT_FRACTION = 0.5;  // gradient surfaces: the hit needs half the threshold
 

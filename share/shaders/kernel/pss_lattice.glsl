@@ -21,6 +21,7 @@ UNIFORM real uMaxShift;     // bound on a projected voxel's shift (mm)
 UNIFORM ivec3 uBoxHalf;     // the box's half widths in voxels along each axis
 UNIFORM int uProjectVoxels; // fits see first-order projections of voxels (1) or their centres (0)
 UNIFORM int uFitCrossings;  // iso-surfaces: fits see the iso-crossings of the lattice's edges instead
+UNIFORM int uCrossingOrder;  // 1: crossings by linear interpolation along the edge; 2: by the quadratic the end derivatives give
 UNIFORM real uCrossingErrorScale;  // mm: a crossing's coarse-axis interpolation error this large halves its weight (0: off)
 UNIFORM int uPredictorIterations;
 UNIFORM int uCorrectorIterations;
@@ -151,6 +152,28 @@ real crossingErrorWeight(vec4 texel0, vec4 texel1, int axis, real t, real glen) 
   return 1.0 / (1.0 + e * e);
 }
 
+// Where the value passes the iso-value along an edge, t in [0, 1] (not in paper 001). A straight
+// line through f0 and f1 misplaces the crossing of a CT-like profile by a fraction of a voxel that
+// depends on where the surface cuts the edge (0.027 voxel at a 0.75-voxel blur): across a surface
+// that moves slowly through the lattice the fits inherit it as rings. The derivatives at both ends
+// (m0, m1: the Sobel gradient along the edge, times its length) give the edge's curvature,
+// c = (m1 - m0) / 2, and the crossing is the root of f0 + (f1 - f0) t + c t (t - 1) (0.009 voxel
+// at that blur, 0.0015 at 1 voxel). |c| is kept under |f1 - f0|, where that quadratic is monotone on
+// the edge and has one root there.
+real crossingParameter(real f0, real f1, real m0, real m1) {
+  real df = f1 - f0;
+  real t = (uIso - f0) / df;
+  if (uCrossingOrder < 2) return t;
+  real c = clamp(0.5 * (m1 - m0), -CROSSING_CURVATURE_CAP * abs(df), CROSSING_CURVATURE_CAP * abs(df));
+  // c t^2 + (df - c) t + (f0 - iso) = 0; the root of the monotone branch in the stable form.
+  real b = df - c, e = f0 - uIso;
+  real disc = b * b - 4.0 * c * e;
+  if (!(disc >= 0.0)) return t;
+  real q = -0.5 * (b + (b >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+  if (q == 0.0) return t;
+  return clamp(e / q, 0.0, 1.0);
+}
+
 // The iso-crossing on the edge from voxel v (at p, texel0) to v + 1 along `axis` (not in paper
 // 001): where the value passes the iso-value between the two, by linear interpolation — a point of
 // the trilinear iso-surface the ray caster shows, whatever the spacing, where a voxel's
@@ -168,7 +191,7 @@ void feedCrossing(ivec3 v, vec3 p, vec4 texel0, int axis, vec3 centre, vec3 rela
   vec4 texel1 = latticeTexel(v1);
   real f0 = texel0.x, f1 = texel1.x;
   if ((f0 < uIso) == (f1 < uIso)) return;
-  real t = (uIso - f0) / (f1 - f0);
+  real t = crossingParameter(f0, f1, texel0[1 + axis] * uSpacing[axis], texel1[1 + axis] * uSpacing[axis]);
   vec3 g = mix(vec3(texel0.y, texel0.z, texel0.w), vec3(texel1.y, texel1.z, texel1.w), t);
   real glen = length(g);
   real facingWeight = glen > 0.0 ? clamp(dot(g, facing) / (CROSSING_FACING * glen), 0.0, 1.0) : 1.0;
