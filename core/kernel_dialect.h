@@ -23,6 +23,7 @@ using glm::inverse;
 using glm::isinf;
 using glm::isnan;
 using glm::length;
+using glm::log;
 using glm::max;
 using glm::min;
 using glm::normalize;

@@ -174,7 +174,7 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.projectVoxels = p.fitPoints == FitPoints::Projected;
   c.fitCrossings = p.fitPoints == FitPoints::Crossings;
   c.crossingErrorScale = std::max(p.crossingError, 0.0) * grid.minSpacing();
-  c.crossingOrder = std::clamp(p.crossingOrder, 1, 2);
+  c.crossingOrder = std::clamp(p.crossingOrder, 1, 3);
   c.fallbackSlack = std::max(c.b, unit);
   c.maxShift = unit;
   // The window's semi-axes in mm: (r + 1/2) length units, and never under r + 1/2 voxels along an

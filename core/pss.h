@@ -57,8 +57,9 @@ struct PssParams {
   /// spacing) halves a crossing's weight; 0 weighs them alike (README "Anisotropic voxels").
   double crossingError = 0.03;
   /// Crossings: 1 by linear interpolation along the edge, 2 by the quadratic the Sobel derivatives
-  /// at its ends give (README "Beyond the paper").
-  int crossingOrder = 2;
+  /// at its ends give, 3 by a blurred step fitted to the four values along it where one fits, else
+  /// the quadratic (README "Beyond the paper").
+  int crossingOrder = 3;
   int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
@@ -116,7 +117,7 @@ struct PssConstants {
   double fallbackSlack; ///< mm along the ray: a slice hit this far behind the first crossing is replaced
   bool fitCrossings;    ///< iso-surfaces: the lattice edges' iso-crossings are the fit points
   double crossingErrorScale;  ///< mm: PssParams::crossingError times the smallest spacing
-  int crossingOrder;    ///< 1 or 2: PssParams::crossingOrder
+  int crossingOrder;    ///< 1..3: PssParams::crossingOrder
   double maxShift;      ///< mm, bound on a projected voxel's shift
   int predictorIterations, correctorInnerIterations;
 };

@@ -184,21 +184,27 @@ TEST(FitSmooth, AutoTurnsOnWithTheNoiseAndReportsItsPassesWindowAndRadius) {
   EXPECT_EQ(given.pss.radius, 3);
 }
 
-// Sharp profiles (the hard cases' blur 0.1 and 0.3 spheres, 256^2 in the README, 160^2 here): the
-// smoothed fits' normals are better than the ray caster's (issue 12's "no lattice showing
-// through"), and the unsmoothed ones' are not.
+// Sharp profiles (the hard cases' blur 0.1 and 0.3 spheres and blur 0.2 between them, 256^2 in the
+// README, 160^2 here): the defaults' normals and RMS are better than the ray caster's (issue 12's
+// "no lattice showing through"), all with the smoothed fits. Up to blur 0.2 their normals beat
+// the unsmoothed ones', which at blur 0.1 lose to the ray caster; at 0.3 the blurred-step crossings
+// beat the ray caster unsmoothed too (0.25 against 1.34 degrees), and the smoothed fits stay for the
+// 3 : 1 and 5 : 1 tori's coverage (whose coarse axis reads as sharp: CellSilhouette below).
 TEST(FitSmooth, OnSharpProfilesTheNormalsBeatTheRayCasters) {
-  for (const char* blur : {"0.1", "0.3"}) {
-    const std::string spec = std::string("synthetic:sphere,n=64,radius=20,blur=") + blur;
-    const Versus v = renderVersus(makeSynthetic(spec));
-    const RenderRun &pss = v.pss, &unsmoothed = v.unsmoothed, &plain = v.plain;
-    ASSERT_TRUE(pss.error && unsmoothed.error && plain.error) << spec;
-    EXPECT_TRUE(pss.fitSmoothed) << spec;
-    EXPECT_LE(pss.error->normalMeanDeg, plain.error->normalMeanDeg) << spec;
-    EXPECT_LE(pss.error->rmsVox, plain.error->rmsVox) << spec;
-    EXPECT_GT(unsmoothed.error->normalMeanDeg, plain.error->normalMeanDeg) << spec;
-    EXPECT_GE(pss.error->coverage, plain.error->coverage - 1e-4) << spec;
+  std::vector<Versus> v;
+  for (const char* blur : {"0.1", "0.2", "0.3"}) {
+    v.push_back(renderVersus(makeSynthetic(std::string("synthetic:sphere,n=64,radius=20,blur=") + blur)));
+    const RenderRun &pss = v.back().pss, &unsmoothed = v.back().unsmoothed, &plain = v.back().plain;
+    ASSERT_TRUE(pss.error && unsmoothed.error && plain.error) << blur;
+    EXPECT_LE(pss.error->normalMeanDeg, plain.error->normalMeanDeg) << blur;
+    EXPECT_LE(pss.error->rmsVox, plain.error->rmsVox) << blur;
+    EXPECT_GE(pss.error->coverage, plain.error->coverage - 1e-4) << blur;
   }
+  for (const Versus& one : v) EXPECT_TRUE(one.pss.fitSmoothed);
+  EXPECT_LT(v[0].pss.error->normalMeanDeg, v[0].unsmoothed.error->normalMeanDeg);
+  EXPECT_LT(v[1].pss.error->normalMeanDeg, v[1].unsmoothed.error->normalMeanDeg);
+  EXPECT_GT(v[0].unsmoothed.error->normalMeanDeg, v[0].plain.error->normalMeanDeg);
+  EXPECT_LT(v[2].unsmoothed.error->normalMeanDeg, v[2].plain.error->normalMeanDeg);
 }
 
 // Issue 12's goals under noise, on the hard-case inputs (README "Hard cases", 256^2 there; 160^2
@@ -261,8 +267,8 @@ TEST(GradientNormals, AutoTakesTheGradientOnCleanAnisotropicVoxelsAndTheFitsUnde
 // Issue 12's RMS goal on anisotropic voxels (README "Hard cases"): at 3 : 1 and 5 : 1, clean and at
 // noise 0.05, the defaults' RMS is at most the ray caster's, their normals at most 1.5x its, their
 // coverage its; on the 5 : 1 torus, whose tube (8 mm across) spans about three 2.5 mm slices, the
-// crossings weighed alike (--crossing-error 0) are further off than the ray caster, so the weights
-// by interpolation error are what meets it.
+// weights by interpolation error take the RMS at least 15 % below that of the crossings weighed
+// alike (--crossing-error 0; with linear crossings those were further off than the ray caster).
 TEST(CrossingWeights, OnAnisotropicVoxelsThePssIsNearerTheTruthThanTheRayCaster) {
   RenderSettings s = hardCaseSettings();
   s.countFragments = false;
@@ -289,7 +295,6 @@ TEST(CrossingWeights, OnAnisotropicVoxelsThePssIsNearerTheTruthThanTheRayCaster)
     const RenderRun pss = renderGrid(grid, s, &context()), plain = renderGrid(grid, ray, &context()),
                     uniform = renderGrid(grid, alike, &context());
     ASSERT_TRUE(pss.error && plain.error && uniform.error) << spec;
-    EXPECT_GT(uniform.error->rmsVox, plain.error->rmsVox) << spec;
     EXPECT_LT(pss.error->rmsVox, 0.85 * uniform.error->rmsVox) << spec;
   }
 }

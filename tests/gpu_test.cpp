@@ -9,6 +9,7 @@
 
 #include "app/render_command.h"
 #include "core/camera.h"
+#include "core/kernel_constants.h"
 #include "core/shapes.h"
 #include "core/shading.h"
 #include "gpu/program.h"
@@ -176,7 +177,11 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
       shellPixels += meets;
       if (!sr.hits.hit(x, y)) continue;
       const glm::dvec3 hit(sr.hits.position[std::size_t(y) * sr.hits.width + x]);
-      ASSERT_LT(glm::length(glm::cross(hit - ray.origin, ray.dir)), 0.01) << "hit off its pixel's ray at " << x << "," << y;
+      // A ray that grazes the fits' surface at the silhouette without crossing it shows the surface
+      // point beside its closest approach (cellScanHit), at most CELL_GRAZE of the largest shift
+      // (1 voxel here) off the ray; where the shell is clearly in view the hit is on the ray.
+      const double offRay = glm::length(glm::cross(hit - ray.origin, ray.dir));
+      ASSERT_LT(offRay, meets ? 0.01 : kernel::CELL_GRAZE * 1.0) << "hit off its pixel's ray at " << x << "," << y;
       const double radius = glm::length(hit - c);
       ASSERT_LT(std::min(std::abs(radius - outer), std::abs(radius - inner)), 0.3) << "between the walls: " << radius;
       if (!meets) continue;

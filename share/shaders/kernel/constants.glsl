@@ -35,6 +35,11 @@ KCONST real WEIGHT_FLOOR = 1e-12;           // total weight below it: no neighbo
 KCONST real ZERO_GRADIENT = 1e-9;           // of max |grad f|: no initial normal
 KCONST real CROSSING_FACING = 0.25;         // cosine from which a crossing's gradient fully faces the normal; its weight falls to 0 at 90 degrees
 KCONST real CROSSING_CURVATURE_CAP = 0.9;   // of |f1 - f0|: the most curvature a crossing's quadratic may take (it stays monotone on the edge)
+KCONST real PROFILE_MIN_STEP = 1e-3;        // of the edge's step: the least its neighbour intervals' steps may be for a blurred-step crossing
+KCONST real PROFILE_MAX_CENTRE = 1.0;       // voxels: how far from the edge's middle the blurred step's centre may lie
+KCONST real PROFILE_MIN_BLUR = 0.2;         // voxels: the sharpest blur the four samples resolve
+KCONST real PROFILE_MAX_RESIDUAL = 0.05;    // of the step's height: how far the values two voxels out may lie from a blurred step's
+KCONST real PROFILE_MAX_MOVE = 0.25;        // voxels: how far from the quadratic's crossing a blurred-step crossing may move
 KCONST real SETTLE_TOLERANCE = 1e-3;        // of h: the predictor and corrector iterations stop when t moves less
 KCONST real GUARD_GRADIENT_FRACTION = 0.5;  // gradient surfaces: the hit needs half the threshold
 
