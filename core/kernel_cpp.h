@@ -13,6 +13,7 @@ namespace {
 #pragma GCC diagnostic ignored "-Wunused-function"
 #include "share/shaders/kernel/solvers.glsl"
 #include "share/shaders/kernel/fits.glsl"
+#include "share/shaders/kernel/crossings.glsl"
 #pragma GCC diagnostic pop
 }  // namespace
 }  // namespace isopoint::kernel

@@ -6,7 +6,7 @@ namespace isopoint::gpu {
 
 KernelProbe::KernelProbe()
     : program_({{GL_COMPUTE_SHADER,
-                 {"kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl", "kernel/probe.comp"}}},
+                 {"kernel/dialect.glsl", "kernel/constants.glsl", "kernel/solvers.glsl", "kernel/fits.glsl", "kernel/crossings.glsl", "kernel/probe.comp"}}},
                {}, {"uKernel"}),
       inputs_(Buffer::create()),
       points_(Buffer::create()),

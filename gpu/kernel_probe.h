@@ -12,7 +12,7 @@
 namespace isopoint::gpu {
 
 /// Which kernel a probe runs (share/shaders/kernel/probe.comp PROBE_*).
-enum class ProbeKernel { Eigenvector = 0, Solve4 = 1, Brent = 2, RayPolynomial = 3, PlaneFit = 4, QuadricFit = 5 };
+enum class ProbeKernel { Eigenvector = 0, Solve4 = 1, Brent = 2, RayPolynomial = 3, PlaneFit = 4, QuadricFit = 5, Crossing = 6 };
 
 class KernelProbe {
  public:

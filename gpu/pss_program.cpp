@@ -5,8 +5,8 @@
 namespace isopoint::gpu {
 
 std::vector<std::string> pssKernelFiles() {
-  return {"kernel/dialect.glsl",         "kernel/constants.glsl",   "kernel/solvers.glsl", "kernel/fits.glsl",
-          "volume_texture.glsl",         "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl"};
+  return {"kernel/dialect.glsl",         "kernel/constants.glsl",       "kernel/solvers.glsl",    "kernel/fits.glsl",
+          "kernel/crossings.glsl",       "volume_texture.glsl",         "kernel/lattice_texture.glsl", "kernel/pss_lattice.glsl"};
 }
 
 std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& p, const PssConstants& c, const SurfaceSpec& s) {

@@ -3,6 +3,7 @@
 // both backends over the parameter grid.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -360,6 +361,49 @@ TEST(KernelTwins, PlaneAndQuadricFitsAgreeAndRecoverKnownSurfaces) {
     for (int k = 0; k < 4; ++k)
       EXPECT_NEAR(output(quadricOut, s, 0)[k], fit.poly.coeff[k], 2e-4 * (1 + std::abs(fit.poly.coeff[k]))) << "set " << s;
   }
+}
+
+// The edge crossings (kernel/crossings.glsl) in float against double: blurred steps of several
+// widths, isos and phases, rising and falling, a parabola, and walls thinner than the samples. Both
+// take the same branch on every row (the blurred step fitted or not) and the same crossing to
+// float's precision over a step of unit height.
+TEST(KernelTwins, EdgeCrossingsAgreeOnStepsParabolasAndThinWalls) {
+  std::vector<std::array<double, 7>> cases;  // fm2, fm, f0, f1, f2, f3, iso
+  const auto phi = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+  for (double sigma : {0.5, 0.8, 1.3})
+    for (double mu : {-0.4, 0.2, 0.5, 0.9, 1.6})
+      for (double sign : {1.0, -1.0}) {
+        std::array<double, 7> c{};
+        for (int i = 0; i < 6; ++i) c[std::size_t(i)] = 0.5 + sign * (phi((i - 2 - mu) / sigma) - 0.5);
+        c[6] = 0.5 * (c[2] + c[3]) + 0.1 * (c[3] - c[2]);  // an iso between f0 and f1
+        cases.push_back(c);
+      }
+  cases.push_back({-1.6, -0.9, 0.0, 1.1, 2.4, 3.9, 0.3});  // 0.1 x^2 + x at x = -2..3: a parabola rising throughout
+  cases.push_back({0, 0, 0, 1, 0, 0, 0.9});             // a one-voxel sheet
+  cases.push_back({0, 0.1, 0.3, 0.8, 0.7, 0.2, 0.5});   // a shell's peak two voxels on
+  cases.push_back({0, 0.02, 0.3, 0.7, 0.98, 0.3, 0.5}); // a step whose far side falls back
+  std::vector<Row> rows;
+  for (const auto& c : cases)
+    for (int order : {1, 2, 3}) {
+      Row r;
+      r.in[0] = glm::vec4(float(c[0]), float(c[1]), float(c[2]), float(c[3]));
+      r.in[1] = glm::vec4(float(c[4]), float(c[5]), float(c[6]), float(order));
+      r.in[2] = glm::vec4(1.0f);
+      rows.push_back(r);
+    }
+  const std::vector<glm::vec4> out = probe().run(gpu::ProbeKernel::Crossing, flatten(rows));
+  std::size_t row = 0, fitted = 0;
+  for (const auto& c : cases)
+    for (int order : {1, 2, 3}) {
+      const glm::vec4 gpu = output(out, row++, 0);
+      const double cpu = kernel::crossingAlongEdge(c[0], c[1], c[2], c[3], c[4], c[5], true, c[6], order);
+      const double profile = kernel::profileCrossing(c[0], c[1], c[2], c[3], c[4], c[5], c[6]);
+      EXPECT_NEAR(gpu.x, cpu, 2e-4) << "row " << row - 1 << " order " << order;
+      EXPECT_EQ(gpu.y >= 0.0f, profile >= 0.0) << "row " << row - 1;
+      fitted += order == 3 && profile >= 0.0;
+    }
+  EXPECT_GT(fitted, 20u);  // most of the 30 steps are fitted...
+  EXPECT_LT(fitted, cases.size());  // ...and the thin walls are not
 }
 
 namespace {

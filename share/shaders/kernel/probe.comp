@@ -13,6 +13,7 @@ KCONST int PROBE_BRENT = 2;        // in: (c, a, s, tol), (lo, hi, x0, maxIterat
 KCONST int PROBE_RAY = 3;          // in: q, u, w, n, coeff, r, dir; out: (s, met)
 KCONST int PROBE_PLANE = 4;        // in: (first, count), normal, about; out: (W, offset, status, count), covariance columns
 KCONST int PROBE_QUADRIC = 5;      // in: (first, count, h), q, n; out: coeff, (status, count, W)
+KCONST int PROBE_CROSSING = 6;     // in: (fm2, fm, f0, f1), (f2, f3, iso, order), (six); out: (t, profile t)
 
 vec4 row(int i) { return inputs[gl_GlobalInvocationID.x * 8u + uint(i)]; }
 void emit(int i, vec4 v) { outputs[gl_GlobalInvocationID.x * 4u + uint(i)] = v; }
@@ -74,5 +75,9 @@ void main() {
     int status = quadricFitFinalize(f);
     emit(0, f.poly.coeff);
     emit(1, vec4(float(status), float(f.count), f.W, 0.0));
+  } else if (uKernel == PROBE_CROSSING) {
+    vec4 a = row(0), b = row(1);
+    float t = crossingAlongEdge(a.x, a.y, a.z, a.w, b.x, b.y, row(2).x > 0.5, b.z, int(b.w));
+    emit(0, vec4(t, profileCrossing(a.x, a.y, a.z, a.w, b.x, b.y, b.z), 0.0, 0.0));
   }
 }
