@@ -119,36 +119,63 @@ CellFitTable buildCellFits(const PssVolume& vol, const PssParams& params, const 
   const bool prefiltered = vol.prefilterVariance != glm::dvec3(0.0);
   const double maxShrink = kMaxPrefilterShift * g.minSpacing();
   std::vector<BrickFits> perBrick(brickCount);
-  std::atomic<std::size_t> done{0};
-  std::mutex progressMutex;
+  // The cells to fit, brick by brick (local index, x fastest).
+  std::vector<std::vector<std::uint16_t>> toFit(brickCount);
   tbb::parallel_for(std::size_t(0), brickCount, [&](std::size_t bi) {
     const glm::ivec3 b(int(bi % t.bricks.x), int((bi / t.bricks.x) % t.bricks.y), int(bi / (std::size_t(t.bricks.x) * t.bricks.y)));
     const glm::ivec3 lo = b * kBrick, hi = glm::min(lo + kBrick, t.cells);
-    BrickFits& out = perBrick[bi];
     for (int z = lo.z; z < hi.z; ++z)
       for (int y = lo.y; y < hi.y; ++y)
-        for (int x = lo.x; x < hi.x; ++x) {
-          if (iso ? !crossesIso(g, x, y, z, vol.surface.iso) : !touchesGradientSurface(vol, x, y, z)) continue;
-          ++out.crossing;
-          const glm::dvec3 centreIndex = glm::dvec3(x, y, z) + 0.5;
-          const glm::dvec3 centre = g.origin + centreIndex * g.spacing;
-          Projection p = pssProject(vol, params, c, centre);
-          ++out.outcomes[std::size_t(p.status)];
-          for (int e = 0; e < kernel::EVENT_COUNT; ++e) out.events[std::size_t(e)] += (p.counts.events >> e) & 1;
-          if (p.status != PssStatus::Hit) continue;
-          const glm::dvec3 away = glm::abs(g.toIndex(p.point) - centreIndex);
-          if (!(std::max(away.x, std::max(away.y, away.z)) <= kMaxCellProjection)) {
-            ++out.away;
-            continue;
-          }
-          if (prefiltered) {
-            // The shrink is undone along n: q moves by minus the filter's displacement (D keeps the height).
-            const double shrink = std::clamp(prefilterShrink(p.poly, vol.prefilterVariance), -maxShrink, maxShrink);
-            p.poly.q -= shrink * p.poly.n;
-          }
-          const glm::ivec3 l = glm::ivec3(x, y, z) - lo;
-          out.fits.emplace_back((l.z * kBrick + l.y) * kBrick + l.x, p.poly);
-        }
+        for (int x = lo.x; x < hi.x; ++x)
+          if (iso ? crossesIso(g, x, y, z, vol.surface.iso) : touchesGradientSurface(vol, x, y, z))
+            toFit[bi].push_back(std::uint16_t(((z - lo.z) * kBrick + (y - lo.y)) * kBrick + (x - lo.x)));
+  });
+  // The fits read each crossing edge of their windows in every gather: its crossing is tabled once
+  // for the bricks of crossing cells (a cell brick is a voxel brick of the same origin), where the
+  // blurred-step crossing costs enough to matter (the 128^3 demo's build 1.7x without the table).
+  const bool tableCrossings = iso && c.fitCrossings && c.crossingOrder >= 3;
+  EdgeCrossingTable crossings;
+  PssVolume fitVol = vol;
+  if (tableCrossings) {
+    static_assert(EdgeCrossingTable::kBrick == kBrick, "the edge table's bricks are the cell table's");
+    // the same bricks in the voxels' brick grid (one more brick along an axis of 8 k + 1 voxels)
+    const glm::ivec3 voxelBricks = (g.dims + kBrick - 1) / kBrick;
+    std::vector<char> wanted(std::size_t(voxelBricks.x) * voxelBricks.y * voxelBricks.z, 0);
+    for (std::size_t bi = 0; bi < brickCount; ++bi) {
+      const glm::ivec3 b(int(bi % t.bricks.x), int((bi / t.bricks.x) % t.bricks.y), int(bi / (std::size_t(t.bricks.x) * t.bricks.y)));
+      wanted[(std::size_t(b.z) * voxelBricks.y + b.y) * voxelBricks.x + b.x] = !toFit[bi].empty();
+    }
+    crossings = tabulateEdgeCrossings(vol, params, wanted);
+    fitVol.edgeCrossings = &crossings;
+  }
+  std::atomic<std::size_t> done{0};
+  std::mutex progressMutex;
+  tbb::parallel_for(std::size_t(0), brickCount, [&](std::size_t bi) {
+    const glm::ivec3 lo(int(bi % t.bricks.x) * kBrick, int((bi / t.bricks.x) % t.bricks.y) * kBrick,
+                        int(bi / (std::size_t(t.bricks.x) * t.bricks.y)) * kBrick);
+    BrickFits& out = perBrick[bi];
+    for (std::uint16_t local : toFit[bi]) {
+      const int x = lo.x + local % kBrick, y = lo.y + (local / kBrick) % kBrick, z = lo.z + local / (kBrick * kBrick);
+      ++out.crossing;
+      const glm::dvec3 centreIndex = glm::dvec3(x, y, z) + 0.5;
+      const glm::dvec3 centre = g.origin + centreIndex * g.spacing;
+      Projection p = pssProject(fitVol, params, c, centre);
+      ++out.outcomes[std::size_t(p.status)];
+      for (int e = 0; e < kernel::EVENT_COUNT; ++e) out.events[std::size_t(e)] += (p.counts.events >> e) & 1;
+      if (p.status != PssStatus::Hit) continue;
+      const glm::dvec3 away = glm::abs(g.toIndex(p.point) - centreIndex);
+      if (!(std::max(away.x, std::max(away.y, away.z)) <= kMaxCellProjection)) {
+        ++out.away;
+        continue;
+      }
+      if (prefiltered) {
+        // The shrink is undone along n: q moves by minus the filter's displacement (D keeps the height).
+        const double shrink = std::clamp(prefilterShrink(p.poly, vol.prefilterVariance), -maxShrink, maxShrink);
+        p.poly.q -= shrink * p.poly.n;
+      }
+      const glm::ivec3 l = glm::ivec3(x, y, z) - lo;
+      out.fits.emplace_back((l.z * kBrick + l.y) * kBrick + l.x, p.poly);
+    }
     const std::size_t n = ++done;
     if (progress && (n % 64 == 0 || n == brickCount)) {
       std::lock_guard<std::mutex> lock(progressMutex);

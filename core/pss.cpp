@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <tbb/parallel_for.h>
+
 #include "core/kernel_cpp.h"
 
 namespace isopoint::kernel {
@@ -17,6 +19,9 @@ struct LatticePss {
   bool kSurfaceGradient, kMethodCorrector;
   const Grid* grid;
   GradientView gradient;
+  const EdgeCrossingTable* crossings = nullptr;
+
+  real tabledEdgeCrossing(ivec3 v, int axis) const { return crossings ? crossings->at(v, axis) : -1.0; }
 
   vec4 latticeTexel(ivec3 v) const {
     std::size_t id = grid->index(v.x, v.y, v.z);
@@ -54,6 +59,7 @@ LatticePss makeKernel(const PssVolume& vol, const PssParams& p, const PssConstan
   k.uOrigin = vol.grid.origin;
   k.uSpacing = vol.grid.spacing;
   k.uMaxGradient = vol.maxGradient;
+  k.crossings = vol.edgeCrossings;
   k.kSurfaceGradient = vol.surface.kind == SurfaceKind::Gradient;
   k.kMethodCorrector = p.method == PssMethod::PredictorCorrector;
   k.uIso = vol.surface.iso;
@@ -257,6 +263,51 @@ RayStep pssRayStep(const PssVolume& vol, const PssParams& params, const PssConst
   out.projections = res.projections;
   out.worst = fromKernel(res.worst);
   return out;
+}
+
+EdgeCrossingTable tabulateEdgeCrossings(const PssVolume& vol, const PssParams& params, const std::vector<char>& wanted) {
+  constexpr int B = EdgeCrossingTable::kBrick;
+  const Grid& g = vol.grid;
+  EdgeCrossingTable table;
+  table.dims = g.dims;
+  table.bricks = (g.dims + B - 1) / B;
+  const std::size_t brickCount = std::size_t(table.bricks.x) * table.bricks.y * table.bricks.z;
+  table.brickBase.assign(brickCount, -1);
+  std::vector<std::size_t> tabled;
+  for (std::size_t b = 0; b < brickCount && b < wanted.size(); ++b)
+    if (wanted[b]) {
+      table.brickBase[b] = std::int32_t(tabled.size() * B * B * B * 3);
+      tabled.push_back(b);
+    }
+  table.t.assign(tabled.size() * B * B * B * 3, -1.0f);
+  const PssConstants c = pssConstants(params, g);
+  const double iso = vol.surface.iso;
+  tbb::parallel_for(std::size_t(0), tabled.size(), [&](std::size_t i) {
+    // its own kernel: the table is not read while it is made
+    PssVolume plain = vol;
+    plain.edgeCrossings = nullptr;
+    kernel::LatticePss k = kernel::makeKernel(plain, params, c);
+    const std::size_t b = tabled[i];
+    const glm::ivec3 lo = B * glm::ivec3(int(b % table.bricks.x), int((b / table.bricks.x) % table.bricks.y),
+                                         int(b / (std::size_t(table.bricks.x) * table.bricks.y)));
+    float* out = &table.t[std::size_t(table.brickBase[b])];
+    for (int z = 0; z < B; ++z)
+      for (int y = 0; y < B; ++y)
+        for (int x = 0; x < B; ++x) {
+          const glm::ivec3 v = lo + glm::ivec3(x, y, z);
+          if (glm::any(glm::greaterThanEqual(v, g.dims))) continue;
+          const double f0 = g.at(v.x, v.y, v.z);
+          for (int axis = 0; axis < 3; ++axis) {
+            glm::ivec3 v1 = v;
+            v1[axis] += 1;
+            if (v1[axis] >= g.dims[axis]) continue;
+            const double f1 = g.at(v1.x, v1.y, v1.z);
+            if ((f0 < iso) == (f1 < iso)) continue;
+            out[((z * B + y) * B + x) * 3 + axis] = float(k.edgeCrossingParameter(v, axis, f0, f1));
+          }
+        }
+  });
+  return table;
 }
 
 }  // namespace isopoint

@@ -83,6 +83,8 @@ struct PssParams {
   enum class LengthUnit { MinSpacing, MeanSpacing, MaxSpacing } lengthUnit = LengthUnit::MaxSpacing;
 };
 
+struct EdgeCrossingTable;
+
 /// Everything the projection reads: the grid, its Sobel gradient and the surface wanted.
 struct PssVolume {
   const Grid& grid;
@@ -96,7 +98,33 @@ struct PssVolume {
   /// (`render`'s one method): the texture upload gives the values' pages back to the kernel as it
   /// passes them (they read as zeros after), and the caller empties the vector.
   bool uploadGivesBackValues = false;
+  /// The crossings of the edges in some bricks, computed once (tabulateEdgeCrossings): the CPU
+  /// kernel reads them there instead of computing them again in every fit whose window holds them.
+  const EdgeCrossingTable* edgeCrossings = nullptr;
 };
+
+/// The crossing parameter t of every iso-crossing lattice edge that starts at a voxel of the tabled
+/// bricks (8^3 voxels), as the kernel computes it (pss_lattice.glsl edgeCrossingParameter). A cell
+/// fit's window holds about 60 crossing edges, each met again by the 5^3 fits around it and by
+/// each of their gathers: the blurred-step crossing (kernel/crossings.glsl) made once an edge
+/// instead of a few hundred times a build.
+struct EdgeCrossingTable {
+  static constexpr int kBrick = 8;
+  glm::ivec3 dims{0}, bricks{0};
+  std::vector<std::int32_t> brickBase;  ///< per brick: its first entry in t, -1 where not tabled
+  std::vector<float> t;                 ///< per tabled brick, (((z * 8 + y) * 8 + x) * 3 + axis); -1 where the edge does not cross
+  /// t of the edge from v along axis, or -1 where the table does not hold it.
+  [[nodiscard]] double at(glm::ivec3 v, int axis) const {
+    const glm::ivec3 b = v / kBrick, l = v % kBrick;
+    const std::int32_t base = brickBase[(std::size_t(b.z) * bricks.y + b.y) * bricks.x + b.x];
+    return base < 0 ? -1.0 : double(t[std::size_t(base) + std::size_t(((l.z * kBrick + l.y) * kBrick + l.x) * 3 + axis)]);
+  }
+};
+
+/// Tabulates the edge crossings of the bricks `wanted` flags (one flag per 8^3 brick of the grid,
+/// x fastest), in parallel.
+[[nodiscard]] EdgeCrossingTable tabulateEdgeCrossings(const PssVolume& volume, const PssParams& params,
+                                                      const std::vector<char>& wanted);
 
 /// Whether the renderer's trilinear fallback runs: on iso-surfaces of a volume that has a gradient
 /// somewhere (a plateau exactly at the iso-value holds no surface, though the ray caster's sign

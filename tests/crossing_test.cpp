@@ -12,6 +12,8 @@
 #include "app/render_command.h"
 #include "core/kernel_cpp.h"
 #include "core/kernel_dialect_end.h"
+#include "core/pss.h"
+#include "core/shapes.h"
 #include "test_support.h"
 #include "volumes/load.h"
 
@@ -135,6 +137,60 @@ TEST(EdgeCrossing, WallsThinnerThanTheSamplesKeepTheStraightLine) {
   EXPECT_LT(kernel::profileCrossing(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, shell.iso), 0.0);
   EXPECT_EQ(kernel::crossingAlongEdge(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, true, shell.iso, 3),
             kernel::crossingAlongEdge(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, true, shell.iso, 2));
+}
+
+// The CPU build tables each crossing edge of the crossing cells' bricks once
+// (tabulateEdgeCrossings): every entry is the crossing of the values along its edge's line, with
+// six of them where the grid holds them, four at one voxel from the border and the straight line at
+// the border; edges that do not cross read -1; and a fit that reads the table lands where one that
+// computes every crossing does. Grids of 40 and 41 voxels a side: the second has one brick more
+// of voxels than of cells.
+TEST(EdgeCrossingTable, HoldsEachEdgesCrossingAsTheFitsWouldComputeIt) {
+  for (int n : {40, 41}) {
+    const Sphere sphere(glm::dvec3(0.45 * n), 0.38 * n, 0.8);
+    test::VolumeFixture fx(test::gridFrom({n, n, n}, glm::dvec3(1.0), [&](const glm::dvec3& p) { return sphere.value(p); }), 0.5);
+    const PssVolume vol = fx.volume();
+    PssParams params;
+    const glm::ivec3 bricks = (fx.grid.dims + 7) / 8;
+    const EdgeCrossingTable table = tabulateEdgeCrossings(vol, params, std::vector<char>(std::size_t(bricks.x) * bricks.y * bricks.z, 1));
+    std::size_t crossing = 0, six = 0;
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+          for (int axis = 0; axis < 3; ++axis) {
+            const glm::ivec3 v(x, y, z);
+            const auto value = [&](int offset) {
+              glm::ivec3 w = v;
+              w[axis] += offset;
+              return double(fx.grid.at(w.x, w.y, w.z));
+            };
+            const double got = table.at(v, axis);
+            if (v[axis] + 1 >= n || (value(0) < 0.5) == (value(1) < 0.5)) {
+              EXPECT_EQ(got, -1.0);
+              continue;
+            }
+            ++crossing;
+            const bool four = v[axis] >= 1 && v[axis] + 2 < n, all = v[axis] >= 2 && v[axis] + 3 < n;
+            six += all;
+            const double expected =
+                !four ? (0.5 - value(0)) / (value(1) - value(0))
+                      : kernel::crossingAlongEdge(all ? value(-2) : 0.0, value(-1), value(0), value(1), value(2), all ? value(3) : 0.0,
+                                                  all, 0.5, 3);
+            EXPECT_NEAR(got, expected, 1e-6) << x << "," << y << "," << z << " axis " << axis;
+          }
+    EXPECT_GT(crossing, 1000u);
+    EXPECT_GT(six, crossing / 2);
+    PssVolume tabled = vol;
+    tabled.edgeCrossings = &table;
+    const PssConstants c = pssConstants(params, fx.grid);
+    for (double dx : {0.0, 3.3, -7.1}) {
+      const glm::dvec3 r = glm::dvec3(0.45 * n) + glm::dvec3(0.38 * n + 0.3, dx, 0.5 * dx);
+      const Projection a = pssProject(vol, params, c, r), b = pssProject(tabled, params, c, r);
+      ASSERT_EQ(a.status, PssStatus::Hit) << dx;
+      ASSERT_EQ(b.status, PssStatus::Hit) << dx;
+      EXPECT_LT(glm::length(a.point - b.point), 1e-5) << dx;
+    }
+  }
 }
 
 namespace {

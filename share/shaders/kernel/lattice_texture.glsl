@@ -8,6 +8,9 @@ const bool kMethodCorrector = METHOD_CORRECTOR != 0;
 
 vec4 latticeTexel(ivec3 v) { return decodeTexel(texelFetch(uVolume, v, 0)); }
 
+// The GPU holds no table of edge crossings: pss_lattice.glsl computes each where it meets it.
+real tabledEdgeCrossing(ivec3 v, int axis) { return -1.0; }
+
 // Hardware trilinear filtering with the texel centres at the voxel positions, clamped at the
 // border (the CPU twin clamps the same way).
 vec4 latticeSample(vec3 p) {

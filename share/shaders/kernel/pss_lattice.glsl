@@ -152,6 +152,28 @@ real crossingErrorWeight(vec4 texel0, vec4 texel1, int axis, real t, real glen) 
   return 1.0 / (1.0 + e * e);
 }
 
+// Where the iso-value crosses the edge from voxel v to v + 1 along `axis`, t in [0, 1], f0 and f1
+// its ends' values (they straddle the iso-value): from the values along the edge's line
+// (kernel/crossings.glsl), as far as the grid reaches.
+real edgeCrossingParameter(ivec3 v, int axis, real f0, real f1) {
+  ivec3 v1 = v;
+  v1[axis] += 1;
+  real t = (uIso - f0) / (f1 - f0);
+  if (uCrossingOrder >= 2 && v[axis] > 0 && v1[axis] + 1 < uDims[axis]) {
+    ivec3 vm = v, vp = v1;
+    vm[axis] -= 1;
+    vp[axis] += 1;
+    // order 3 checks the step two voxels out on both sides (profileCrossing)
+    bool six = uCrossingOrder >= 3 && vm[axis] > 0 && vp[axis] + 1 < uDims[axis];
+    ivec3 vm2 = vm, vp2 = vp;
+    vm2[axis] -= six ? 1 : 0;
+    vp2[axis] += six ? 1 : 0;
+    real fm2 = six ? latticeTexel(vm2).x : 0.0, f3 = six ? latticeTexel(vp2).x : 0.0;
+    t = crossingAlongEdge(fm2, latticeTexel(vm).x, f0, f1, latticeTexel(vp).x, f3, six, uIso, uCrossingOrder);
+  }
+  return t;
+}
+
 // The iso-crossing on the edge from voxel v (at p, texel0) to v + 1 along `axis` (not in paper
 // 001): where the value passes the iso-value between the two, by linear interpolation — a point of
 // the trilinear iso-surface the ray caster shows, whatever the spacing, where a voxel's
@@ -169,19 +191,9 @@ void feedCrossing(ivec3 v, vec3 p, vec4 texel0, int axis, vec3 centre, vec3 rela
   vec4 texel1 = latticeTexel(v1);
   real f0 = texel0.x, f1 = texel1.x;
   if ((f0 < uIso) == (f1 < uIso)) return;
-  real t = (uIso - f0) / (f1 - f0);
-  if (uCrossingOrder >= 2 && v[axis] > 0 && v1[axis] + 1 < uDims[axis]) {
-    ivec3 vm = v, vp = v1;
-    vm[axis] -= 1;
-    vp[axis] += 1;
-    // order 3 checks the step two voxels out on both sides (profileCrossing)
-    bool six = uCrossingOrder >= 3 && vm[axis] > 0 && vp[axis] + 1 < uDims[axis];
-    ivec3 vm2 = vm, vp2 = vp;
-    vm2[axis] -= six ? 1 : 0;
-    vp2[axis] += six ? 1 : 0;
-    real fm2 = six ? latticeTexel(vm2).x : 0.0, f3 = six ? latticeTexel(vp2).x : 0.0;
-    t = crossingAlongEdge(fm2, latticeTexel(vm).x, f0, f1, latticeTexel(vp).x, f3, six, uIso, uCrossingOrder);
-  }
+  // the provider may hold the edge's crossing already (the CPU's table for the cell fits' build)
+  real t = tabledEdgeCrossing(v, axis);
+  if (t < 0.0) t = edgeCrossingParameter(v, axis, f0, f1);
   vec3 g = mix(vec3(texel0.y, texel0.z, texel0.w), vec3(texel1.y, texel1.z, texel1.w), t);
   real glen = length(g);
   real facingWeight = glen > 0.0 ? clamp(dot(g, facing) / (CROSSING_FACING * glen), 0.0, 1.0) : 1.0;
