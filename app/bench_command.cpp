@@ -63,6 +63,7 @@ std::vector<std::pair<std::string, RenderSettings>> variants(bool full) {
   add("slim", [](RenderSettings& s) { s.method = "slim"; });  // fitted to the volume's PSS samples (issue 14)
   if (!full) return v;
   add("pss-projected", [](RenderSettings& s) { s.pss.fitPoints = FitPoints::Projected; });  // the default before issue 12
+  add("pss-linear-crossings", [](RenderSettings& s) { s.pss.crossingOrder = 1; });  // straight-line crossings, the default before the profile's
   add("pss-no-fallback", [](RenderSettings& s) { s.pss.fallback = false; });
   add("pss-smooth", [](RenderSettings& s) {
     s.autoWindow = false;
