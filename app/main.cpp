@@ -168,8 +168,9 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
                  "crossings: the interpolation error off a coarse axis, in smallest-spacing units, that halves a crossing's weight (default 0.03; 0: all alike)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
   cmd.add_option("--crossing-order", s.pss.crossingOrder,
-                 "crossings: 1 linear along the edge, 2 the quadratic from the end derivatives, 3 a blurred step where one fits, else 2 (default 3)")
-      ->check(CLI::Range(1, 3));
+                 "crossings: 1 linear along the edge, 2 the quadratic through four values where they rise, 3 a blurred step where one fits, else 2; "
+                 "4 a blurred step where one fits, else the Lanczos-3 interpolant of six values (default 4 for the cell scheme, 3 for the slice passes)")
+      ->check(CLI::Range(1, 4));
   cmd.add_option("--fallback", fallback, "iso-surfaces: pixels the projection leaves empty, or hits behind the first trilinear crossing, get that crossing: on (default) | off")
       ->check(CLI::IsMember({"on", "off"}));
   cmd.add_option("--scheme", scheme,

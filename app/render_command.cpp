@@ -119,6 +119,7 @@ std::unique_ptr<PreparedVolume> prepareVolume(Grid grid, const RenderSettings& s
   // detail is a few voxels long keeps the unsmoothed fits and the smooth window.
   const double whiteNoise = noise.whiteDeviation() / range;
   run.pss = s.pss;
+  run.pss.crossingOrder = resolvedCrossingOrder(run.pss);
   if (s.autoWindow)
     run.pss.window = autoWindowIsBox(whiteNoise, grid.spacing) ? NeighbourWindow::Box : NeighbourWindow::Smooth;
   run.fitSmoothed = fitsAreSmoothed(s, method, run, whiteNoise);

@@ -160,6 +160,11 @@ const char* fitPointsName(FitPoints f) {
   return "crossings";
 }
 
+int resolvedCrossingOrder(const PssParams& p) {
+  if (p.crossingOrder > 0) return std::clamp(p.crossingOrder, 1, 4);
+  return p.scheme == PssScheme::Slices ? 3 : 4;
+}
+
 PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   PssConstants c;
   const glm::dvec3 s = grid.spacing;
@@ -180,7 +185,7 @@ PssConstants pssConstants(const PssParams& p, const Grid& grid) {
   c.projectVoxels = p.fitPoints == FitPoints::Projected;
   c.fitCrossings = p.fitPoints == FitPoints::Crossings;
   c.crossingErrorScale = std::max(p.crossingError, 0.0) * grid.minSpacing();
-  c.crossingOrder = std::clamp(p.crossingOrder, 1, 3);
+  c.crossingOrder = resolvedCrossingOrder(p);
   c.fallbackSlack = std::max(c.b, unit);
   c.maxShift = unit;
   // The window's semi-axes in mm: (r + 1/2) length units, and never under r + 1/2 voxels along an

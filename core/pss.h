@@ -56,10 +56,13 @@ struct PssParams {
   /// Crossings: an interpolation error off a coarse axis this large (in units of the smallest
   /// spacing) halves a crossing's weight; 0 weighs them alike (README "Anisotropic voxels").
   double crossingError = 0.03;
-  /// Crossings: 1 by linear interpolation along the edge, 2 by the quadratic the Sobel derivatives
-  /// at its ends give, 3 by a blurred step fitted to the four values along it where one fits, else
-  /// the quadratic (README "Beyond the paper").
-  int crossingOrder = 3;
+  /// Crossings: 1 by linear interpolation along the edge, 2 by the quadratic through the four
+  /// values along its line where they rise throughout, 3 by a blurred step fitted to them where one
+  /// fits, else as 2; 4 by the blurred step where it fits, else the Lanczos-3 interpolant of the
+  /// six values along the line (README "Beyond the paper"). 0: 4 for the cell scheme, which tables
+  /// each crossing once, and 3 for the slice passes, whose fragments compute every one
+  /// (resolvedCrossingOrder).
+  int crossingOrder = 0;
   int predictorIterations = 4;   ///< bound on the t / normal iteration of the predictor
   int correctorInnerIterations = 4;
   int reintersections = 4;       ///< bound on restarts from a ray-polynomial intersection
@@ -133,6 +136,10 @@ inline bool pssFallbackApplies(const PssParams& p, const PssVolume& v) {
   return p.fallback && v.surface.kind == SurfaceKind::Iso && v.maxGradient > 0.0;
 }
 
+/// The crossing order a PssParams asks for: its own where given (1..4), else 4 for the cell scheme
+/// and 3 for the slice passes (on llvmpipe the Lanczos roots double the slice passes' time).
+[[nodiscard]] int resolvedCrossingOrder(const PssParams& params);
+
 /// Absolute (mm, value-unit) constants derived once from PssParams and the grid.
 struct PssConstants {
   double h, b, epsilon, kappa, guard, band, a1, a2;
@@ -145,7 +152,7 @@ struct PssConstants {
   double fallbackSlack; ///< mm along the ray: a slice hit this far behind the first crossing is replaced
   bool fitCrossings;    ///< iso-surfaces: the lattice edges' iso-crossings are the fit points
   double crossingErrorScale;  ///< mm: PssParams::crossingError times the smallest spacing
-  int crossingOrder;    ///< 1..3: PssParams::crossingOrder
+  int crossingOrder;    ///< 1..4: PssParams::crossingOrder
   double maxShift;      ///< mm, bound on a projected voxel's shift
   int predictorIterations, correctorInnerIterations;
 };

@@ -1,6 +1,7 @@
 #include "core/shapes.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace isopoint {
 
@@ -42,6 +43,35 @@ double Torus::signedField(const glm::dvec3& p) const {
 }
 double Torus::value(const glm::dvec3& p) const { return ctProfile(signedField(p), blur_); }
 double Torus::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
+
+Shell::Shell(const glm::dvec3& centre, double radius, double thickness, double blur, double level)
+    : centre_(centre), radius_(radius), half_(0.5 * thickness), blur_(blur), level_(level) {
+  const auto profile = [this](double x) { return ctProfile(x - half_, blur_) - ctProfile(x + half_, blur_); };
+  if (!(level > 0.0 && level < 1.0)) throw std::invalid_argument("the shell's level must lie in (0, 1)");
+  if (!(profile(0.0) > level)) throw std::invalid_argument("the shell's peak value does not reach its level: too thin for its blur");
+  // The profile falls monotonically for x > 0 and towards 0 far out.
+  double lo = 0.0, hi = half_ + blur_;
+  while (profile(hi) > level) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-15 * (1.0 + hi); ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (profile(mid) > level ? lo : hi) = mid;
+  }
+  halfIso_ = 0.5 * (lo + hi);
+}
+double Shell::signedField(const glm::dvec3& p) const { return std::abs(glm::length(p - centre_) - radius_) - halfIso_; }
+double Shell::value(const glm::dvec3& p) const {
+  const double x = glm::length(p - centre_) - radius_;
+  return ctProfile(x - half_, blur_) - ctProfile(x + half_, blur_);
+}
+double Shell::distance(const glm::dvec3& p) const { return std::abs(signedField(p)); }
+glm::dvec3 Shell::normal(const glm::dvec3& p) const {
+  // Outward from the wall's material: away from the centre on the outer sphere, towards it on
+  // the inner one.
+  const glm::dvec3 d = p - centre_;
+  const double len = glm::length(d);
+  if (!(len > 0)) return glm::dvec3(0, 0, 1);
+  return (len >= radius_ ? 1.0 : -1.0) * d / len;
+}
 
 Cube::Cube(const glm::dvec3& centre, double halfSide, double blur) : centre_(centre), half_(halfSide), blur_(blur) {}
 double Cube::signedField(const glm::dvec3& p) const {

@@ -56,6 +56,29 @@ class Torus final : public Shape {
   double major_, minor_, blur_;
 };
 
+/// Spherical shell of mid radius R and thickness t: the difference of two blurred steps,
+/// f = Phi((r - R + t/2) / blur) - Phi((r - R - t/2) / blur), as a blurred thin wall (a skull)
+/// is sampled. Its surface at the iso-value `level` is the two spheres r = R +- x*, where x* solves
+/// Phi((x + t/2) / blur) - Phi((x - t/2) / blur) = level (x* -> t/2 as the blur shrinks at level
+/// 0.5; thinner as it grows); the signed field |r - R| - x* is its exact signed distance. Throws
+/// std::invalid_argument where the peak Phi(t / (2 blur)) - Phi(-t / (2 blur)) does not exceed
+/// the level (no surface) or the level is not in (0, 1).
+class Shell final : public Shape {
+ public:
+  Shell(const glm::dvec3& centre, double radius, double thickness, double blur, double level = 0.5);
+  [[nodiscard]] double signedField(const glm::dvec3& p) const override;
+  [[nodiscard]] double value(const glm::dvec3& p) const override;
+  [[nodiscard]] double distance(const glm::dvec3& p) const override;
+  [[nodiscard]] glm::dvec3 normal(const glm::dvec3& p) const override;
+  [[nodiscard]] double isoValue() const override { return level_; }
+  /// Half the distance between the two spheres of the level (x* above).
+  [[nodiscard]] double isoHalfThickness() const { return halfIso_; }
+
+ private:
+  glm::dvec3 centre_;
+  double radius_, half_, blur_, level_, halfIso_ = 0.0;
+};
+
 /// Axis-aligned cube of half side `halfSide` about a centre: sharp edges and corners, the case
 /// that a smooth fit rounds off. Its exact signed distance gives the CT profile.
 class Cube final : public Shape {

@@ -12,7 +12,8 @@ std::vector<std::string> pssKernelFiles() {
 std::vector<std::pair<std::string, std::string>> pssDefines(const PssParams& p, const PssConstants& c, const SurfaceSpec& s) {
   return {{"NB_RADIUS", std::to_string(c.neighbourRadius)},
           {"SURFACE_GRADIENT", s.kind == SurfaceKind::Gradient ? "1" : "0"},
-          {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"}};
+          {"METHOD_CORRECTOR", p.method == PssMethod::PredictorCorrector ? "1" : "0"},
+          {"CROSSING_LANCZOS", c.crossingOrder >= 4 ? "1" : "0"}};
 }
 
 std::vector<std::string> pssUniformNames() {

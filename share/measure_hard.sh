@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Produces the README's hard-case table (issues 12, 13): the PSS's defaults (the cell scheme), the
 # same fits drawn by the slice passes, its fit-point variants and the paper's scheme against the ray caster (plain and --smooth) on anisotropic spheres and tori
-# (1:1, 3:1, 5:1 at noise 0, 0.05, 0.10), Marschner-Lobb (41^3, 64^3) and sharp profiles
-# (blur 0.1, 0.3), all against analytic truth at 256^2.
+# (1:1, 3:1, 5:1 at noise 0, 0.05, 0.10), Marschner-Lobb (41^3, 64^3), sharp profiles
+# (blur 0.1, 0.3) and a two-voxel wall cut at half and at 70 % of its peak, all against analytic
+# truth at 256^2.
 # Usage: share/measure_hard.sh [build/isopoint] [out/hard] [jobs]
 set -euo pipefail
 exe=${1:-build/isopoint}
@@ -21,6 +22,7 @@ for shape in sphere torus; do
 done
 inputs+=("ml_41|synthetic:ml,n=41" "ml_64|synthetic:ml,n=64")
 inputs+=("blur_0.1|synthetic:sphere,n=64,radius=20,blur=0.1" "blur_0.3|synthetic:sphere,n=64,radius=20,blur=0.3")
+inputs+=("shell_0.5|synthetic:shell,n=64,radius=20,thickness=2,blur=0.75" "shell_0.7|synthetic:shell,n=64,radius=20,thickness=2,blur=0.75,level=0.7")
 
 variants=("pss|--method pss" "slices|--method pss --scheme slices" "projected|--method pss --fit-points projected"
   "paper|--method pss --scheme slices --fit-points centres --window box --band 0 --fallback off --length-unit min"

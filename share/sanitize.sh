@@ -20,5 +20,8 @@ labels="solvers_test|fields_test|pss_test|occupancy_test|volumes_test|isolated_r
 # So are the pre-sampling's teapot-scale property checks (20-30 s each under ASan): the same code
 # runs under the sanitizers in their small cases, in one whole teapot and in fuzz_patches' parses.
 heavy='^Cli\.Bench|^Metrics/PresampleUnderMetric\.(PrefixCoversTheSurface|PrefixForIsTheSmallestPrefix|PrefixRadiiAreNonIncreasingAndEndAtD0|CollapsedEdgesDoNotRunAway)/'
+# The tooth's extraction and its point PSS (51 s and 32 s under ASan) likewise: the sphere's and
+# the torus's extraction and the bunny's point PSS run the same code under the sanitizers.
+heavy+='|^Extract\.ToothPointsLieOnThePssRenderSurface$|^PointPss\.ToothSamplesLieOnThePointPssOfThemselves$'
 heavy+='|^Metrics/PresampleUnderMetric\.TeapotHasNoNaNAndNoRepeatedSample/(Domain|Surface)( |$)|^Presample\.(LocalMetricSpreadsTheSamplesOnTheSurface|SurfaceMetricsNeedFewerSamples|TeapotMatchesThePapersDensity)$'
 ctest --test-dir build-asan -j2 --output-on-failure -L "^($labels)\$" -E "$heavy"

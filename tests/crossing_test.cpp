@@ -54,17 +54,21 @@ double crossing(const Step& s, int order) {
 // Peak-to-peak and largest error of a crossing order over the phases t of the edge.
 struct Spread {
   double peakToPeak = 0, worst = 0;
+  int count = 0;  // crossings measured
+  double lo = 1e9, hi = -1e9;
+  void add(double error) {
+    lo = std::min(lo, error), hi = std::max(hi, error);
+    worst = std::max(worst, std::abs(error));
+    peakToPeak = hi - lo;
+    ++count;
+  }
 };
 Spread spreadOver(double sigma, double iso, bool falling, int order) {
-  double lo = 1e9, hi = -1e9;
   Spread out;
   for (int k = 0; k < 40; ++k) {
     const double t = (k + 0.5) / 40.0;
-    const double e = crossing(blurredStep(sigma, iso, t, falling), order) - t;
-    lo = std::min(lo, e), hi = std::max(hi, e);
-    out.worst = std::max(out.worst, std::abs(e));
+    out.add(crossing(blurredStep(sigma, iso, t, falling), order) - t);
   }
-  out.peakToPeak = hi - lo;
   return out;
 }
 
@@ -116,8 +120,9 @@ TEST(EdgeCrossing, TheQuadraticCrossingOfAParabolaIsItsRoot) {
 }
 
 // Walls thinner than the samples: a one-voxel sheet, a shell whose far wall is two voxels on, a
-// ripple. The values do not rise throughout, so every order keeps the straight line (the thin
-// walls' hits stay on their near face: tests/pss_test.cpp PssHardCases).
+// ripple. The values do not rise throughout, so orders 2 and 3 keep the straight line (order 4
+// takes the Lanczos-3 crossing, below; the thin walls' hits stay on their near face with either:
+// tests/pss_test.cpp PssHardCases).
 TEST(EdgeCrossing, WallsThinnerThanTheSamplesKeepTheStraightLine) {
   struct Case {
     double f[6];
@@ -137,6 +142,101 @@ TEST(EdgeCrossing, WallsThinnerThanTheSamplesKeepTheStraightLine) {
   EXPECT_LT(kernel::profileCrossing(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, shell.iso), 0.0);
   EXPECT_EQ(kernel::crossingAlongEdge(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, true, shell.iso, 3),
             kernel::crossingAlongEdge(shell.f[0], shell.f[1], shell.f[2], shell.f[3], shell.f[4], f3, true, shell.iso, 2));
+}
+
+namespace {
+
+// A wall of thickness `width` across x = centre, blurred by sigma: Phi((x - centre + width/2) /
+// sigma) - Phi((x - centre - width/2) / sigma), a skull's bone in one dimension.
+double wallValue(double x, double centre, double width, double sigma) {
+  return normalCdf((x - centre + 0.5 * width) / sigma) - normalCdf((x - centre - 0.5 * width) / sigma);
+}
+
+// Peak-to-peak and largest error of a crossing order over a wall whose near face (where its value
+// is iso) moves through the edge [0, 1] in 40 steps, rising into the wall and falling out of it.
+// The face's offset from the wall's middle by bisection on wallValue.
+Spread wallSpread(double width, double sigma, double iso, int order) {
+  double a = 0, b = 10;
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (a + b);
+    (wallValue(m, 0, width, sigma) > iso ? a : b) = m;
+  }
+  const double half = 0.5 * (a + b);
+  Spread out;
+  for (int k = 0; k < 40; ++k)
+    for (bool falling : {false, true}) {
+      const double face = (k + 0.5) / 40.0;  // on the edge
+      double f[6];
+      for (int i = 0; i < 6; ++i) {
+        const double x = falling ? 1.0 - (i - 2) : i - 2;
+        f[i] = wallValue(x, face + half, width, sigma);
+      }
+      const double truth = falling ? 1.0 - face : face;
+      if ((f[2] < iso) == (f[3] < iso)) continue;  // both faces on the edge
+      out.add(kernel::crossingAlongEdge(f[0], f[1], f[2], f[3], f[4], f[5], true, iso, order) - truth);
+    }
+  return out;
+}
+
+}  // namespace
+
+// Order 4, the cell scheme's default: where no blurred step fits the six values (a wall thinner than five
+// voxels), the crossing of their Lanczos-3 interpolant, which follows a blurred wall's profile
+// where the straight line rings (a two-voxel skull at 70 % of its rise: 0.014 voxel peak to peak
+// against 0.55), and the blurred step still holds on steps. Where order 3 keeps the quadratic (a
+// wall three voxels thick at half its rise) the quadratic is closer: 0.012 against 0.033, both
+// under the straight line's 0.057.
+TEST(EdgeCrossing, ThinWallsCrossingsFollowTheirProfileWhereTheStraightLineRings) {
+  // Each wall with the most order 4's peak to peak may be of order 3's: well under it above the
+  // wall's middle, where order 3 keeps the straight line (measured 0.02-0.24x); at its middle
+  // about order 3's or, on the three-voxel wall whose quadratic order 3 keeps, up to 2.7x it.
+  struct Wall {
+    double width, sigma, iso, ofOrder3;
+  };
+  for (const Wall& w : {Wall{1.5, 0.75, 0.5, 0.3}, Wall{1.5, 1.0, 0.5, 0.1}, Wall{2.0, 0.75, 0.5, 0.3}, Wall{2.0, 0.75, 0.7, 0.1},
+                        Wall{2.0, 1.0, 0.5, 0.2}, Wall{3.0, 0.75, 0.5, 3.0}, Wall{3.0, 0.75, 0.7, 0.3}, Wall{3.0, 1.0, 0.5, 1.2},
+                        Wall{3.0, 1.0, 0.7, 0.1}}) {
+    const Spread linear = wallSpread(w.width, w.sigma, w.iso, 1), step = wallSpread(w.width, w.sigma, w.iso, 3),
+                 lanczos = wallSpread(w.width, w.sigma, w.iso, 4);
+    std::printf("wall %.1f, blur %.2f, iso %.1f: peak to peak linear %.4f, order 3 %.4f, order 4 %.4f (worst %.4f, %d crossings)\n",
+                w.width, w.sigma, w.iso, linear.peakToPeak, step.peakToPeak, lanczos.peakToPeak, lanczos.worst, lanczos.count);
+    SCOPED_TRACE(testing::Message() << "wall " << w.width << ", blur " << w.sigma << ", iso " << w.iso);
+    EXPECT_GE(lanczos.count, 40);  // the near face crosses the edge in most of the 80 placements
+    EXPECT_LT(lanczos.peakToPeak, 0.65 * linear.peakToPeak);  // measured 0.02-0.57x
+    EXPECT_LT(lanczos.worst, 0.035);                           // measured 0.002-0.030
+    EXPECT_LT(lanczos.peakToPeak, w.ofOrder3 * step.peakToPeak);
+  }
+  for (double sigma : {0.75, 1.0})
+    for (double iso : {0.5, 0.3}) {
+      const Spread step = spreadOver(sigma, iso, false, 3), lanczos = spreadOver(sigma, iso, false, 4);
+      EXPECT_LE(lanczos.peakToPeak, step.peakToPeak + 1e-12) << sigma << " " << iso;
+    }
+}
+
+// The Lanczos-3 interpolant passes through the samples, and its crossing is a root of it on the
+// edge, also where the six values are a ripple or noise. Order 4 takes it there, but not on a
+// single voxel rising from flat ground (a binary volume's sheet or wire: the straight line stays)
+// nor on values along a line (a plane: the quadratic, exact there, stays).
+TEST(EdgeCrossing, TheLanczosCrossingIsARootOfTheInterpolantOnTheEdge) {
+  struct Case {
+    double f[6];
+    double iso;
+    bool spike;
+  };
+  for (const Case& c : {Case{{0, 0, 0, 1, 0, 0}, 0.9, true}, Case{{0, 0, 1, 0, 0, 0}, 0.9, true}, Case{{0, 0.1, 0.3, 0.8, 0.7, 0.2}, 0.5, false},
+                        Case{{0.5, 0.2, 0.1, 0.6, 0.9, 0.3}, 0.4, false}, Case{{0.9, -0.4, 0.45, 0.55, -0.3, 1.2}, 0.5, false}}) {
+    const double* f = c.f;
+    EXPECT_NEAR(kernel::lanczosValue(f[0], f[1], f[2], f[3], f[4], f[5], 0.0), f[2], 1e-12);
+    EXPECT_NEAR(kernel::lanczosValue(f[0], f[1], f[2], f[3], f[4], f[5], 1.0), f[3], 1e-12);
+    const double root = kernel::lanczosCrossing(f[0], f[1], f[2], f[3], f[4], f[5], c.iso);
+    EXPECT_GE(root, 0.0);
+    EXPECT_LE(root, 1.0);
+    EXPECT_NEAR(kernel::lanczosValue(f[0], f[1], f[2], f[3], f[4], f[5], root), c.iso, 2e-4 * std::abs(f[3] - f[2])) << f[2] << "," << f[3];
+    const double t = kernel::crossingAlongEdge(f[0], f[1], f[2], f[3], f[4], f[5], true, c.iso, 4);
+    EXPECT_DOUBLE_EQ(t, c.spike ? (c.iso - f[2]) / (f[3] - f[2]) : root) << f[2] << "," << f[3];
+  }
+  const auto line = [](double x) { return 0.3 + 0.2 * x; };
+  EXPECT_NEAR(kernel::crossingAlongEdge(line(-2), line(-1), line(0), line(1), line(2), line(3), true, line(0.37), 4), 0.37, 1e-12);
 }
 
 // The CPU build tables each crossing edge of the crossing cells' bricks once
@@ -175,7 +275,7 @@ TEST(EdgeCrossingTable, HoldsEachEdgesCrossingAsTheFitsWouldComputeIt) {
             const double expected =
                 !four ? (0.5 - value(0)) / (value(1) - value(0))
                       : kernel::crossingAlongEdge(all ? value(-2) : 0.0, value(-1), value(0), value(1), value(2), all ? value(3) : 0.0,
-                                                  all, 0.5, 3);
+                                                  all, 0.5, resolvedCrossingOrder(params));
             EXPECT_NEAR(got, expected, 1e-6) << x << "," << y << "," << z << " axis " << axis;
           }
     EXPECT_GT(crossing, 1000u);
@@ -222,6 +322,16 @@ std::vector<double> normalRipple(const HitImage& h, double reach) {
   return out;
 }
 
+// The hard-case table's camera (README "Hard cases"): orbit view at 3 bounding radii, size n x n.
+RenderSettings orbitSettings(int n) {
+  RenderSettings s;
+  s.width = s.height = n;
+  s.camera.view = ViewPreset::Orbit;
+  s.camera.distance = 3;
+  s.camera.fitDistance = false;
+  return s;
+}
+
 // The RMS of a ripple image over the pixels `where` is at most `limit` (and both are measured).
 double rmsWhere(const std::vector<double>& ripple, const std::vector<double>& where, double limit) {
   double sum = 0;
@@ -241,11 +351,7 @@ double rmsWhere(const std::vector<double>& ripple, const std::vector<double>& wh
 // skull's right side reads 1.39 grey levels against the ray caster's 1.41 and 2.08 with straight
 // lines).
 TEST(EdgeCrossing, TheDemosNormalsRippleNoMoreThanTheRayCastersWhereStraightLinesRing) {
-  RenderSettings s;
-  s.width = s.height = 256;
-  s.camera.view = ViewPreset::Orbit;
-  s.camera.distance = 3;
-  s.camera.fitDistance = false;
+  RenderSettings s = orbitSettings(256);
   const Grid demo = makeSynthetic(kDemoInput);
   RenderSettings linear = s, ray = s;
   linear.pss.crossingOrder = 1;
@@ -270,5 +376,50 @@ TEST(EdgeCrossing, TheDemosNormalsRippleNoMoreThanTheRayCastersWhereStraightLine
   EXPECT_LE(ripple, 1.6 * casterRipple);  // measured 1.4x
   EXPECT_GT(straightRipple, 5.0 * casterRipple);  // measured 11x: the rings
   EXPECT_LT(ripple, 0.2 * straightRipple);
-  EXPECT_EQ(pss.pss.crossingOrder, 3);
+  EXPECT_EQ(pss.pss.crossingOrder, 4);
+}
+
+// Thin walls cut above half their rise ("Known weak spots" before order 4: the 64^3 phantom's
+// two-voxel skull showed rings where the ray caster showed none). synthetic:shell, a two-voxel wall
+// blurred by 0.75 voxel cut at 70 % of its peak: with the straight line that orders 1-3 keep on
+// such walls the fits' normals ring (1.75 degrees mean against the truth); with the Lanczos-3
+// crossings they follow it (0.23 degrees), under the ray caster's 2.05, and so does the RMS.
+TEST(EdgeCrossing, AThinWallCutAboveItsMiddleNoLongerRings) {
+  RenderSettings s = orbitSettings(192);
+  const Grid shell = makeSynthetic("synthetic:shell,n=64,radius=20,thickness=2,blur=0.75,level=0.7");
+  RenderSettings step = s, ray = s;
+  step.pss.crossingOrder = 3;
+  ray.method = "raycast";
+  const RenderRun pss = renderGrid(shell, s, &test::headlessContext()), stepped = renderGrid(shell, step, &test::headlessContext()),
+                  caster = renderGrid(shell, ray, &test::headlessContext());
+  ASSERT_TRUE(pss.error && stepped.error && caster.error);
+  std::printf("shell at 70 %%: normals %.2f / %.2f / %.2f degrees, RMS %.4f / %.4f / %.4f voxel (order 4 / order 3 / ray caster)\n",
+              pss.error->normalMeanDeg, stepped.error->normalMeanDeg, caster.error->normalMeanDeg, pss.error->rmsVox,
+              stepped.error->rmsVox, caster.error->rmsVox);
+  EXPECT_EQ(pss.pss.crossingOrder, 4);
+  EXPECT_LT(pss.error->normalMeanDeg, 0.3 * stepped.error->normalMeanDeg);
+  EXPECT_LT(pss.error->normalMeanDeg, 0.3 * caster.error->normalMeanDeg);
+  EXPECT_LT(pss.error->rmsVox, caster.error->rmsVox);
+  EXPECT_GE(pss.error->coverage, caster.error->coverage - 1e-4);
+}
+
+// Issue 12's Marschner-Lobb goal (README "Hard cases", 256^2): the PSS's RMS against the truth at
+// most the ray caster's, at its coverage. At 41^3 the field's ripples are two to three voxels long:
+// the four values along an edge rarely rise throughout, and the straight line that order 3 keeps
+// there left the PSS at 1.01x the ray caster's (0.2881 against 0.2847); the Lanczos-3 crossings
+// take it to 0.2802. At 64^3 0.141 against 0.261.
+TEST(EdgeCrossing, MarschnerLobbIsNearerTheTruthThanTheRayCaster) {
+  RenderSettings s = orbitSettings(256);
+  s.countFragments = false;
+  RenderSettings ray = s;
+  ray.method = "raycast";
+  for (const char* spec : {"synthetic:ml,n=41", "synthetic:ml,n=64"}) {
+    const Grid ml = makeSynthetic(spec);
+    const RenderRun pss = renderGrid(ml, s, &test::headlessContext()), caster = renderGrid(ml, ray, &test::headlessContext());
+    ASSERT_TRUE(pss.error && caster.error) << spec;
+    std::printf("%s: RMS %.4f against the ray caster's %.4f, coverage %.4f (%.4f)\n", spec, pss.error->rmsVox, caster.error->rmsVox,
+                pss.error->coverage, caster.error->coverage);
+    EXPECT_LE(pss.error->rmsVox, caster.error->rmsVox) << spec;
+    EXPECT_GE(pss.error->coverage, caster.error->coverage - 1e-4) << spec;
+  }
 }

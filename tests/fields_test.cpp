@@ -179,6 +179,44 @@ TEST(Shapes, SphereAndTorusValuesAreHalfOnTheSurface) {
   EXPECT_NEAR(t.distance({0, 0, 0}), std::hypot(8.0, 0.0) - 2.0, 1e-12);
 }
 
+// synthetic:shell: its two spheres are where the value is the level, its signed field is the
+// distance to the nearer of them (negative in the wall), and it is refused where the wall's peak
+// does not reach the level.
+TEST(Shapes, TheShellsSurfaceIsWhereItsValueIsTheLevel) {
+  const glm::dvec3 c(30, 30, 30);
+  for (double level : {0.5, 0.7})
+    for (double blur : {0.3, 0.75, 0.9}) {  // a 2-voxel wall's peak: 0.68 at blur 1
+      const Shell shell(c, 20, 2, blur, level);
+      const double x = shell.isoHalfThickness();
+      SCOPED_TRACE(testing::Message() << "level " << level << ", blur " << blur);
+      // The wall's profile written out with std::erfc, independently of ctProfile.
+      const auto profile = [&](double r) {
+        const auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+        return cdf((r - 19.0) / blur) - cdf((r - 21.0) / blur);
+      };
+      EXPECT_NEAR(profile(20 + x), level, 1e-12);
+      EXPECT_NEAR(profile(20 - x), level, 1e-12);
+      EXPECT_NEAR(shell.value(c + glm::dvec3(0, 20 + x, 0)), level, 1e-12);
+      EXPECT_GT(shell.value(c + glm::dvec3(0, 0, 20)), level);
+      EXPECT_NEAR(shell.signedField(c + glm::dvec3(20 + x + 1.5, 0, 0)), 1.5, 1e-12);
+      EXPECT_NEAR(shell.signedField(c + glm::dvec3(0, 0, 20 - x - 2.0)), 2.0, 1e-12);
+      EXPECT_LT(shell.signedField(c + glm::dvec3(20, 0, 0)), 0.0);
+      EXPECT_NEAR(glm::dot(shell.normal(c + glm::dvec3(0, 0, 18.5)), glm::dvec3(0, 0, -1)), 1.0, 1e-12);
+      EXPECT_EQ(shell.isoValue(), level);
+    }
+  // A sharp wall's level-0.5 surface is the wall's faces; a blurred one's lies inside them.
+  EXPECT_NEAR(Shell(c, 20, 2, 0.05).isoHalfThickness(), 1.0, 1e-9);
+  EXPECT_LT(Shell(c, 20, 2, 1.0).isoHalfThickness(), 0.99);
+  EXPECT_THROW(Shell(c, 20, 1, 1.0, 0.5), std::invalid_argument);  // peak 0.38
+  EXPECT_THROW(Shell(c, 20, 2, 0.5, 1.0), std::invalid_argument);
+  const Grid g = makeSynthetic("synthetic:shell,n=32,radius=10,thickness=3,blur=0.5,level=0.6");
+  ASSERT_TRUE(g.truth);
+  EXPECT_EQ(*g.suggestedIso, 0.6);
+  EXPECT_THROW((void)makeSynthetic("synthetic:shell,n=32,thickness=0.5"), VolumeError);
+  EXPECT_THROW((void)makeSynthetic("synthetic:shell,n=32,radius=4,thickness=9"), VolumeError);
+  EXPECT_THROW((void)makeSynthetic("synthetic:shell,n=32,R=4"), VolumeError);
+}
+
 TEST(Shapes, MarschnerLobbDistanceIsZeroOnItsIsoSurface) {
   MarschnerLobb ml({20, 20, 20}, 20);
   // Walk down the z axis until rho crosses 0.5; the crossing is on the surface.

@@ -53,9 +53,9 @@ TEST(SlimMethod, APointSphereComesBackAsTheSphereWithItsCurvature) {
 TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
   // The volume path: the PSS samples of every crossing cell, fitted once, against the PSS itself
   // and the ray caster on the same camera. Issue 14 asks for an error against truth <= 1.5 x the
-  // PSS's: met on the torus (0.0053 against 0.0039 voxel at 160^2); on the sphere it was (0.0069
-  // against 0.0048) until the blurred-step crossings took the PSS to 0.0014 while the SLIM's own
-  // fits, whose samples lie within 0.001 voxel RMS of the sphere, stay at 0.0068 (README, SLIM).
+  // PSS's: the torus 0.0053 against 0.0039 voxel at 160^2, the sphere 0.0015 against 0.0014 (with
+  // the order-3 crossings, whose straight lines on some edges put a few samples 0.09 voxel off,
+  // the sphere's SLIM was 0.0068: 4.9x).
   for (const char* spec : {"synthetic:sphere,n=64", "synthetic:torus,n=64"}) {
     SCOPED_TRACE(spec);
     const RenderRun slim = runRender(slimSettings(spec));
@@ -63,7 +63,7 @@ TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
     const RenderRun ray = runRender(slimSettings(spec, "raycast"));
     ASSERT_TRUE(slim.error && pss.error && ray.error);
     EXPECT_LT(slim.error->rmsVox, ray.error->rmsVox);
-    EXPECT_LE(slim.error->rmsVox, (std::string(spec).find("torus") != std::string::npos ? 1.5 : 6.0) * pss.error->rmsVox);
+    EXPECT_LE(slim.error->rmsVox, 1.5 * pss.error->rmsVox);
     EXPECT_LE(slim.error->normalMeanDeg, 1.5 * pss.error->normalMeanDeg);
     EXPECT_GE(slim.error->coverage, pss.error->coverage - 0.005);
     EXPECT_GT(slim.counter("slim_points"), 1000u);

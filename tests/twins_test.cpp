@@ -382,9 +382,11 @@ TEST(KernelTwins, EdgeCrossingsAgreeOnStepsParabolasAndThinWalls) {
   cases.push_back({0, 0, 0, 1, 0, 0, 0.9});             // a one-voxel sheet
   cases.push_back({0, 0.1, 0.3, 0.8, 0.7, 0.2, 0.5});   // a shell's peak two voxels on
   cases.push_back({0, 0.02, 0.3, 0.7, 0.98, 0.3, 0.5}); // a step whose far side falls back
+  cases.push_back({0.0, 0.07, 0.47, 0.79, 0.52, 0.1, 0.7});  // a two-voxel wall at 70 % of its peak (order 4: Lanczos-3)
+  cases.push_back({0.9, -0.4, 0.45, 0.55, -0.3, 1.2, 0.5});  // noise
   std::vector<Row> rows;
   for (const auto& c : cases)
-    for (int order : {1, 2, 3}) {
+    for (int order : {1, 2, 3, 4}) {
       Row r;
       r.in[0] = glm::vec4(float(c[0]), float(c[1]), float(c[2]), float(c[3]));
       r.in[1] = glm::vec4(float(c[4]), float(c[5]), float(c[6]), float(order));
@@ -394,7 +396,7 @@ TEST(KernelTwins, EdgeCrossingsAgreeOnStepsParabolasAndThinWalls) {
   const std::vector<glm::vec4> out = probe().run(gpu::ProbeKernel::Crossing, flatten(rows));
   std::size_t row = 0, fitted = 0;
   for (const auto& c : cases)
-    for (int order : {1, 2, 3}) {
+    for (int order : {1, 2, 3, 4}) {
       const glm::vec4 gpu = output(out, row++, 0);
       const double cpu = kernel::crossingAlongEdge(c[0], c[1], c[2], c[3], c[4], c[5], true, c[6], order);
       const double profile = kernel::profileCrossing(c[0], c[1], c[2], c[3], c[4], c[5], c[6]);
@@ -468,7 +470,7 @@ void sliceCandidates(const PreparedScene& p, const PssParams& params, const Came
 // isotropic/anisotropic spacing, for each radius 1-4 and both surface kinds (one test each, so
 // ctest runs them in parallel; the shader variants are the radius and the surface kind). Two
 // levels: every ray step of the CPU's slice walk run by the GPU's kernel (a compute probe) against
-// the CPU's, and whole renders. The radius-4 box with the corrector is compared at the kernel level
+// the CPU's, and whole renders (from radius 3 for the default fit only). The radius-4 box with the corrector is compared at the kernel level
 // only: its ray steps run up to LOOP_BUDGET loop iterations, and its llvmpipe renders differ from
 // the CPU's on 1-38 % of the pixels while the same kernel in the compute probe agrees, and so do
 // the predictor's renders at that radius: consistent with llvmpipe ending all loops of a fragment
@@ -534,6 +536,11 @@ TEST_P(RenderTwins, GpuMatchesCpuOnEveryCombination) {
           // 6-11 of 276 pixels differ, by at most 0.032 voxel).
           if (window == NeighbourWindow::Box && radius == 4) continue;
           if (window == NeighbourWindow::Box && polish && grid.spacing.z != grid.spacing.x) continue;
+          // From radius 3 the renders (10-14 s each on llvmpipe) run for the default fit only: the
+          // slice passes around the kernel are the same code at every radius, and radius 1 and 2
+          // render every combination; the kernel level above still runs every one.
+          const bool defaultFit = window == NeighbourWindow::Smooth && fit == FitPoints::Crossings && !polish;
+          if (radius >= 3 && !defaultFit) continue;
           RenderRun gpuRun = renderGrid(grid, s, &context());
           s.backend = "cpu";
           RenderRun cpuRun = renderGrid(grid, s);

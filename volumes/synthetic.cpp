@@ -117,6 +117,22 @@ std::shared_ptr<const Shape> makeSyntheticShape(const SyntheticSurface& s, doubl
 
 namespace {
 
+// synthetic:shell: mid radius (default n/3) and thickness (default 2), in the smallest spacing's
+// units like the blur, and the level of its surface (default 0.5; a skull's bone rendered above
+// the middle of its rise is 0.7).
+std::shared_ptr<const Shape> makeShell(const SyntheticSpec& spec, int n, double blur) {
+  const glm::dvec3 spacing = syntheticSpacing(spec);
+  const double unit = std::min(spacing.x, std::min(spacing.y, spacing.z));
+  const double radius = spec.number("radius", n / 3.0 * unit), thickness = spec.number("thickness", 2.0 * unit);
+  if (!(radius > 0 && thickness > 0)) throw VolumeError(spec.text, "radius and thickness must be positive");
+  if (!(thickness < 2 * radius)) throw VolumeError(spec.text, "thickness must be less than twice the radius");
+  try {
+    return std::make_shared<Shell>(0.5 * (glm::dvec3(n - 1) * spacing), radius, thickness, blur * unit, spec.number("level", 0.5));
+  } catch (const std::invalid_argument& e) {
+    throw VolumeError(spec.text, e.what());
+  }
+}
+
 struct Spec {
   SyntheticSpec parsed;
   int n = 0;
@@ -125,16 +141,17 @@ struct Spec {
 Spec checkSpec(const std::string& specText) {
   Spec spec{parseSyntheticSpec(specText, "synthetic:"), 0};
   const SyntheticSpec& s = spec.parsed;
-  if (s.shape.empty()) throw VolumeError(specText, "missing shape name (sphere, torus, ml or phantom)");
+  if (s.shape.empty()) throw VolumeError(specText, "missing shape name (sphere, torus, cube, shell, ml or phantom)");
   static const std::map<std::string, std::set<std::string>> allowed = {
       {"sphere", {"n", "noise", "seed", "blur", "radius", "sx", "sy", "sz"}},
       {"torus", {"n", "noise", "seed", "blur", "R", "r", "sx", "sy", "sz"}},
       {"cube", {"n", "noise", "seed", "blur", "a", "sx", "sy", "sz"}},
+      {"shell", {"n", "noise", "seed", "blur", "radius", "thickness", "level", "sx", "sy", "sz"}},
       {"ml", {"n", "noise", "seed"}},
       {"phantom", {"n", "noise", "seed", "blur"}}};
   auto shapeKeys = allowed.find(s.shape);
   if (shapeKeys == allowed.end())
-    throw VolumeError(specText, "unknown synthetic shape '" + s.shape + "' (expected sphere, torus, cube, ml or phantom)");
+    throw VolumeError(specText, "unknown synthetic shape '" + s.shape + "' (expected sphere, torus, cube, shell, ml or phantom)");
   checkSyntheticKeys(s, shapeKeys->second, "synthetic:" + s.shape);
   spec.n = syntheticN(s, s.shape == "ml" ? 41 : s.shape == "phantom" ? 128 : 64);
   (void)syntheticSeed(s);
@@ -142,6 +159,7 @@ Spec checkSpec(const std::string& specText) {
   if (noise < 0) throw VolumeError(specText, "noise must not be negative");
   if (!(blur > 0)) throw VolumeError(specText, "blur must be positive");
   (void)syntheticSpacing(s);
+  if (s.shape == "shell") (void)makeShell(s, spec.n, blur);
   return spec;
 }
 
@@ -181,6 +199,8 @@ Grid makeSynthetic(const std::string& specText) {
   std::function<double(const glm::dvec3&)> sample;
   if (hasSyntheticSurface(spec.shape)) {
     g.truth = makeSyntheticShape(syntheticSurface(spec, n, spacing), blur * g.minSpacing());
+  } else if (spec.shape == "shell") {
+    g.truth = makeShell(spec, n, blur);
   } else if (spec.shape == "ml") {
     g.truth = std::make_shared<MarschnerLobb>(centre, halfExtent);
   }

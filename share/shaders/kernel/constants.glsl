@@ -4,6 +4,12 @@
 // Neighbourhoods: the lattice radius is at most PSS_MAX_RADIUS voxels; a shader variant sizes its
 // arrays for NB_RADIUS (a define; the C++ reference takes the largest).
 KCONST int PSS_MAX_RADIUS = 4;
+// Whether the Lanczos-3 crossings (crossing order 4) are compiled in: a define, so that the slice
+// passes at orders 1-3 do not carry their code (1.5x their fragments' time on llvmpipe); the C++
+// reference always has them and takes the order at run time.
+#ifndef CROSSING_LANCZOS
+#define CROSSING_LANCZOS 1
+#endif
 #ifndef NB_RADIUS
 #define NB_RADIUS 4
 #endif
@@ -39,6 +45,8 @@ KCONST real PROFILE_MIN_STEP = 1e-3;        // of the edge's step: the least its
 KCONST real PROFILE_MAX_CENTRE = 2.0;       // voxels: how far from the edge's middle the blurred step's centre may lie (the six values span 2.5 on each side)
 KCONST real PROFILE_MIN_BLUR = 0.2;         // voxels: the sharpest blur the four samples resolve
 KCONST real PROFILE_MAX_RESIDUAL = 0.2;     // of the step's height: how far the values two voxels out may lie from a blurred step's
+KCONST real LANCZOS_FLAT = 0.02;            // of a spike's step: how far its neighbours may differ from the values beyond them for it to rise from flat ground (a binary volume's voxel)
+KCONST real LANCZOS_MIN_BEND = 0.01;        // of the edge's step: the least second difference among the six values for the Lanczos-3 crossing (below, a line: a plane, a distance field of radius over 100 voxels)
 KCONST real PROFILE_MAX_MOVE = 0.25;        // voxels: how far from the quadratic's crossing a blurred-step crossing may move
 KCONST real SETTLE_TOLERANCE = 1e-3;        // of h: the predictor and corrector iterations stop when t moves less
 KCONST real GUARD_GRADIENT_FRACTION = 0.5;  // gradient surfaces: the hit needs half the threshold

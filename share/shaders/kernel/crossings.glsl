@@ -79,6 +79,91 @@ real profileCrossing(real fm2, real fm, real f0, real f1, real f2, real f3, real
   return clamp(mu + s * 1.41421356237309505 * erfinvApprox(e), 0.0, 1.0);
 }
 
+// The six values' Lanczos-3 interpolant at t in [0, 1] of the edge (fm2 at -2 .. f3 at 3),
+// sum L(t - i) f_i / sum L(t - i) with L(u) = sinc(u) sinc(u / 3) (Duchon 1979), normalised by its
+// weights so that a constant stays constant. sin(pi (t - i)) = (-1)^i sin(pi t) is common to every
+// weight and cancels, and sin(pi (t - i) / 3) is sin(pi t / 3) and cos(pi t / 3) turned by the
+// constant i pi / 3: two sines for the six weights.
+real lanczosValue(real fm2, real fm, real f0, real f1, real f2, real f3, real t) {
+  if (t <= 1e-6) return f0;
+  if (t >= 1.0 - 1e-6) return f1;
+  real s = sin(1.04719755119659775 * t), c = cos(1.04719755119659775 * t);  // pi t / 3
+  real h = 0.86602540378443865 * c;                                          // sqrt(3)/2 cos
+  // (-1)^i sin(pi (t - i) / 3) / (t - i)^2 for i = -2 .. 3
+  real w0 = (-0.5 * s + h) / ((t + 2.0) * (t + 2.0));
+  real w1 = -(0.5 * s + h) / ((t + 1.0) * (t + 1.0));
+  real w2 = s / (t * t);
+  real w3 = -(0.5 * s - h) / ((t - 1.0) * (t - 1.0));
+  real w4 = (-0.5 * s - h) / ((t - 2.0) * (t - 2.0));
+  real w5 = s / ((t - 3.0) * (t - 3.0));
+  return (w0 * fm2 + w1 * fm + w2 * f0 + w3 * f1 + w4 * f2 + w5 * f3) / (w0 + w1 + w2 + w3 + w4 + w5);
+}
+
+// Whether the six values bend: a second difference among them of at least LANCZOS_MIN_BEND of the
+// edge's step. Where they do not (a plane, a wide distance field: a line to within that) the
+// windowed sinc, which keeps constants but not lines, would move the crossing by up to 0.006
+// voxel, and the quadratic is exact. (Making it keep lines, by interpolating what the straight
+// line through f0 and f1 leaves, cost Marschner-Lobb 41^3 5 % and the thin walls up to 2x.)
+bool sixValuesBend(real fm2, real fm, real f0, real f1, real f2, real f3) {
+  real bend = max(max(abs(fm2 - 2.0 * fm + f0), abs(fm - 2.0 * f0 + f1)), max(abs(f0 - 2.0 * f1 + f2), abs(f1 - 2.0 * f2 + f3)));
+  return bend >= LANCZOS_MIN_BEND * abs(f1 - f0);
+}
+
+// Whether b rises (or falls) from flat ground on both sides in one sample: its neighbours a and c
+// equal the values beyond them (a2, c2) to within LANCZOS_FLAT of its step from each. A single
+// voxel of a binary volume (a wire, a sheet) does; a blurred field's peak does not, its
+// neighbours still rise towards it. No interpolant through the samples knows where such a spike's
+// surface lies, and the straight line (the trilinear surface) stays.
+bool isSpike(real a2, real a, real b, real c, real c2) {
+  bool extreme = (b > a && b > c) || (b < a && b < c);
+  return extreme && abs(a - a2) <= LANCZOS_FLAT * abs(b - a) && abs(c - c2) <= LANCZOS_FLAT * abs(b - c);
+}
+
+// One Illinois step on [a, b] with g(a) = ga, g(b) = gb of opposite signs; `side` remembers which end
+// moved last, whose far end's value is halved when the same end moves again.
+void illinoisStep(INOUT(real) a, INOUT(real) b, INOUT(real) ga, INOUT(real) gb, INOUT(int) side, INOUT(real) t, real fm2, real fm,
+                  real f0, real f1, real f2, real f3, real iso) {
+  if (ga == gb) return;
+  t = clamp((a * gb - b * ga) / (gb - ga), 0.0, 1.0);
+  real g = lanczosValue(fm2, fm, f0, f1, f2, f3, t) - iso;
+  if (g * gb > 0.0) {
+    b = t;
+    gb = g;
+    if (side == -1) ga *= 0.5;
+    side = -1;
+  } else if (g * ga > 0.0) {
+    a = t;
+    ga = g;
+    if (side == 1) gb *= 0.5;
+    side = 1;
+  } else {
+    ga = gb = g;  // a root: the steps after this one keep t
+  }
+}
+
+// The crossing of the six values' Lanczos-3 interpolant on the edge (not in paper 001): where no
+// blurred step fits them, a thin wall, a plate or a ripple, the samples of a field blurred by the
+// scanner are still nearly band-limited, and the windowed sinc reconstructs it between them. On a
+// two-voxel wall blurred by 0.75 voxel, cut at 70 % of its peak (a skull's bone), the crossing is off
+// by 0.014 voxel peak to peak where the straight line is off by 0.55 (README "Beyond the paper"). The interpolant passes through f0 and f1, which bracket the
+// iso-value: its root there by six steps of the Illinois variant of regula falsi.
+real lanczosCrossing(real fm2, real fm, real f0, real f1, real f2, real f3, real iso) {
+  real a = 0.0, b = 1.0, ga = f0 - iso, gb = f1 - iso;
+  real t = ga / (ga - gb);
+  int side = 0;
+  // Written out, not a loop: llvmpipe ends every loop of a shader invocation after 65535
+  // iterations in all (README, GL facts), and the radius-4 fits' crossings already come near that.
+  // Six steps put the root within 2e-4 of the edge's step of the iso-value (a voxel's spike at
+  // 90 %, the worst tested), far under the interpolant's own error.
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  illinoisStep(a, b, ga, gb, side, t, fm2, fm, f0, f1, f2, f3, iso);
+  return t;
+}
+
 // Where the value passes the iso-value along an edge, t in [0, 1] (not in paper 001), from the four
 // values fm, f0, f1, f2 along its line (tLinear: the straight line through f0 and f1). The straight
 // line misplaces the crossing of a CT-like profile by a fraction of a voxel that depends on where the
@@ -88,12 +173,24 @@ real profileCrossing(real fm2, real fm, real f0, real f1, real f2, real f3, real
 // f0 + (f1 - f0) t + c t (t - 1) with c = (fm - f0 - f1 + f2) / 4 (0.018 voxel), and order 3 the
 // blurred step (profileCrossing; 0.0002 voxel) where it fits within PROFILE_MAX_MOVE of that. Four
 // values that do not rise throughout are a wall thinner than three voxels (a sheet, a shell, a
-// wire), a ripple or noise: the straight line stays, as the ray caster's.
+// wire), a ripple or noise: orders 2 and 3 keep the straight line there, as the ray caster's.
+// Order 4 (the default) takes the blurred step wherever it fits and the Lanczos-3 interpolant's
+// crossing everywhere else (lanczosCrossing): thin walls lose the rings the straight line gave
+// them, and Marschner-Lobb's ripples are followed closer than by any of the others.
 real crossingAlongEdge(real fm2, real fm, real f0, real f1, real f2, real f3, bool six, real iso, int order) {
   real df = f1 - f0;
   real tLinear = (iso - f0) / df;
   if (order < 2) return tLinear;
-  if (!((f0 - fm) * df > 0.0) || !((f2 - f1) * df > 0.0)) return tLinear;
+  bool rising = (f0 - fm) * df > 0.0 && (f2 - f1) * df > 0.0;
+#if CROSSING_LANCZOS
+  if (order >= 4 && six) {
+    real tStep = rising ? profileCrossing(fm2, fm, f0, f1, f2, f3, iso) : -1.0;
+    if (tStep >= 0.0) return tStep;
+    if (sixValuesBend(fm2, fm, f0, f1, f2, f3) && !isSpike(fm2, fm, f0, f1, f2) && !isSpike(fm, f0, f1, f2, f3))
+      return lanczosCrossing(fm2, fm, f0, f1, f2, f3, iso);
+  }
+#endif
+  if (!rising) return tLinear;
   real c = clamp(0.25 * (fm - f0 - f1 + f2), -CROSSING_CURVATURE_CAP * abs(df), CROSSING_CURVATURE_CAP * abs(df));
   // c t^2 + (df - c) t + (f0 - iso) = 0, monotone on the edge while |c| < |df|: its root there in
   // the stable form.
