@@ -6,6 +6,7 @@
 // the CPU blend, the file format and the GL renderer.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -81,6 +82,31 @@ struct SlimModel {
 [[nodiscard]] inline glm::dvec3 slimPolyHessian(const std::array<double, kSlimMaxCoefficients>& a, double u, double v) {
   return {2.0 * a[3] + 6.0 * a[6] * u + 2.0 * a[7] * v, a[4] + 2.0 * a[7] * u + 2.0 * a[8] * v,
           2.0 * a[5] + 2.0 * a[8] * u + 6.0 * a[9] * v};
+}
+
+/// A range [lo, hi] holding poly(u, v) over the disc u^2 + v^2 <= R^2, for the renderer's
+/// footprint of a surfel's surface (the surface inside its ball lies within [lo, hi] of its
+/// tangent plane). Every point of the disc lies within d = step / sqrt(2) of a node of a grid of
+/// spacing step = R / 8 that lies within R + step of the centre, and there, by Taylor's theorem,
+/// |poly(x) - poly(node)| <= |grad poly(node)| d + |Hessian|max d^2 / 2.
+[[nodiscard]] inline glm::dvec2 slimPolyRangeOverDisc(const std::array<double, kSlimMaxCoefficients>& a, double R) {
+  constexpr int kSteps = 8;
+  const double step = R / kSteps, reach = R + step, d = step * std::sqrt(0.5);
+  // The Hessian's entries over the square of half-width reach, each term at its largest; their
+  // Frobenius norm bounds its spectral norm.
+  const double huu = 2.0 * std::abs(a[3]) + (6.0 * std::abs(a[6]) + 2.0 * std::abs(a[7])) * reach;
+  const double huv = std::abs(a[4]) + 2.0 * (std::abs(a[7]) + std::abs(a[8])) * reach;
+  const double hvv = 2.0 * std::abs(a[5]) + (2.0 * std::abs(a[8]) + 6.0 * std::abs(a[9])) * reach;
+  const double curvatureMargin = 0.5 * std::sqrt(huu * huu + 2.0 * huv * huv + hvv * hvv) * d * d;
+  double lo = a[0], hi = a[0];
+  for (int i = -kSteps - 1; i <= kSteps + 1; ++i)
+    for (int j = -kSteps - 1; j <= kSteps + 1; ++j) {
+      const double u = i * step, v = j * step;
+      if (u * u + v * v > reach * reach) continue;
+      const double w = slimPoly(a, u, v), slope = glm::length(slimPolyGradient(a, u, v)) * d;
+      lo = std::min(lo, w - slope), hi = std::max(hi, w + slope);
+    }
+  return {lo - curvatureMargin, hi + curvatureMargin};
 }
 
 /// The weight G(d / R) of paper 002 (a Gaussian-like function whose tails are splined to zero):

@@ -53,7 +53,10 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixe
     const auto& a = s.coefficients;
     r.a0 = glm::vec4(float(a[0]), float(a[1]), float(a[2]), float(a[3]));
     r.a1 = glm::vec4(float(a[4]), float(a[5]), float(a[6]), float(a[7]));
-    r.a2 = glm::vec4(float(a[8]), float(a[9]), 0.0f, 0.0f);
+    // The last two slots: the range of w of the surface inside the alpha-ball, for the footprint.
+    const double R = model.alpha * s.radius;
+    const glm::dvec2 range = glm::clamp(slimPolyRangeOverDisc(a, R), -R, R);
+    r.a2 = glm::vec4(float(a[8]), float(a[9]), float(range.x), float(std::max(range.x, range.y)));
     uploaded[k] = int(records.size());
     records.push_back(r);
     Node node;

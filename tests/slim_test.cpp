@@ -179,6 +179,33 @@ TEST(KdTree, SmallAndEmptyTrees) {
 
 // --- the local fit and the ray-surfel roots against exact answers ---------------------------
 
+TEST(SlimSurfel, ThePolynomialsRangeOverTheDiscHoldsEverySampleAndLittleMore) {
+  // The renderer's footprint rests on this range: every value of poly over the disc lies in it
+  // (checked on 40 000 points of the disc and its rim, finer than the bound's own grid), and for
+  // surfaces like a surfel's (slopes under 1, curvature radii above R / 2) it is not much wider
+  // than what those points span.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> coefficient(-1.0, 1.0);
+  const double scale[kSlimMaxCoefficients] = {0.1, 0.5, 0.5, 0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.2};
+  for (int trial = 0; trial < 40; ++trial) {
+    std::array<double, kSlimMaxCoefficients> a{};
+    const double R = 0.5 + 0.25 * trial;
+    for (int k = 0; k < kSlimMaxCoefficients; ++k)
+      a[std::size_t(k)] = scale[k] * coefficient(rng) * std::pow(R, k == 0 ? 1 : k < 3 ? 0 : k < 6 ? -1 : -2);
+    const glm::dvec2 range = slimPolyRangeOverDisc(a, R);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int i = 0; i <= 100; ++i)
+      for (int j = 0; j < 400; ++j) {
+        const double rho = R * std::sqrt(i / 100.0), phi = 2.0 * M_PI * j / 400.0;
+        const double w = slimPoly(a, rho * std::cos(phi), rho * std::sin(phi));
+        lo = std::min(lo, w), hi = std::max(hi, w);
+      }
+    EXPECT_LE(range.x, lo) << trial;
+    EXPECT_GE(range.y, hi) << trial;
+    EXPECT_LE(range.y - range.x, 1.6 * (hi - lo) + 0.02 * R) << trial;
+  }
+}
+
 TEST(SlimLocalFit, PlaneIsFittedExactlyAtEveryDegree) {
   // Points on the plane through p0 with normal nrm: every degree fits it with zero residual.
   const glm::dvec3 nrm = glm::normalize(glm::dvec3(1, 2, 2)), p0(3, -1, 2);

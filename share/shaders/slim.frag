@@ -38,12 +38,15 @@ void main() {
   vec4 first = texelFetch(uStageOne, ivec2(gl_FragCoord.xy), 0);
   if (!(first.w > 0.5)) discard;
   vec3 g = first.xyz;
-  if (!(length(g - c) < r)) discard;
+  // The intersection q kept lies within r / 4 of g and inside the alpha-ball (else its weight is
+  // 0), so g lies within (alpha + 1/4) r of the centre; and the root nearest g within the ball's
+  // span, if it is within r / 4, is the nearest root in that window: solve there alone.
+  if (!(length(g - c) < (uAlpha + 0.25) * r)) discard;
   float tc, span;
   if (!ballSpan(o, d, c, r, tc, span)) discard;
-  int count = cubicRoots(slimCubic(s, o, d, tc), -span, span, roots);
-  if (count == 0) discard;
   float sHat = dot(g - o, d) - tc;
+  int count = cubicRoots(slimCubic(s, o, d, tc), max(-span, sHat - 0.25 * r), min(span, sHat + 0.25 * r), roots);
+  if (count == 0) discard;
   float best = roots[0];
   for (int i = 1; i < count; ++i)
     if (abs(roots[i] - sHat) < abs(best - sHat)) best = roots[i];

@@ -4,7 +4,8 @@
 struct SlimSurfel {
   vec4 centreRadius;  // xyz centre, w radius r
   vec4 u, v, n;       // the frame (xyz)
-  vec4 a0, a1, a2;    // coefficients 0-3, 4-7, 8-9 of poly: 1, u, v, u^2, uv, v^2, u^3, u^2v, uv^2, v^3
+  vec4 a0, a1, a2;    // coefficients 0-3, 4-7, 8-9 of poly: 1, u, v, u^2, uv, v^2, u^3, u^2v, uv^2, v^3;
+                      // a2.zw: the range of w over the surface inside the alpha-ball (gpu/slim_method.cpp)
 };
 layout(std430, binding = 6) readonly buffer SlimSurfels { SlimSurfel uSurfels[]; };
 uniform float uAlpha;
