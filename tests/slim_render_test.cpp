@@ -74,9 +74,16 @@ TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
 TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
   // Issue 14: GPU and CPU agree on >= 99 % of hit pixels, positions within 1e-3 of the bounding
   // radius (float against double: root bracketing, the weights, the blend).
-  for (const char* spec : {"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", "synthetic:torus,n=64"}) {
-    SCOPED_TRACE(spec);
-    RenderSettings s = slimSettings(spec);
+  // Both cameras: the quads' footprints follow each projection (share/shaders/slim.vert).
+  struct Case {
+    const char* spec;
+    bool ortho;
+  };
+  for (const Case& k : {Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false},
+                        Case{"synthetic:torus,n=64", false}, Case{"synthetic:torus,n=64", true}}) {
+    SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective"));
+    RenderSettings s = slimSettings(k.spec);
+    s.camera.ortho = k.ortho;
     s.backend = "gpu";
     const RenderRun g = runRender(s);
     s.backend = "cpu";
@@ -86,17 +93,23 @@ TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
     for (const glm::vec4& p : c.hits.position)
       if (p.w > 0.5f) drawn.add(glm::dvec3(p));
     const double radius = 0.5 * glm::length(drawn.hi - drawn.lo);
-    std::size_t either = 0, both = 0, close = 0;
+    // Float against double leaves most hits far closer than the issue's 1e-3: 2e-5 catches a
+    // footprint that misses part of a surfel's surface (its blend then lacks that surfel's weight
+    // near the rim: 99th percentile 1.5e-4 with the orthographic footprint shrunk to 0.7 of it).
+    std::size_t either = 0, both = 0, close = 0, veryClose = 0;
     for (std::size_t i = 0; i < g.hits.position.size(); ++i) {
       const bool hg = g.hits.position[i].w > 0.5f, hc = c.hits.position[i].w > 0.5f;
       either += hg || hc;
       if (!(hg && hc)) continue;
       ++both;
-      close += glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(c.hits.position[i])) <= 1e-3 * radius;
+      const double apart = glm::length(glm::vec3(g.hits.position[i]) - glm::vec3(c.hits.position[i]));
+      close += apart <= 1e-3 * radius;
+      veryClose += apart <= 2e-5 * radius;
     }
     EXPECT_GT(both, 2000u);
     EXPECT_GE(double(both), 0.99 * double(either));
     EXPECT_GE(double(close), 0.99 * double(both));
+    EXPECT_GE(double(veryClose), 0.99 * double(both));
     EXPECT_EQ(g.nanPixels, 0u);
   }
 }
