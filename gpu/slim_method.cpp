@@ -15,6 +15,8 @@ namespace isopoint::gpu {
 
 namespace {
 
+constexpr int kStageOneChunks = 3;
+
 // One leaf as slim_surfel.glsl's SlimSurfel (std430: seven vec4).
 struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
@@ -23,7 +25,7 @@ struct SurfelRecord {
 Program stageProgram(int stage) {
   return Program({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
                   {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
-                 {{"SLIM_STAGE", std::to_string(stage)}}, {"uAlpha"});
+                 {{"SLIM_STAGE", std::to_string(stage)}, {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}}, {"uAlpha", "uPyramidLevels", "uCull", "uInstanceOffset"});
 }
 
 }  // namespace
@@ -142,6 +144,15 @@ void SlimMethod::prepareFrame(const Camera& camera) {
   if (!found) counters_.emplace_back("drawn", depth.size());
 }
 
+void SlimMethod::drawQuads(Program& stage, GLsizei first, GLsizei count, bool cull) {
+  stage.use();
+  stage.set("uInstanceOffset", int(first));
+  stage.set("uCull", cull ? 1 : 0);
+  stage.set("uPyramidLevels", pyramid_.levels());
+  stage.validate();
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
+}
+
 void SlimMethod::draw(const FrameTargets& targets) {
   if (count_ == 0) return;
   glDisable(GL_CULL_FACE);
@@ -149,23 +160,36 @@ void SlimMethod::draw(const FrameTargets& targets) {
   glBindVertexArray(vao_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, surfels_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, order_.id());
-  // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth.
-  stage1_.use();
-  stage1_.validate();
+  // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth. The quads
+  // in kStageOneChunks runs, nearest first; each run after the first leaves out the quads wholly
+  // behind the hits under them (slim.vert), by the pyramid of the runs before, where pixels
+  // without a hit are farther than anything. (The tooth at 512^2: 2 runs drew 23 % fewer
+  // fragments than 1, 3 runs 7 % fewer again; each run costs a pyramid, about 1 ms.)
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count_);
-  // Stage 2: every support ball holding the first hit adds its weighted intersection.
+  for (int run = 0; run < kStageOneChunks; ++run) {
+    const GLsizei first = GLsizei(std::int64_t(count_) * run / kStageOneChunks);
+    const GLsizei last = GLsizei(std::int64_t(count_) * (run + 1) / kStageOneChunks);
+    if (last == first) continue;
+    if (run > 0) {
+      pyramid_.build(targets.position(), targets.width(), targets.height(), 3.0e38f);
+      glBindTextureUnit(4, pyramid_.texture().id());
+    }
+    drawQuads(stage1_, first, last - first, run > 0);
+  }
+  // Stage 2: every support ball holding the first hit adds its weighted intersection, but for the
+  // quads wholly behind the farthest first hit under them, by the pyramid of stage 1's hits
+  // where pixels without one are nearer than anything.
+  pyramid_.build(targets.position(), targets.width(), targets.height(), -3.0e38f);
   targets.bindAccumulation();
   glBindTextureUnit(2, targets.position().id());
-  stage2_.use();
-  stage2_.validate();
+  glBindTextureUnit(4, pyramid_.texture().id());
   glDepthFunc(GL_LEQUAL);  // against the first hit's depth: a ball whose front is behind it cannot hold it
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count_);
+  drawQuads(stage2_, 0, count_, true);
   glDisable(GL_BLEND);
   glDepthMask(GL_TRUE);
   glDepthFunc(GL_LESS);

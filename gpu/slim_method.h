@@ -1,11 +1,13 @@
-// SLIM on the GL backend (paper 002 section 3): the leaf surfels in an SSBO, drawn as
-// camera-facing quads in two stages - the alpha-shrunk regions with the depth test (the first
-// intersection per pixel), then the full balls, additive into the accumulation targets (the
-// blended position and gradient), normalised by the renderer (share/shaders/slim.*). The CPU
-// reference is core/slim_render.h.
+// SLIM on the GL backend (paper 002 section 3): the leaf surfels in an SSBO, drawn as quads over
+// their surfaces' footprints in two stages - the alpha-shrunk regions with the depth test (the
+// first intersection per pixel), then each ball's weighted intersection near that hit, additive
+// into the accumulation targets (the blended position and gradient), normalised by the renderer
+// (share/shaders/slim.*). Quads wholly behind the hits drawn so far are left out before they are
+// rasterised, by a depth pyramid (gpu/depth_pyramid.h). The CPU reference is core/slim_render.h.
 #pragma once
 
 #include "core/slim.h"
+#include "gpu/depth_pyramid.h"
 #include "gpu/program.h"
 #include "gpu/scene_method.h"
 
@@ -32,7 +34,11 @@ class SlimMethod final : public SceneMethod {
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
 
  private:
+  /// One instanced draw of `count` quads from `first` in the frame's order, with or without the
+  /// pyramid's culling (the pyramid texture bound at unit 4 when `cull`).
+  void drawQuads(Program& stage, GLsizei first, GLsizei count, bool cull);
   Program stage1_, stage2_;
+  DepthPyramid pyramid_;
   VertexArray vao_;
   Buffer surfels_, order_;
   struct Node {

@@ -6,12 +6,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <random>
+#include <vector>
 
 #include "app/render_command.h"
 #include "core/camera.h"
 #include "core/kernel_constants.h"
 #include "core/shapes.h"
 #include "core/shading.h"
+#include "gpu/camera_block.h"
+#include "gpu/depth_pyramid.h"
 #include "gpu/program.h"
 #include "test_support.h"
 #include "volumes/load.h"
@@ -205,6 +210,46 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
   ASSERT_TRUE(ar.error);
   EXPECT_GE(ar.error->coverage, 0.99);
   EXPECT_LT(ar.error->rmsVox, 0.1);
+}
+
+TEST(DepthPyramid, EachTexelIsTheFarthestHitOfItsBlockAtEveryLevel) {
+  // Against the same maxima taken on the CPU over the pixels each texel stands for (an odd size,
+  // so the last row and column take the leftovers; a third of the pixels without a hit).
+  context();
+  const int width = 83, height = 45;
+  const Camera camera(CameraSpec{}, glm::dvec3(0.0), glm::dvec3(10.0), width, height);
+  gpu::CameraUniforms uniforms;
+  uniforms.update(camera);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> coordinate(0.0f, 10.0f), chance(0.0f, 1.0f);
+  std::vector<glm::vec4> positions(std::size_t(width * height));
+  for (glm::vec4& p : positions) p = chance(rng) < 0.33f ? glm::vec4(0.0f) : glm::vec4(coordinate(rng), coordinate(rng), coordinate(rng), 1.0f);
+  gpu::Texture position = gpu::renderTarget2D(GL_RGBA32F, width, height);
+  glTextureSubImage2D(position.id(), 0, 0, 0, width, height, GL_RGBA, GL_FLOAT, positions.data());
+  for (const float empty : {-3.0e38f, 3.0e38f}) {
+    gpu::DepthPyramid pyramid;
+    pyramid.build(position, width, height, empty);
+    const int block = gpu::DepthPyramid::kBlock;
+    const int baseWidth = width / block, baseHeight = height / block;
+    ASSERT_EQ(pyramid.levels(), 5);  // 20 x 11, 10 x 5, 5 x 2, 2 x 1, 1 x 1
+    for (int level = 0; level < pyramid.levels(); ++level) {
+      const int w = std::max(1, baseWidth >> level), h = std::max(1, baseHeight >> level);
+      std::vector<float> got(std::size_t(w * h));
+      glGetTextureImage(pyramid.texture().id(), level, GL_RED, GL_FLOAT, GLsizei(got.size() * sizeof(float)), got.data());
+      for (int ty = 0; ty < h; ++ty)
+        for (int tx = 0; tx < w; ++tx) {
+          float expected = -std::numeric_limits<float>::infinity();
+          for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x) {
+              if (std::min((x / block) >> level, w - 1) != tx || std::min((y / block) >> level, h - 1) != ty) continue;
+              const glm::vec4& p = positions[std::size_t(y * width + x)];
+              const float depth = p.w > 0.5f ? float(glm::dot(glm::dvec3(p) - camera.eye(), camera.forward())) : empty;
+              expected = std::max(expected, depth);
+            }
+          EXPECT_NEAR(got[std::size_t(ty * w + tx)], expected, 1e-4f * std::abs(expected)) << level << " " << tx << " " << ty;
+        }
+    }
+  }
 }
 
 TEST(ShaderProgram, InterfaceIsChecked) {

@@ -9,9 +9,14 @@ layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 // The surfel itself as flat varyings: read once per vertex, where each fragment reading it from
 // the storage buffer cost 16 % of the tooth's frame on llvmpipe.
 flat out vec4 vSurfelData[7];
+layout(binding = 4) uniform sampler2D uPyramid;  // the farthest first hit per block (gpu/depth_pyramid.h)
+uniform int uPyramidLevels;
+const int kPyramidBlock = PYRAMID_BLOCK;  // gpu/depth_pyramid.h kBlock, defined by the program
+uniform int uCull;            // 1: leave out quads wholly behind the pyramid's hits
+uniform int uInstanceOffset;  // this draw's first instance in uOrder
 
 void main() {
-  SlimSurfel s = uSurfels[uOrder[gl_InstanceID]];
+  SlimSurfel s = uSurfels[uOrder[uInstanceOffset + gl_InstanceID]];
   vSurfelData[0] = s.centreRadius;
   vSurfelData[1] = s.u;
   vSurfelData[2] = s.v;
@@ -38,7 +43,9 @@ void main() {
   vec3 a = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
   vec3 b = cross(axis, a);
   float extent = uOrtho != 0 ? R : R * dist / sqrt(dist * dist - R * R);
-  vec3 quadCorner = c + extent * (corner.x * a + corner.y * b);
+  // The quad: origin + mix(lo, hi, (corner + 1) / 2) in the axes (axisU, axisV).
+  vec3 origin = c, axisU = a, axisV = b;
+  vec2 lo = vec2(-extent), hi = vec2(extent);
   // Tighter where it can be: the surface inside the alpha-ball lies in the cylinder u^2 + v^2 <= R^2,
   // w in s.a2.zw. Seen from the eye (or along the view in orthographic) the cylinder's image is
   // that of its projection onto the plane through its middle parallel to the tangent plane: the
@@ -72,16 +79,49 @@ void main() {
   if (planar) {
     // The two discs' bounding rectangle in (u, v). One quad: on llvmpipe each triangle costs its
     // partly covered 4 x 4 pixel blocks, so an octagon (six triangles) drew 40 % more of them.
-    vec2 lo = min(nearCentre - nearRadius, farCentre - farRadius), hi = max(nearCentre + nearRadius, farCentre + farRadius);
-    float reach = length(max(abs(lo), abs(hi))) + abs(dot(mid - c, s.n.xyz));
+    vec2 rectLo = min(nearCentre - nearRadius, farCentre - farRadius);
+    vec2 rectHi = max(nearCentre + nearRadius, farCentre + farRadius);
+    float reach = length(max(abs(rectLo), abs(rectHi))) + abs(dot(mid - c, s.n.xyz));
     // Kept where the rectangle stays in front of the near plane and is not a sliver much longer
     // than the ball (a surfel seen nearly edge-on, whose facing quad is then no larger).
     if (reach <= 4.0 * extent && (uOrtho != 0 || dot(toC, uForward) - reach > 1.01 * uNear)) {
-      vec2 uv = mix(lo, hi, 0.5 * corner + 0.5);
-      quadCorner = mid + uv.x * s.u.xyz + uv.y * s.v.xyz;
+      origin = mid, axisU = s.u.xyz, axisV = s.v.xyz, lo = rectLo, hi = rectHi;
     }
   }
-  gl_Position = uViewProj * vec4(quadCorner, 1.0);
-  vec4 front = uViewProj * vec4(uEye + max(dot(toC, uForward) - frontRadius, uNear) * uForward, 1.0);
+  float frontDepth = max(dot(toC, uForward) - frontRadius, uNear);
+  vec2 uv = mix(lo, hi, 0.5 * corner + 0.5);
+  gl_Position = uViewProj * vec4(origin + uv.x * axisU + uv.y * axisV, 1.0);
+  vec4 front = uViewProj * vec4(uEye + frontDepth * uForward, 1.0);
   gl_Position.z = clamp(front.z / front.w, -1.0, 1.0) * gl_Position.w;
+  // A quad wholly behind the farthest hit under it draws nothing (the depth test rejects every
+  // fragment: in stage 1 its hits lie behind its front, in stage 2 the first hit must not be in
+  // front of it): leave it out before it is rasterised, by the depth pyramid of the hits drawn
+  // so far (gpu/depth_pyramid.h) at the level where its pixel bounds span at most two texels
+  // each way. Pixels without a hit count as infinitely far in stage 1 and near in stage 2, where
+  // such a pixel takes nothing.
+  vec2 pixelLo = vec2(1e30), pixelHi = vec2(-1e30);
+  bool behindEye = false;
+  for (int k = 0; k < 4; ++k) {
+    vec2 other = mix(lo, hi, vec2(k & 1, (k >> 1) & 1));
+    vec4 clip = uViewProj * vec4(origin + other.x * axisU + other.y * axisV, 1.0);
+    behindEye = behindEye || !(clip.w > 0.0);
+    vec2 pixel = (0.5 * clip.xy / clip.w + 0.5) * uViewportSize;
+    pixelLo = min(pixelLo, pixel), pixelHi = max(pixelHi, pixel);
+  }
+  if (uCull != 0 && !behindEye) {
+    ivec2 size = ivec2(uViewportSize);
+    ivec2 first = clamp(ivec2(floor(pixelLo - 0.5)), ivec2(0), size - 1);
+    ivec2 last = clamp(ivec2(floor(pixelHi - 0.5)) + 1, ivec2(0), size - 1);
+    // Level L's texels hold blocks of kPyramidBlock 2^L pixels (gpu/depth_pyramid.h).
+    int span = max(last.x - first.x, last.y - first.y) + 1;
+    int level = clamp(int(ceil(log2(float(span) / float(kPyramidBlock)))) - 1, 0, uPyramidLevels - 1);
+    ivec2 top = max(textureSize(uPyramid, level) - 1, ivec2(0));
+    ivec2 a0 = min((first / kPyramidBlock) >> level, top), a1 = min((last / kPyramidBlock) >> level, top);
+    float farthest = -3.0e38;
+    if (a1.x - a0.x > 3 || a1.y - a0.y > 3) farthest = 3.0e38;  // wider than the level's 4 x 4: keep
+    else
+      for (int y = a0.y; y <= a1.y; ++y)
+        for (int x = a0.x; x <= a1.x; ++x) farthest = max(farthest, texelFetch(uPyramid, ivec2(x, y), level).r);
+    if (frontDepth > farthest * (1.0 + 1e-5) + 1e-6) gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+  }
 }
