@@ -57,9 +57,30 @@ float bisectRoot(vec4 k, float lo, float hi) {
   return x;
 }
 
+// The same for f of degree <= 2 (k.w = 0: every surfel of a degree 1 or 2 model), in closed form:
+// the cancellation-free pair of roots (Numerical Recipes 5.6), a double root left out as above.
+int quadraticRoots(vec4 k, float s0, float s1, out float roots[3]) {
+  int found = 0;
+  if (k.z == 0.0) {
+    if (k.y == 0.0) return 0;
+    float x = -k.x / k.y;
+    if (x >= s0 && x <= s1) roots[found++] = x;
+    return found;
+  }
+  float disc = k.y * k.y - 4.0 * k.z * k.x;
+  if (!(disc > 0.0)) return 0;
+  float q = -0.5 * (k.y + (k.y >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+  float x1 = q / k.z, x2 = q != 0.0 ? k.x / q : x1;
+  float lo = min(x1, x2), hi = max(x1, x2);
+  if (lo >= s0 && lo <= s1) roots[found++] = lo;
+  if (hi >= s0 && hi <= s1 && hi != lo) roots[found++] = hi;
+  return found;
+}
+
 // Roots of the cubic in [s0, s1] in increasing order (up to 3; tangent double roots are not
 // reported): the interval split where f' = 0, a root on each piece whose ends differ in sign.
 int cubicRoots(vec4 k, float s0, float s1, out float roots[3]) {
+  if (k.w == 0.0) return quadraticRoots(k, s0, s1, roots);
   float cuts[4];
   int count = 0;
   cuts[count++] = s0;
