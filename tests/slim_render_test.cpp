@@ -74,16 +74,20 @@ TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
 TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
   // Issue 14: GPU and CPU agree on >= 99 % of hit pixels, positions within 1e-3 of the bounding
   // radius (float against double: root bracketing, the weights, the blend).
-  // Both cameras: the quads' footprints follow each projection (share/shaders/slim.vert).
+  // Both cameras: the quads' footprints follow each projection (share/shaders/slim.vert); degree 2
+  // meets the ray in a quadratic solved in closed form, degree 3 in a bracketed cubic.
   struct Case {
     const char* spec;
     bool ortho;
+    int degree;
   };
-  for (const Case& k : {Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false},
-                        Case{"synthetic:torus,n=64", false}, Case{"synthetic:torus,n=64", true}}) {
-    SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective"));
+  for (const Case& k : {Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false, 2},
+                        Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false, 3},
+                        Case{"synthetic:torus,n=64", false, 2}, Case{"synthetic:torus,n=64", true, 2}}) {
+    SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective") + " degree " + std::to_string(k.degree));
     RenderSettings s = slimSettings(k.spec);
     s.camera.ortho = k.ortho;
+    s.slim.degree = k.degree;
     s.backend = "gpu";
     const RenderRun g = runRender(s);
     s.backend = "cpu";

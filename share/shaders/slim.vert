@@ -96,9 +96,10 @@ void main() {
   // A quad wholly behind the farthest hit under it draws nothing (the depth test rejects every
   // fragment: in stage 1 its hits lie behind its front, in stage 2 the first hit must not be in
   // front of it): leave it out before it is rasterised, by the depth pyramid of the hits drawn
-  // so far (gpu/depth_pyramid.h) at the level where its pixel bounds span at most two texels
+  // so far (gpu/depth_pyramid.h) at the level where its pixel bounds span at most four texels
   // each way. Pixels without a hit count as infinitely far in stage 1 and near in stage 2, where
-  // such a pixel takes nothing.
+  // such a pixel takes nothing. Every vertex of the quad comes to the same answer.
+  if (uCull == 0) return;
   vec2 pixelLo = vec2(1e30), pixelHi = vec2(-1e30);
   bool behindEye = false;
   for (int k = 0; k < 4; ++k) {
@@ -108,7 +109,7 @@ void main() {
     vec2 pixel = (0.5 * clip.xy / clip.w + 0.5) * uViewportSize;
     pixelLo = min(pixelLo, pixel), pixelHi = max(pixelHi, pixel);
   }
-  if (uCull != 0 && !behindEye) {
+  if (!behindEye) {
     ivec2 size = ivec2(uViewportSize);
     ivec2 first = clamp(ivec2(floor(pixelLo - 0.5)), ivec2(0), size - 1);
     ivec2 last = clamp(ivec2(floor(pixelHi - 0.5)) + 1, ivec2(0), size - 1);
