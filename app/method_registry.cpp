@@ -294,7 +294,7 @@ std::vector<MethodEntry> makeRegistry() {
     e.name = "slim";
     e.summary = "SLIM: sparse low-degree implicit surfels fitted once (paper 002), drawn in its two stages: first hits, then blended";
     e.kinds = {SceneKind::Slim, SceneKind::Points, SceneKind::Volume};
-    e.counters = {"slim_points", "surfels", "leaves", "slabs", "drawn"};
+    e.counters = {"slim_points", "surfels", "leaves", "slabs", "drawn", "drawn_points"};
     e.isoOnly = true;
     e.makeGpu = [](const PreparedScene& p, const RenderSettings& s, RenderRun& run) -> std::unique_ptr<gpu::SceneMethod> {
       // A .slim file is drawn as it is; clouds and volumes are fitted first.

@@ -4,6 +4,8 @@
 // be left out before it is rasterised (SLIM's stage 2, gpu/slim_method.cpp).
 #pragma once
 
+#include <algorithm>
+
 #include "gpu/objects.h"
 #include "gpu/program.h"
 
@@ -24,6 +26,9 @@ class DepthPyramid {
   /// The chain (GL_R32F, levels() levels, nearest filtering) for texelFetch.
   [[nodiscard]] const Texture& texture() const { return texture_; }
   [[nodiscard]] int levels() const { return levels_; }
+  /// Level 0's texels per side; level L has max(1, base >> L) (GL's mip sizes).
+  [[nodiscard]] int baseWidth() const { return std::max(1, width_ / kBlock); }
+  [[nodiscard]] int baseHeight() const { return std::max(1, height_ / kBlock); }
 
  private:
   Program program_;

@@ -112,6 +112,9 @@ void Program::set(const std::string& name, float v) { glProgramUniform1f(program
 void Program::set(const std::string& name, const glm::vec3& v) {
   glProgramUniform3fv(program_.id(), location(name), 1, glm::value_ptr(v));
 }
+void Program::set(const std::string& name, const glm::ivec2& v) {
+  glProgramUniform2iv(program_.id(), location(name), 1, glm::value_ptr(v));
+}
 void Program::set(const std::string& name, const glm::ivec3& v) {
   glProgramUniform3iv(program_.id(), location(name), 1, glm::value_ptr(v));
 }

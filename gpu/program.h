@@ -41,6 +41,7 @@ class Program {
   void set(const std::string& name, int v);
   void set(const std::string& name, float v);
   void set(const std::string& name, const glm::vec3& v);
+  void set(const std::string& name, const glm::ivec2& v);
   void set(const std::string& name, const glm::ivec3& v);
   void set(const std::string& name, const glm::mat4& v);
   /// Throws ShaderError naming the first declared uniform never set.

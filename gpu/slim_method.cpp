@@ -22,17 +22,52 @@ struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
 };
 
-Program stageProgram(int stage) {
+// The widest point sprite drawn (pixels): wider footprints are drawn as quads, whose cost per
+// primitive is then small beside their fragments'.
+constexpr double kMaxPointPixels = 64.0;
+
+Program stageProgram(int stage, bool points) {
   return Program({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
                   {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
-                 {{"SLIM_STAGE", std::to_string(stage)}, {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}}, {"uAlpha", "uPyramidLevels", "uCull", "uInstanceOffset"});
+                 {{"SLIM_STAGE", std::to_string(stage)},
+                  {"SLIM_POINTS", points ? "1" : "0"},
+                  {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}},
+                 {"uAlpha", "uPyramidLevels", "uPyramidBase", "uCull", "uInstanceOffset"});
+}
+
+// Whether a surfel's alpha-ball (radius R) may be drawn as a point sprite (slim.vert SLIM_POINTS):
+// it lies in front of the near plane, its pixel bounds (the same planes as slim.vert's
+// ballPixelBounds) lie inside the window by a pixel, so the point's centre is never clipped, and
+// it spans at most kMaxPointPixels.
+bool drawsAsPoint(const Camera& camera, const glm::dvec3& centre, double R) {
+  const glm::dvec3 d = centre - camera.eye();
+  const double z = glm::dot(d, camera.forward());
+  const glm::dvec2 xy(glm::dot(d, camera.right()), glm::dot(d, camera.up()));
+  const double aspect = double(camera.width()) / double(camera.height());
+  glm::dvec2 a, b, halfExtent;
+  if (camera.ortho()) {
+    halfExtent = glm::dvec2(camera.orthoHalfHeight() * aspect, camera.orthoHalfHeight());
+    a = xy - R, b = xy + R;
+  } else {
+    if (!(z - R > 1.01 * camera.nearPlane())) return false;
+    halfExtent = glm::dvec2(camera.tanHalfFov() * aspect, camera.tanHalfFov());
+    const double q = z * z - R * R;
+    const glm::dvec2 root = R * glm::sqrt(glm::max(xy * xy + q, 0.0));
+    a = (xy * z - root) / q, b = (xy * z + root) / q;
+  }
+  const glm::dvec2 size(camera.width(), camera.height());
+  const glm::dvec2 lo = (0.5 * a / halfExtent + 0.5) * size, hi = (0.5 * b / halfExtent + 0.5) * size;
+  return lo.x >= 1.0 && lo.y >= 1.0 && hi.x <= size.x - 1.0 && hi.y <= size.y - 1.0 &&
+         std::max(hi.x - lo.x, hi.y - lo.y) <= kMaxPointPixels;
 }
 
 }  // namespace
 
 SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixels)
-    : stage1_(stageProgram(1)),
-      stage2_(stageProgram(2)),
+    : stage1_(stageProgram(1, false)),
+      stage2_(stageProgram(2, false)),
+      stage1Points_(stageProgram(1, true)),
+      stage2Points_(stageProgram(2, true)),
       vao_(VertexArray::create()),
       surfels_(Buffer::create()),
       order_(Buffer::create()),
@@ -90,8 +125,8 @@ SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixe
     throw std::invalid_argument("too many surfels for one draw (" + std::to_string(records.size()) + ")");
   glNamedBufferData(surfels_.id(), GLsizeiptr(std::max<std::size_t>(1, records.size()) * sizeof(SurfelRecord)),
                     records.empty() ? nullptr : records.data(), GL_STATIC_DRAW);
-  stage1_.set("uAlpha", float(model.alpha));
-  stage2_.set("uAlpha", float(model.alpha));
+  for (Program* p : {&stage1_, &stage2_, &stage1Points_, &stage2Points_}) p->set("uAlpha", float(model.alpha));
+  alpha_ = model.alpha;
   checkGlError("slim upload");
 }
 
@@ -134,23 +169,51 @@ void SlimMethod::prepareFrame(const Camera& camera) {
   std::vector<std::pair<float, int>> depth(chosen.size());
   for (std::size_t k = 0; k < chosen.size(); ++k) depth[k] = {float(camera.depth(nodes_[std::size_t(chosen[k])].centre)), chosen[k]};
   std::sort(depth.begin(), depth.end());
+  // Each of stage 1's runs (draw()) holds its points first, then its quads.
   std::vector<std::int32_t> order(std::max<std::size_t>(1, depth.size()), 0);
   for (std::size_t k = 0; k < depth.size(); ++k) order[k] = depth[k].second;
+  for (int run = 0; run < kStageOneChunks; ++run) {
+    Run& r = runs_[std::size_t(run)];
+    r.first = GLsizei(std::int64_t(depth.size()) * run / kStageOneChunks);
+    r.last = GLsizei(std::int64_t(depth.size()) * (run + 1) / kStageOneChunks);
+    auto quads = std::stable_partition(order.begin() + r.first, order.begin() + r.last, [&](std::int32_t i) {
+      const Node& n = nodes_[std::size_t(i)];
+      return drawsAsPoint(camera, n.centre, alpha_ * n.radius);
+    });
+    r.split = GLsizei(quads - order.begin());
+  }
   glNamedBufferData(order_.id(), GLsizeiptr(order.size() * sizeof(std::int32_t)), order.data(), GL_DYNAMIC_DRAW);
   count_ = GLsizei(depth.size());
-  bool found = false;
-  for (auto& [name, value] : counters_)
-    if (name == "drawn") value = depth.size(), found = true;
-  if (!found) counters_.emplace_back("drawn", depth.size());
+  std::uint64_t points = 0;
+  for (const Run& r : runs_) points += std::uint64_t(r.split - r.first);
+  setCounter("drawn", depth.size());
+  setCounter("drawn_points", points);
 }
 
-void SlimMethod::drawQuads(Program& stage, GLsizei first, GLsizei count, bool cull) {
-  stage.use();
-  stage.set("uInstanceOffset", int(first));
-  stage.set("uCull", cull ? 1 : 0);
-  stage.set("uPyramidLevels", pyramid_.levels());
-  stage.validate();
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
+void SlimMethod::setCounter(const std::string& name, std::uint64_t value) {
+  for (auto& [n, v] : counters_)
+    if (n == name) {
+      v = value;
+      return;
+    }
+  counters_.emplace_back(name, value);
+}
+
+void SlimMethod::drawRun(int stage, const Run& run, bool cull) {
+  Program* programs[2] = {stage == 1 ? &stage1Points_ : &stage2Points_, stage == 1 ? &stage1_ : &stage2_};
+  const GLsizei firsts[2] = {run.first, run.split}, counts[2] = {run.split - run.first, run.last - run.split};
+  for (int k = 0; k < 2; ++k) {
+    if (counts[k] == 0) continue;
+    Program& p = *programs[k];
+    p.use();
+    p.set("uInstanceOffset", int(firsts[k]));
+    p.set("uCull", cull ? 1 : 0);
+    p.set("uPyramidLevels", pyramid_.levels());
+    p.set("uPyramidBase", glm::ivec2(pyramid_.baseWidth(), pyramid_.baseHeight()));
+    p.validate();
+    if (k == 0) glDrawArrays(GL_POINTS, 0, counts[k]);
+    else glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, counts[k]);
+  }
 }
 
 void SlimMethod::draw(const FrameTargets& targets) {
@@ -160,23 +223,23 @@ void SlimMethod::draw(const FrameTargets& targets) {
   glBindVertexArray(vao_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, surfels_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, order_.id());
-  // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth. The quads
-  // in kStageOneChunks runs, nearest first; each run after the first leaves out the quads wholly
+  // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth. The
+  // surfels in kStageOneChunks runs, nearest first (each its points, then its quads); each run after the first leaves out the quads wholly
   // behind the hits under them (slim.vert), by the pyramid of the runs before, where pixels
   // without a hit are farther than anything. (The tooth at 512^2: 2 runs drew 23 % fewer
-  // fragments than 1, 3 runs 7 % fewer again; each run costs a pyramid, about 1 ms.)
+  // fragments than 1, 3 runs 7 % fewer again; each run costs a pyramid, about 1 ms. With points,
+  // 256^2: 2 runs 8 % and 1 run 24 % slower than 3.)
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
+  glEnable(GL_PROGRAM_POINT_SIZE);
   for (int run = 0; run < kStageOneChunks; ++run) {
-    const GLsizei first = GLsizei(std::int64_t(count_) * run / kStageOneChunks);
-    const GLsizei last = GLsizei(std::int64_t(count_) * (run + 1) / kStageOneChunks);
-    if (last == first) continue;
+    if (runs_[std::size_t(run)].last == runs_[std::size_t(run)].first) continue;
     if (run > 0) {
       pyramid_.build(targets.position(), targets.width(), targets.height(), 3.0e38f);
       glBindTextureUnit(4, pyramid_.texture().id());
     }
-    drawQuads(stage1_, first, last - first, run > 0);
+    drawRun(1, runs_[std::size_t(run)], run > 0);
   }
   // Stage 2: every support ball holding the first hit adds its weighted intersection, but for the
   // quads wholly behind the farthest first hit under them, by the pyramid of stage 1's hits
@@ -189,8 +252,9 @@ void SlimMethod::draw(const FrameTargets& targets) {
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE);
-  drawQuads(stage2_, 0, count_, true);
+  for (const Run& run : runs_) drawRun(2, run, true);
   glDisable(GL_BLEND);
+  glDisable(GL_PROGRAM_POINT_SIZE);
   glDepthMask(GL_TRUE);
   glDepthFunc(GL_LESS);
   targets.bindExtraction();

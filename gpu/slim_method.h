@@ -1,10 +1,12 @@
-// SLIM on the GL backend (paper 002 section 3): the leaf surfels in an SSBO, drawn as quads over
-// their surfaces' footprints in two stages - the alpha-shrunk regions with the depth test (the
+// SLIM on the GL backend (paper 002 section 3): the leaf surfels in an SSBO, drawn over their
+// surfaces' footprints (point sprites where small and inside the window, else quads) in two stages - the alpha-shrunk regions with the depth test (the
 // first intersection per pixel), then each ball's weighted intersection near that hit, additive
 // into the accumulation targets (the blended position and gradient), normalised by the renderer
 // (share/shaders/slim.*). Quads wholly behind the hits drawn so far are left out before they are
 // rasterised, by a depth pyramid (gpu/depth_pyramid.h). The CPU reference is core/slim_render.h.
 #pragma once
+
+#include <array>
 
 #include "core/slim.h"
 #include "gpu/depth_pyramid.h"
@@ -27,17 +29,23 @@ class SlimMethod final : public SceneMethod {
   /// subtree (core/slim_lod.h), and a leaf is drawn where its ball meets the frustum. Culling
   /// changes no pixel (a ball outside the frustum draws no fragment).
   void prepareFrame(const Camera& camera) override;
-  /// Surfels drawn by the last prepareFrame.
+  /// Surfels drawn by the last prepareFrame (its counters: "drawn", and "drawn_points" of them as
+  /// point sprites, the rest as quads).
   [[nodiscard]] std::size_t drawnCount() const { return std::size_t(count_); }
   void draw(const FrameTargets& targets) override;
   [[nodiscard]] bool blends() const override { return true; }
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
 
  private:
-  /// One instanced draw of `count` quads from `first` in the frame's order, with or without the
-  /// pyramid's culling (the pyramid texture bound at unit 4 when `cull`).
-  void drawQuads(Program& stage, GLsizei first, GLsizei count, bool cull);
-  Program stage1_, stage2_;
+  /// A run of the frame's order: [first, split) drawn as point sprites, [split, last) as quads.
+  struct Run {
+    GLsizei first = 0, split = 0, last = 0;
+  };
+  /// One stage's draws of a run (its points, then its quads), with or without the pyramid's
+  /// culling (the pyramid texture bound at unit 4 when `cull`).
+  void drawRun(int stage, const Run& run, bool cull);
+  void setCounter(const std::string& name, std::uint64_t value);
+  Program stage1_, stage2_, stage1Points_, stage2Points_;
   DepthPyramid pyramid_;
   VertexArray vao_;
   Buffer surfels_, order_;
@@ -51,6 +59,8 @@ class SlimMethod final : public SceneMethod {
   std::vector<Node> nodes_;   ///< as uploaded: surfels_[i] is nodes_[i]
   std::vector<int> tops_;     ///< the cut's start: the root's children, or every surfel of a flat model
   GLsizei count_ = 0;
+  std::array<Run, 3> runs_{};  ///< stage 1's runs, nearest first (kStageOneChunks)
+  double alpha_ = 2.0 / 3.0;
   Counters counters_;
   double lodPixels_;
 };

@@ -74,19 +74,25 @@ TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
 TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
   // Issue 14: GPU and CPU agree on >= 99 % of hit pixels, positions within 1e-3 of the bounding
   // radius (float against double: root bracketing, the weights, the blend).
-  // Both cameras: the quads' footprints follow each projection (share/shaders/slim.vert); degree 2
-  // meets the ray in a quadratic solved in closed form, degree 3 in a bracketed cubic.
+  // Both cameras: the footprints follow each projection (share/shaders/slim.vert); degree 2
+  // meets the ray in a quadratic solved in closed form, degree 3 in a bracketed cubic. Small
+  // footprints are drawn as point sprites, large ones and those at the window's edge as quads:
+  // the close view draws both (and says so in its counters), the others almost only points.
   struct Case {
     const char* spec;
     bool ortho;
     int degree;
+    double distance;
+    bool mostlyPoints;
   };
-  for (const Case& k : {Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false, 2},
-                        Case{"synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1", false, 3},
-                        Case{"synthetic:torus,n=64", false, 2}, Case{"synthetic:torus,n=64", true, 2}}) {
-    SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective") + " degree " + std::to_string(k.degree));
+  const char* sphere = "synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1";
+  for (const Case& k : {Case{sphere, false, 2, 3.0, true}, Case{sphere, false, 3, 3.0, true}, Case{sphere, false, 2, 1.3, false},
+                        Case{"synthetic:torus,n=64", false, 2, 3.0, true}, Case{"synthetic:torus,n=64", true, 2, 3.0, true}}) {
+    SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective") + " degree " + std::to_string(k.degree) +
+                 " distance " + std::to_string(k.distance));
     RenderSettings s = slimSettings(k.spec);
     s.camera.ortho = k.ortho;
+    s.camera.distance = k.distance;
     s.slim.degree = k.degree;
     s.backend = "gpu";
     const RenderRun g = runRender(s);
@@ -115,6 +121,10 @@ TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
     EXPECT_GE(double(close), 0.99 * double(both));
     EXPECT_GE(double(veryClose), 0.99 * double(both));
     EXPECT_EQ(g.nanPixels, 0u);
+    const std::uint64_t points = g.counter("drawn_points"), surfelsDrawn = g.counter("drawn");
+    EXPECT_GT(points, 0u);
+    if (k.mostlyPoints) EXPECT_GE(double(points), 0.9 * double(surfelsDrawn));
+    else EXPECT_LE(double(points), 0.5 * double(surfelsDrawn));
   }
 }
 

@@ -4,19 +4,58 @@
 // every point inside is behind it: in stage 1 the conservative depth_greater hit depth lets the
 // depth test reject hidden quads before their cubic is solved, and in stage 2 (no depth write) a
 // ball whose front lies behind the first hit cannot hold it and is rejected the same way.
-// SLIM_STAGE (1 or 2) is defined by the program (gpu/slim_method.cpp).
+// SLIM_STAGE (1 or 2) is defined by the program (gpu/slim_method.cpp), and SLIM_POINTS: 1 draws
+// each surfel as one point sprite over its footprint's pixel bounds instead of a quad (two
+// triangles, four vertices). llvmpipe's cost per primitive follows its 4 x 4 pixel blocks, and a
+// small quad's two triangles each touch most of its blocks; a point touches them once and runs
+// the vertex shader once. Points are drawn only for surfels whose alpha-ball lies inside the
+// frustum and projects small (gpu/slim_method.cpp): a point whose centre left the view would be
+// clipped whole.
 layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 // The surfel itself as flat varyings: read once per vertex, where each fragment reading it from
 // the storage buffer cost 16 % of the tooth's frame on llvmpipe.
 flat out vec4 vSurfelData[7];
 layout(binding = 4) uniform sampler2D uPyramid;  // the farthest first hit per block (gpu/depth_pyramid.h)
 uniform int uPyramidLevels;
+uniform ivec2 uPyramidBase;  // level 0's texels per side (level L: max(1, base >> L))
 const int kPyramidBlock = PYRAMID_BLOCK;  // gpu/depth_pyramid.h kBlock, defined by the program
 uniform int uCull;            // 1: leave out quads wholly behind the pyramid's hits
 uniform int uInstanceOffset;  // this draw's first instance in uOrder
 
+// The window pixel of a world point (x, y from the left and bottom).
+vec2 pixelOf(vec3 world, out bool behindEye) {
+  vec4 clip = uViewProj * vec4(world, 1.0);
+  behindEye = !(clip.w > 0.0);
+  return (0.5 * clip.xy / clip.w + 0.5) * uViewportSize;
+}
+
+#if SLIM_POINTS
+// The exact pixel bounds of a ball in front of the eye: in perspective, along each screen axis the
+// two planes through the eye that hold the other axis and touch the ball, X = x / z with
+// (x - X z)^2 = R^2 (1 + X^2) in the eye's frame (x along the axis, z along the view).
+void ballPixelBounds(vec3 c, float R, out vec2 lo, out vec2 hi) {
+  vec3 d = c - uEye;
+  vec2 xy = vec2(dot(d, uRight), dot(d, uUp));
+  vec2 halfExtent = uOrtho != 0 ? vec2(uHalfHeight * uAspect, uHalfHeight) : vec2(uTanHalf * uAspect, uTanHalf);
+  vec2 a, b;
+  if (uOrtho != 0) {
+    a = xy - R, b = xy + R;
+  } else {
+    float z = dot(d, uForward), q = z * z - R * R;
+    vec2 root = R * sqrt(max(xy * xy + q, 0.0));
+    a = (xy * z - root) / q, b = (xy * z + root) / q;
+  }
+  lo = (0.5 * a / halfExtent + 0.5) * uViewportSize, hi = (0.5 * b / halfExtent + 0.5) * uViewportSize;
+}
+#endif
+
 void main() {
-  SlimSurfel s = uSurfels[uOrder[uInstanceOffset + gl_InstanceID]];
+#if SLIM_POINTS
+  int instance = gl_VertexID;
+#else
+  int instance = gl_InstanceID;
+#endif
+  SlimSurfel s = uSurfels[uOrder[uInstanceOffset + instance]];
   vSurfelData[0] = s.centreRadius;
   vSurfelData[1] = s.u;
   vSurfelData[2] = s.v;
@@ -34,7 +73,7 @@ void main() {
   vec3 toC = c - uEye;
   float dist = length(toC);
   vec2 corner = vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0);
-  if (uOrtho == 0 && dist <= 1.01 * R) {
+  if (SLIM_POINTS == 0 && uOrtho == 0 && dist <= 1.01 * R) {
     gl_Position = vec4(corner, -1.0, 1.0);  // the eye is inside the ball: the whole screen
     return;
   }
@@ -55,7 +94,7 @@ void main() {
   vec3 mid = c + 0.5 * (s.a2.z + s.a2.w) * s.n.xyz;
   vec2 nearCentre = vec2(0.0), farCentre = vec2(0.0);
   float nearRadius = R, farRadius = R;
-  bool planar = false;
+  bool planar = false, tangentRectangle = false;
   if (uOrtho != 0) {
     float dn = dot(uForward, s.n.xyz);
     if (abs(dn) > 1e-3) {
@@ -86,13 +125,35 @@ void main() {
     // than the ball (a surfel seen nearly edge-on, whose facing quad is then no larger).
     if (reach <= 4.0 * extent && (uOrtho != 0 || dot(toC, uForward) - reach > 1.01 * uNear)) {
       origin = mid, axisU = s.u.xyz, axisV = s.v.xyz, lo = rectLo, hi = rectHi;
+      tangentRectangle = true;
     }
   }
   float frontDepth = max(dot(toC, uForward) - frontRadius, uNear);
+  vec4 front = uViewProj * vec4(uEye + frontDepth * uForward, 1.0);
+  float frontZ = clamp(front.z / front.w, -1.0, 1.0);
+  vec2 pixelLo = vec2(1e30), pixelHi = vec2(-1e30);
+  bool behindEye = false;
+#if SLIM_POINTS
+  // The pixel bounds of the alpha-ball, and of the tangent rectangle where there is one: the
+  // surface lies in both. The point's square holds them with half a pixel to spare each way.
+  ballPixelBounds(c, R, pixelLo, pixelHi);
+  if (tangentRectangle) {
+    vec2 rectLo = vec2(1e30), rectHi = vec2(-1e30);
+    for (int k = 0; k < 4; ++k) {
+      bool behind;
+      vec2 pixel = pixelOf(origin + mix(lo.x, hi.x, float(k & 1)) * axisU + mix(lo.y, hi.y, float((k >> 1) & 1)) * axisV, behind);
+      rectLo = min(rectLo, pixel), rectHi = max(rectHi, pixel);
+    }
+    pixelLo = max(pixelLo, rectLo), pixelHi = min(pixelHi, rectHi);
+    pixelHi = max(pixelHi, pixelLo);
+  }
+  gl_PointSize = max(pixelHi.x - pixelLo.x, pixelHi.y - pixelLo.y) + 1.0;
+  gl_Position = vec4((pixelLo + pixelHi) / uViewportSize - 1.0, frontZ, 1.0);
+  if (uCull == 0) return;
+#else
   vec2 uv = mix(lo, hi, 0.5 * corner + 0.5);
   gl_Position = uViewProj * vec4(origin + uv.x * axisU + uv.y * axisV, 1.0);
-  vec4 front = uViewProj * vec4(uEye + frontDepth * uForward, 1.0);
-  gl_Position.z = clamp(front.z / front.w, -1.0, 1.0) * gl_Position.w;
+  gl_Position.z = frontZ * gl_Position.w;
   // A quad wholly behind the farthest hit under it draws nothing (the depth test rejects every
   // fragment: in stage 1 its hits lie behind its front, in stage 2 the first hit must not be in
   // front of it): leave it out before it is rasterised, by the depth pyramid of the hits drawn
@@ -100,15 +161,14 @@ void main() {
   // each way. Pixels without a hit count as infinitely far in stage 1 and near in stage 2, where
   // such a pixel takes nothing. Every vertex of the quad comes to the same answer.
   if (uCull == 0) return;
-  vec2 pixelLo = vec2(1e30), pixelHi = vec2(-1e30);
-  bool behindEye = false;
   for (int k = 0; k < 4; ++k) {
     vec2 other = mix(lo, hi, vec2(k & 1, (k >> 1) & 1));
-    vec4 clip = uViewProj * vec4(origin + other.x * axisU + other.y * axisV, 1.0);
-    behindEye = behindEye || !(clip.w > 0.0);
-    vec2 pixel = (0.5 * clip.xy / clip.w + 0.5) * uViewportSize;
+    bool behind;
+    vec2 pixel = pixelOf(origin + other.x * axisU + other.y * axisV, behind);
+    behindEye = behindEye || behind;
     pixelLo = min(pixelLo, pixel), pixelHi = max(pixelHi, pixel);
   }
+#endif
   if (!behindEye) {
     ivec2 size = ivec2(uViewportSize);
     ivec2 first = clamp(ivec2(floor(pixelLo - 0.5)), ivec2(0), size - 1);
@@ -116,7 +176,9 @@ void main() {
     // Level L's texels hold blocks of kPyramidBlock 2^L pixels (gpu/depth_pyramid.h).
     int span = max(last.x - first.x, last.y - first.y) + 1;
     int level = clamp(int(ceil(log2(float(span) / float(kPyramidBlock)))) - 1, 0, uPyramidLevels - 1);
-    ivec2 top = max(textureSize(uPyramid, level) - 1, ivec2(0));
+    // The level's last texel from a uniform: llvmpipe answers textureSize with one lane's level for
+    // every vertex of a batch, and vertices of different surfels choose different levels.
+    ivec2 top = max((uPyramidBase >> level) - 1, ivec2(0));
     ivec2 a0 = min((first / kPyramidBlock) >> level, top), a1 = min((last / kPyramidBlock) >> level, top);
     float farthest = -3.0e38;
     if (a1.x - a0.x > 3 || a1.y - a0.y > 3) farthest = 3.0e38;  // wider than the level's 4 x 4: keep
