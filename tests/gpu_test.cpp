@@ -213,8 +213,9 @@ TEST(GpuHardCases, PlaneAndPlateauAndThinShellAndAnisotropy) {
 }
 
 TEST(DepthPyramid, EachTexelIsTheFarthestHitOfItsBlockAtEveryLevel) {
-  // Against the same maxima taken on the CPU over the pixels each texel stands for (an odd size,
-  // so the last row and column take the leftovers; a third of the pixels without a hit).
+  // Against the same maxima taken on the CPU over the pixels each texel stands for: a size that is
+  // no whole number of tiles (texels past the window's edge hold the empty value), a third of the
+  // pixels without a hit.
   context();
   const int width = 83, height = 45;
   const Camera camera(CameraSpec{}, glm::dvec3(0.0), glm::dvec3(10.0), width, height);
@@ -230,24 +231,23 @@ TEST(DepthPyramid, EachTexelIsTheFarthestHitOfItsBlockAtEveryLevel) {
     gpu::DepthPyramid pyramid;
     pyramid.build(position, width, height, empty);
     const int block = gpu::DepthPyramid::kBlock;
-    const int baseWidth = width / block, baseHeight = height / block;
-    ASSERT_EQ(pyramid.levels(), 5);  // 20 x 11, 10 x 5, 5 x 2, 2 x 1, 1 x 1
+    ASSERT_EQ(pyramid.levels(), 5);
+    ASSERT_EQ(pyramid.baseWidth(), 32);   // two 64-pixel tiles across 83 pixels
+    ASSERT_EQ(pyramid.baseHeight(), 16);  // one down 45
     for (int level = 0; level < pyramid.levels(); ++level) {
-      const int w = std::max(1, baseWidth >> level), h = std::max(1, baseHeight >> level);
+      const int w = pyramid.baseWidth() >> level, h = pyramid.baseHeight() >> level;
       std::vector<float> got(std::size_t(w * h));
       glGetTextureImage(pyramid.texture().id(), level, GL_RED, GL_FLOAT, GLsizei(got.size() * sizeof(float)), got.data());
-      for (int ty = 0; ty < h; ++ty)
-        for (int tx = 0; tx < w; ++tx) {
-          float expected = -std::numeric_limits<float>::infinity();
-          for (int y = 0; y < height; ++y)
-            for (int x = 0; x < width; ++x) {
-              if (std::min((x / block) >> level, w - 1) != tx || std::min((y / block) >> level, h - 1) != ty) continue;
-              const glm::vec4& p = positions[std::size_t(y * width + x)];
-              const float depth = p.w > 0.5f ? float(glm::dot(glm::dvec3(p) - camera.eye(), camera.forward())) : empty;
-              expected = std::max(expected, depth);
-            }
-          EXPECT_NEAR(got[std::size_t(ty * w + tx)], expected, 1e-4f * std::abs(expected)) << level << " " << tx << " " << ty;
+      std::vector<float> expected(got.size(), empty);
+      for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+          const glm::vec4& p = positions[std::size_t(y * width + x)];
+          const float depth = p.w > 0.5f ? float(glm::dot(glm::dvec3(p) - camera.eye(), camera.forward())) : empty;
+          float& e = expected[std::size_t(((y / block) >> level) * w + ((x / block) >> level))];
+          e = std::max(e, depth);
         }
+      for (int t = 0; t < w * h; ++t)
+        EXPECT_NEAR(got[std::size_t(t)], expected[std::size_t(t)], 1e-4f * std::abs(expected[std::size_t(t)])) << level << " " << t % w << " " << t / w;
     }
   }
 }
