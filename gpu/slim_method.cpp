@@ -1,6 +1,7 @@
 #include "gpu/slim_method.h"
 
 #include "core/slim_lod.h"
+#include "gpu/ball_sprite.h"
 
 #include "core/camera.h"
 
@@ -22,10 +23,6 @@ struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
 };
 
-// The widest point sprite drawn (pixels): wider footprints are drawn as quads, whose cost per
-// primitive is then small beside their fragments'.
-constexpr double kMaxPointPixels = 64.0;
-
 Program stageProgram(int stage, bool points) {
   return Program({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
                   {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
@@ -33,32 +30,6 @@ Program stageProgram(int stage, bool points) {
                   {"SLIM_POINTS", points ? "1" : "0"},
                   {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}},
                  {"uAlpha", "uPyramidLevels", "uPyramidBase", "uCull", "uInstanceOffset"});
-}
-
-// Whether a surfel's alpha-ball (radius R) may be drawn as a point sprite (slim.vert SLIM_POINTS):
-// it lies in front of the near plane, its pixel bounds (the same planes as slim.vert's
-// ballPixelBounds) lie inside the window by a pixel, so the point's centre is never clipped, and
-// it spans at most kMaxPointPixels.
-bool drawsAsPoint(const Camera& camera, const glm::dvec3& centre, double R) {
-  const glm::dvec3 d = centre - camera.eye();
-  const double z = glm::dot(d, camera.forward());
-  const glm::dvec2 xy(glm::dot(d, camera.right()), glm::dot(d, camera.up()));
-  const double aspect = double(camera.width()) / double(camera.height());
-  glm::dvec2 a, b, halfExtent;
-  if (camera.ortho()) {
-    halfExtent = glm::dvec2(camera.orthoHalfHeight() * aspect, camera.orthoHalfHeight());
-    a = xy - R, b = xy + R;
-  } else {
-    if (!(z - R > 1.01 * camera.nearPlane())) return false;
-    halfExtent = glm::dvec2(camera.tanHalfFov() * aspect, camera.tanHalfFov());
-    const double q = z * z - R * R;
-    const glm::dvec2 root = R * glm::sqrt(glm::max(xy * xy + q, 0.0));
-    a = (xy * z - root) / q, b = (xy * z + root) / q;
-  }
-  const glm::dvec2 size(camera.width(), camera.height());
-  const glm::dvec2 lo = (0.5 * a / halfExtent + 0.5) * size, hi = (0.5 * b / halfExtent + 0.5) * size;
-  return lo.x >= 1.0 && lo.y >= 1.0 && hi.x <= size.x - 1.0 && hi.y <= size.y - 1.0 &&
-         std::max(hi.x - lo.x, hi.y - lo.y) <= kMaxPointPixels;
 }
 
 }  // namespace
@@ -178,7 +149,7 @@ void SlimMethod::prepareFrame(const Camera& camera) {
     r.last = GLsizei(std::int64_t(depth.size()) * (run + 1) / kStageOneChunks);
     auto quads = std::stable_partition(order.begin() + r.first, order.begin() + r.last, [&](std::int32_t i) {
       const Node& n = nodes_[std::size_t(i)];
-      return drawsAsPoint(camera, n.centre, alpha_ * n.radius);
+      return ballDrawsAsPoint(camera, n.centre, alpha_ * n.radius);  // slim.vert's points need it
     });
     r.split = GLsizei(quads - order.begin());
   }

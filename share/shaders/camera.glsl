@@ -36,3 +36,22 @@ void pixelRay(vec2 fragCoord, out vec3 origin, out vec3 dir) {
     dir = normalize(uForward + nx * uTanHalf * uAspect * uRight + ny * uTanHalf * uUp);
   }
 }
+
+// The exact window-pixel bounds (x, y from the left and bottom) of a ball in front of the eye
+// (view depth of its centre above R): in perspective, along each screen axis the
+// two planes through the eye that hold the other axis and touch the ball, X = x / z with
+// (x - X z)^2 = R^2 (1 + X^2) in the eye's frame (x along the axis, z along the view).
+void ballPixelBounds(vec3 c, float R, out vec2 lo, out vec2 hi) {
+  vec3 d = c - uEye;
+  vec2 xy = vec2(dot(d, uRight), dot(d, uUp));
+  vec2 halfExtent = uOrtho != 0 ? vec2(uHalfHeight * uAspect, uHalfHeight) : vec2(uTanHalf * uAspect, uTanHalf);
+  vec2 a, b;
+  if (uOrtho != 0) {
+    a = xy - R, b = xy + R;
+  } else {
+    float z = dot(d, uForward), q = z * z - R * R;
+    vec2 root = R * sqrt(max(xy * xy + q, 0.0));
+    a = (xy * z - root) / q, b = (xy * z + root) / q;
+  }
+  lo = (0.5 * a / halfExtent + 0.5) * uViewportSize, hi = (0.5 * b / halfExtent + 0.5) * uViewportSize;
+}
