@@ -16,8 +16,6 @@ namespace isopoint::gpu {
 
 namespace {
 
-constexpr int kStageOneChunks = 3;
-
 // One leaf as slim_surfel.glsl's SlimSurfel (std430: seven vec4).
 struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
@@ -143,10 +141,10 @@ void SlimMethod::prepareFrame(const Camera& camera) {
   // Each of stage 1's runs (draw()) holds its points first, then its quads.
   std::vector<std::int32_t> order(std::max<std::size_t>(1, depth.size()), 0);
   for (std::size_t k = 0; k < depth.size(); ++k) order[k] = depth[k].second;
-  for (int run = 0; run < kStageOneChunks; ++run) {
+  for (int run = 0; run < kStageOneRuns; ++run) {
     Run& r = runs_[std::size_t(run)];
-    r.first = GLsizei(std::int64_t(depth.size()) * run / kStageOneChunks);
-    r.last = GLsizei(std::int64_t(depth.size()) * (run + 1) / kStageOneChunks);
+    r.first = GLsizei(std::int64_t(depth.size()) * run / kStageOneRuns);
+    r.last = GLsizei(std::int64_t(depth.size()) * (run + 1) / kStageOneRuns);
     auto quads = std::stable_partition(order.begin() + r.first, order.begin() + r.last, [&](std::int32_t i) {
       const Node& n = nodes_[std::size_t(i)];
       return ballDrawsAsPoint(camera, n.centre, alpha_ * n.radius);  // slim.vert's points need it
@@ -195,16 +193,19 @@ void SlimMethod::draw(const FrameTargets& targets) {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, surfels_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, order_.id());
   // Stage 1: the first intersection per pixel, by the depth test on the exact hit depth. The
-  // surfels in kStageOneChunks runs, nearest first (each its points, then its quads); each run after the first leaves out the quads wholly
-  // behind the hits under them (slim.vert), by the pyramid of the runs before, where pixels
-  // without a hit are farther than anything. (The tooth at 512^2: 2 runs drew 23 % fewer
-  // fragments than 1, 3 runs 7 % fewer again; each run costs a pyramid, about 1 ms. With points,
-  // 256^2: 2 runs 8 % and 1 run 24 % slower than 3.)
+  // surfels in kStageOneRuns runs, nearest first (each its points, then its quads); each run
+  // after the first leaves out the quads wholly behind the hits under them (slim.vert), by the
+  // pyramid of the runs before, where pixels without a hit are farther than anything. (The tooth
+  // at 512^2: 2 runs drew 23 % fewer fragments than 1, 3 runs 7 % fewer again. With points and
+  // the one-dispatch pyramid, 256^2: 2 runs 8 % and 1 run 24 % slower than 3, 6 no faster.)
+  // llvmpipe runs no early depth test for a shader that writes gl_FragDepth, depth_greater or
+  // not: stage 1's cost is its fragment invocations (a shader that discards at once costs the
+  // same), so rejecting hidden fragments in the shader by the runs before gained nothing.
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
   glEnable(GL_PROGRAM_POINT_SIZE);
-  for (int run = 0; run < kStageOneChunks; ++run) {
+  for (int run = 0; run < kStageOneRuns; ++run) {
     if (runs_[std::size_t(run)].last == runs_[std::size_t(run)].first) continue;
     if (run > 0) {
       pyramid_.build(targets.position(), targets.width(), targets.height(), 3.0e38f);

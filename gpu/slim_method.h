@@ -37,6 +37,8 @@ class SlimMethod final : public SceneMethod {
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
 
  private:
+  /// Stage 1's runs (draw()).
+  static constexpr int kStageOneRuns = 3;
   /// A run of the frame's order: [first, split) drawn as point sprites, [split, last) as quads.
   struct Run {
     GLsizei first = 0, split = 0, last = 0;
@@ -59,7 +61,7 @@ class SlimMethod final : public SceneMethod {
   std::vector<Node> nodes_;   ///< as uploaded: surfels_[i] is nodes_[i]
   std::vector<int> tops_;     ///< the cut's start: the root's children, or every surfel of a flat model
   GLsizei count_ = 0;
-  std::array<Run, 3> runs_{};  ///< stage 1's runs, nearest first (kStageOneChunks)
+  std::array<Run, kStageOneRuns> runs_{};  ///< stage 1's runs, nearest first
   double alpha_ = 2.0 / 3.0;
   Counters counters_;
   double lodPixels_;
