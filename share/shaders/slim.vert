@@ -1,15 +1,16 @@
 // One quad per leaf surfel covering the projection of its surface inside its alpha-ball, in both
 // stages (the instance's SlimSurfel in the SSBO, share/shaders/slim_surfel.glsl),
 // drawn in the frame's front-to-back order. The quad lies at the depth of the ball's front, so
-// every point inside is behind it: in stage 1 the conservative depth_greater hit depth lets the
-// depth test reject hidden quads before their cubic is solved, and in stage 2 (no depth write) a
-// ball whose front lies behind the first hit cannot hold it and is rejected the same way.
+// every point inside is behind it: in stage 1 the conservative depth_greater hit depth lets a
+// driver that honours it reject hidden quads before their cubic is solved (llvmpipe does not:
+// gpu/slim_method.cpp), and in stage 2 (no depth write) a ball whose front lies behind the first
+// hit cannot hold it and is rejected by the early depth test.
 // SLIM_STAGE (1 or 2) is defined by the program (gpu/slim_method.cpp), and SLIM_POINTS: 1 draws
 // each surfel as one point sprite over its footprint's pixel bounds instead of a quad (two
 // triangles, four vertices). llvmpipe's cost per primitive follows its 4 x 4 pixel blocks, and a
 // small quad's two triangles each touch most of its blocks; a point touches them once and runs
 // the vertex shader once. Points are drawn only for surfels whose alpha-ball lies inside the
-// frustum and projects small (gpu/slim_method.cpp): a point whose centre left the view would be
+// window and projects small (gpu/ball_sprite.h): a point whose centre left the view would be
 // clipped whole.
 layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 // The surfel itself as flat varyings: read once per vertex, where each fragment reading it from
@@ -28,7 +29,6 @@ vec2 pixelOf(vec3 world, out bool behindEye) {
   behindEye = !(clip.w > 0.0);
   return (0.5 * clip.xy / clip.w + 0.5) * uViewportSize;
 }
-
 
 void main() {
 #if SLIM_POINTS
