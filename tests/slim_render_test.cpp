@@ -83,11 +83,11 @@ TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
     bool ortho;
     int degree;
     double distance;
-    bool mostlyPoints;
+    double pointShareLo, pointShareHi;  // the share of the drawn surfels that are point sprites
   };
   const char* sphere = "synthetic-points:sphere,n=64,radius=20,count=20000,sigma=0.1";
-  for (const Case& k : {Case{sphere, false, 2, 3.0, true}, Case{sphere, false, 3, 3.0, true}, Case{sphere, false, 2, 1.3, false},
-                        Case{"synthetic:torus,n=64", false, 2, 3.0, true}, Case{"synthetic:torus,n=64", true, 2, 3.0, true}}) {
+  for (const Case& k : {Case{sphere, false, 2, 3.0, 0.9, 1.0}, Case{sphere, false, 3, 3.0, 0.9, 1.0}, Case{sphere, false, 2, 1.3, 0.05, 0.5},
+                        Case{"synthetic:torus,n=64", false, 2, 3.0, 0.9, 1.0}, Case{"synthetic:torus,n=64", true, 2, 3.0, 0.9, 1.0}}) {
     SCOPED_TRACE(std::string(k.spec) + (k.ortho ? " ortho" : " perspective") + " degree " + std::to_string(k.degree) +
                  " distance " + std::to_string(k.distance));
     RenderSettings s = slimSettings(k.spec);
@@ -122,9 +122,8 @@ TEST(SlimMethod, TheGlStagesDrawWhatTheCpuReferenceDraws) {
     EXPECT_GE(double(veryClose), 0.99 * double(both));
     EXPECT_EQ(g.nanPixels, 0u);
     const std::uint64_t points = g.counter("drawn_points"), surfelsDrawn = g.counter("drawn");
-    EXPECT_GT(points, 0u);
-    if (k.mostlyPoints) EXPECT_GE(double(points), 0.9 * double(surfelsDrawn));
-    else EXPECT_LE(double(points), 0.5 * double(surfelsDrawn));
+    EXPECT_GE(double(points), k.pointShareLo * double(surfelsDrawn));
+    EXPECT_LE(double(points), k.pointShareHi * double(surfelsDrawn));
   }
 }
 
