@@ -10,6 +10,7 @@
 #include "app/render_command.h"
 #include "core/slim_lod.h"
 #include "fixtures.h"
+#include "test_support.h"
 #include "volumes/slim_file.h"
 
 using namespace isopoint;
@@ -352,4 +353,68 @@ TEST(SlimMethod, LevelOfDetailDrawsCoversFromAfarAndKeepsTheSurface) {
   // The deviation is along the normal; along a grazing ray it stretches, hence the slack.
   EXPECT_LT(apart[apart.size() / 2], 0.5);
   EXPECT_LT(p99, 3.0);
+}
+
+// Issue 14: on a real CT (the tooth at its default iso and the CLI's default camera), the SLIM
+// fitted once to the volume's PSS samples draws the PSS's own surface: within 0.1 voxel RMS of the
+// PSS image where both hit, at 256^2 and 512^2, and nearer it than the ray caster's image is.
+// Pixels on the PSS image's contours (a 4-neighbour missing or more than 2 voxels away) are left
+// out of the RMS, for both methods alike: there a shift of the contour by a fraction of a pixel
+// moves the hit to another sheet tens of voxels behind, whatever the method (measured over all
+// pixels both hit, the SLIM's RMS reads 0.5 voxel from a few dozen such pixels, at a median of
+// 0.03).
+TEST(SlimMethod, TheToothsSlimLiesOnThePssImageWhereBothHit) {
+  const std::string data = test::dataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  for (int size : {256, 512}) {
+    SCOPED_TRACE(size);
+    RenderSettings s = slimSettings(data + "/volumes/tooth/tooth.nhdr");
+    s.width = s.height = size;
+    s.camera.fitDistance = true;  // the CLI's default framing
+    const RenderRun slim = runRender(s);
+    s.method = "pss";
+    const RenderRun pss = runRender(s);
+    s.method = "raycast";
+    const RenderRun ray = runRender(s);
+    const HitImage& ref = pss.hits;
+    auto onContour = [&](int x, int y) {
+      const glm::dvec3 p(ref.position[std::size_t(y) * size + x]);
+      for (auto [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int X = x + dx, Y = y + dy;
+        if (X < 0 || Y < 0 || X >= size || Y >= size || !ref.hit(X, Y)) return true;
+        if (glm::length(glm::dvec3(ref.position[std::size_t(Y) * size + X]) - p) > 2.0) return true;
+      }
+      return false;
+    };
+    struct Apart {
+      std::size_t both = 0, either = 0, contour = 0, inside = 0;
+      double sum2 = 0;
+    };
+    auto apart = [&](const HitImage& img) {
+      Apart a;
+      for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+          a.either += img.hit(x, y) || ref.hit(x, y);
+          if (!(img.hit(x, y) && ref.hit(x, y))) continue;
+          ++a.both;
+          if (onContour(x, y)) {
+            ++a.contour;
+            continue;
+          }
+          const std::size_t i = std::size_t(y) * size + x;
+          const glm::dvec3 d = glm::dvec3(img.position[i]) - glm::dvec3(ref.position[i]);  // mm, = voxels here
+          a.sum2 += glm::dot(d, d);
+          ++a.inside;
+        }
+      return a;
+    };
+    const Apart a = apart(slim.hits), b = apart(ray.hits);
+    const double slimRms = std::sqrt(a.sum2 / double(a.inside)), rayRms = std::sqrt(b.sum2 / double(b.inside));
+    std::printf("tooth %d^2: %zu of %zu pixels both hit, %zu on the contours; off them the SLIM lies %.4f voxel RMS from the "
+                "PSS, the ray caster %.4f\n", size, a.both, a.either, a.contour, slimRms, rayRms);
+    EXPECT_GE(double(a.both), 0.99 * double(a.either));
+    EXPECT_LT(double(a.contour), 0.2 * double(a.both));  // the contours are a thin share of the image
+    EXPECT_LT(slimRms, 0.1);
+    EXPECT_LT(slimRms, rayRms);
+  }
 }
