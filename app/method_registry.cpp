@@ -206,6 +206,9 @@ int slimSlabs(const RenderSettings& s, std::size_t points) {
 SlimModel buildSlimModel(const PreparedScene& p, const RenderSettings& s, RenderRun& run) {
   auto t0 = std::chrono::steady_clock::now();
   const PointCloud points = slimInputPoints(p, run, s.input);
+  // A volume's samples are its PSS extraction (isopoint extract's), timed apart so the fit's own
+  // throughput can be read beside the whole build's.
+  run.timingsMs["build_samples"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   SlimModel model;
   SlimFitParams params = s.slim;
   params.slabs = slimSlabs(s, points.size());

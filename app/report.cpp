@@ -83,7 +83,7 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
   }
   j.endObject();
   j.beginObject("timings_ms");
-  for (const char* k : {"load", "fields", "mesh", "build", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
+  for (const char* k : {"load", "fields", "mesh", "build", "build_samples", "upload", "compile", "prepare", "extract", "shade", "total", "count"}) {
     auto it = run.timingsMs.find(k);
     j.value(k, it == run.timingsMs.end() ? 0.0 : it->second);
   }

@@ -40,8 +40,8 @@ import json, sys, os, glob
 out = sys.argv[1]
 def load(p):
     return json.load(open(p)) if os.path.exists(p) else None
-print("| input | points | surfels (leaves) | build (ms) | points/s | GL frame (ms) | CPU frame (ms) | rms | normal (deg) | coverage | mean H | PSS frame | ray-cast frame | PSS rms |")
-print("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
+print("| input | points | surfels (leaves) | build (ms) | points/s | fit points/s | GL frame (ms) | CPU frame (ms) | rms | normal (deg) | coverage | mean H | PSS frame | ray-cast frame | PSS rms |")
+print("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
 for f in sorted(glob.glob(os.path.join(out, "*.gpu.json"))):
     key = os.path.basename(f)[:-9]
     g, c = load(f), load(os.path.join(out, key + ".cpu.json"))
@@ -49,10 +49,11 @@ for f in sorted(glob.glob(os.path.join(out, "*.gpu.json"))):
     fr = g["fragments"]
     pts = fr.get("slim_points", 0)
     build = g["timings_ms"].get("build", 0)
+    fit = build - g["timings_ms"].get("build_samples", 0)  # the fit alone: a volume's sampling (its PSS extraction) left out
     e = g.get("error") or {}
     fmt = lambda v, d=4: ("%." + str(d) + "f") % v if isinstance(v, (int, float)) else "–"
     H = (c or {}).get("curvature", {}).get("mean_H")
-    print(f"| {key} | {pts} | {fr.get('surfels', 0)} ({fr.get('leaves', 0)}) | {build:.0f} | {pts / (build / 1e3) if build else 0:.0f} | "
+    print(f"| {key} | {pts} | {fr.get('surfels', 0)} ({fr.get('leaves', 0)}) | {build:.0f} | {pts / (build / 1e3) if build else 0:.0f} | {pts / (fit / 1e3) if fit > 0 else 0:.0f} | "
           f"{g['timings_ms']['extract']:.0f} | {c['timings_ms']['extract'] if c else float('nan'):.0f} | {fmt(e.get('rms_vox'))} | "
           f"{fmt(e.get('normal_mean_deg'), 2)} | {fmt(e.get('coverage'))} | {fmt(H, 5)} | "
           f"{p['timings_ms']['extract'] if p else float('nan'):.0f} | {ray['timings_ms']['extract'] if ray else float('nan'):.0f} | "

@@ -69,6 +69,9 @@ TEST(SlimMethod, AVolumeSlimIsNearerTheTruthThanTheRayCasterAndNearThePss) {
     EXPECT_GE(slim.error->coverage, pss.error->coverage - 0.005);
     EXPECT_GT(slim.counter("slim_points"), 1000u);
     EXPECT_LT(slim.counter("surfels"), slim.counter("slim_points") / 5);
+    // The sampling (the volume's PSS samples) is part of the build, timed apart from the fit.
+    EXPECT_GT(slim.timingsMs.at("build_samples"), 0.0);
+    EXPECT_LT(slim.timingsMs.at("build_samples"), slim.timingsMs.at("build"));
   }
 }
 
