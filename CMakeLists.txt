@@ -87,7 +87,7 @@ endif()
 
 # --- gpu: the GL backend ---------------------------------------------------------------------
 add_library(isopoint_gpu
-  gpu/context.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
+  gpu/context.cpp gpu/point_rule.cpp gpu/objects.cpp gpu/program.cpp gpu/volume_textures.cpp gpu/frame_targets.cpp
   gpu/pss_slice_method.cpp gpu/pss_cell_method.cpp gpu/point_pss_method.cpp gpu/point_pss_passes.cpp gpu/raycast_method.cpp gpu/mesh_method.cpp gpu/shading.cpp gpu/renderer.cpp
   gpu/camera_block.cpp gpu/frame_passes.cpp gpu/point_splat_method.cpp gpu/slim_method.cpp gpu/depth_pyramid.cpp gpu/ball_sprite.cpp gpu/kernel_probe.cpp gpu/lattice_probe.cpp gpu/pss_program.cpp gpu/ray_march.cpp
   gpu/spline_method.cpp)

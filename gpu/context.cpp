@@ -43,10 +43,15 @@ namespace {
 class OsmesaContext final : public Context {
  public:
   OsmesaContext() {
-    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                           OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
-    ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
-    if (!ctx_) throw ContextError("OSMesa: cannot create an OpenGL 4.5 core context");
+    // A compatibility profile, for its legacy GL points (gpu/point_rule.h), else core: the renderers
+    // use the core API alone either way.
+    for (int profile : {OSMESA_COMPAT_PROFILE, OSMESA_CORE_PROFILE}) {
+      const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE, profile,
+                             OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+      ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
+      if (ctx_) break;
+    }
+    if (!ctx_) throw ContextError("OSMesa: cannot create an OpenGL 4.5 context");
     // Rendering goes to framebuffer objects; the context only needs some buffer to be current.
     buffer_.resize(16 * 16 * 4);
     if (!OSMesaMakeCurrent(ctx_, buffer_.data(), GL_UNSIGNED_BYTE, 16, 16)) {

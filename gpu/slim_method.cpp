@@ -2,6 +2,7 @@
 
 #include "core/slim_lod.h"
 #include "gpu/ball_sprite.h"
+#include "gpu/point_rule.h"
 
 #include "core/camera.h"
 
@@ -180,7 +181,7 @@ void SlimMethod::drawRun(int stage, const Run& run, bool cull) {
     p.set("uPyramidLevels", pyramid_.levels());
     p.set("uPyramidBase", glm::ivec2(pyramid_.baseWidth(), pyramid_.baseHeight()));
     p.validate();
-    if (k == 0) glDrawArrays(GL_POINTS, 0, counts[k]);
+    if (k == 0) usePointRule(PointRule::Sprite), glDrawArrays(GL_POINTS, 0, counts[k]);  // fractional sizes
     else glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, counts[k]);
   }
 }

@@ -1,5 +1,7 @@
 #include "gpu/spline_method.h"
 
+#include "gpu/point_rule.h"
+
 #include <algorithm>
 #include <chrono>
 #include <limits>
@@ -18,6 +20,7 @@ SplineMethod::SplineMethod(std::shared_ptr<const PatchSet> set, std::vector<Patc
       sampling_(sampling),
       budget_(budget),
       sizeOffset_(sizeOffset),
+      round_(round),
       program_({{GL_VERTEX_SHADER, {"camera.glsl", "spline_points.vert"}}, {GL_FRAGMENT_SHADER, {"camera.glsl", "spline_points.frag"}}},
                {{"ROUND_POINTS", round ? "1" : "0"}}, {"uPointSize"}),
       vao_(VertexArray::create()),
@@ -78,6 +81,9 @@ void SplineMethod::draw(const FrameTargets&) {
   program_.use();
   glBindVertexArray(vao_.id());
   glEnable(GL_PROGRAM_POINT_SIZE);
+  // Square points of an integer size d cover the same d x d pixels by either rule, and the legacy
+  // one is cheaper on llvmpipe (gpu/point_rule.h); round points need the sprite's gl_PointCoord.
+  usePointRule(round_ ? PointRule::Sprite : PointRule::Legacy);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);

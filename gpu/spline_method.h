@@ -43,6 +43,7 @@ class SplineMethod final : public SceneMethod {
   Sampling sampling_;
   std::uint64_t budget_, sampleCount_ = 0;
   int sizeOffset_;
+  bool round_;  ///< --point-shape round: discs (sprites, for gl_PointCoord)
   double selectMs_ = 0;
   SplineFrame frame_;
   std::vector<GLint> offsets_;  ///< each range's first sample in the buffer (regions; patches for the baseline)

@@ -17,6 +17,7 @@
 #include "core/shading.h"
 #include "gpu/camera_block.h"
 #include "gpu/depth_pyramid.h"
+#include "gpu/point_rule.h"
 #include "gpu/program.h"
 #include "test_support.h"
 #include "volumes/load.h"
@@ -40,9 +41,82 @@ RenderSettings settings(int size, const std::string& method, const std::string& 
 
 }  // namespace
 
-TEST(GpuContext, OsMesaGivesOpenGL45Core) {
+TEST(GpuContext, OsMesaGivesOpenGL45WithLegacyPoints) {
   EXPECT_FALSE(context().renderer().empty());
   EXPECT_NE(context().version().find("4.5"), std::string::npos) << context().version();
+  EXPECT_TRUE(gpu::legacyPointsAvailable()) << "a compatibility profile, for the spline mode's GL points";
+}
+
+// gpu/point_rule.h: points of an integer size d cover, by either rule, the d x d pixels whose
+// centres lie within d/2 of the vertex along both axes (away from ties at a pixel's edge).
+TEST(PointRule, IntegerSizedPointsCoverTheSamePixelsByEitherRule) {
+  (void)context();
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "isopoint_point_rule_shaders";
+  fs::create_directories(dir / "shaders");
+  std::ofstream(dir / "shaders" / "point.vert") << "layout(location = 0) in vec2 aPixel;\nuniform float uSize;\n"
+                                                 "void main() { gl_Position = vec4(aPixel / 128.0 * 2.0 - 1.0, 0.0, 1.0); gl_PointSize = uSize; }\n";
+  std::ofstream(dir / "shaders" / "point.frag") << "out vec4 colour;\nvoid main() { colour = vec4(1.0); }\n";
+  setenv("ISOPOINT_SHARE", dir.c_str(), 1);
+  gpu::Program program({{GL_VERTEX_SHADER, {"point.vert"}}, {GL_FRAGMENT_SHADER, {"point.frag"}}}, {}, {"uSize"});
+  unsetenv("ISOPOINT_SHARE");
+  constexpr int kSize = 128, kCell = 16;
+  GLuint texture = 0, framebuffer = 0, vao = 0, buffer = 0;
+  glCreateTextures(GL_TEXTURE_2D, 1, &texture);
+  glTextureStorage2D(texture, 1, GL_RGBA8, kSize, kSize);
+  glCreateFramebuffers(1, &framebuffer);
+  glNamedFramebufferTexture(framebuffer, GL_COLOR_ATTACHMENT0, texture, 0);
+  glCreateVertexArrays(1, &vao);
+  glCreateBuffers(1, &buffer);
+  // One point in the middle of each 16-pixel cell, its fraction kept 0.1 from a tie: a pixel's
+  // edge for odd sizes, its centre for even ones.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> away(0.1f, 0.4f);
+  std::vector<glm::vec2> points;
+  for (int y = 0; y < kSize / kCell; ++y)
+    for (int x = 0; x < kSize / kCell; ++x) {
+      glm::vec2 f(away(rng) + (rng() % 2 ? 0.5f : 0.0f), away(rng) + (rng() % 2 ? 0.5f : 0.0f));
+      points.push_back(glm::vec2(x * kCell + kCell / 2, y * kCell + kCell / 2) + f);
+    }
+  glNamedBufferData(buffer, GLsizeiptr(points.size() * sizeof(glm::vec2)), points.data(), GL_STATIC_DRAW);
+  glVertexArrayVertexBuffer(vao, 0, buffer, 0, sizeof(glm::vec2));
+  glEnableVertexArrayAttrib(vao, 0);
+  glVertexArrayAttribFormat(vao, 0, 2, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(vao, 0, 0);
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  glViewport(0, 0, kSize, kSize);
+  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_PROGRAM_POINT_SIZE);
+  program.use();
+  glBindVertexArray(vao);
+  std::vector<std::uint8_t> rgba(std::size_t(kSize) * kSize * 4);
+  for (gpu::PointRule rule : {gpu::PointRule::Sprite, gpu::PointRule::Legacy})
+    for (int d = 1; d <= 7; ++d) {
+      SCOPED_TRACE(std::to_string(d) + (rule == gpu::PointRule::Sprite ? " sprite" : " legacy"));
+      const float clear[4] = {0, 0, 0, 0};
+      glClearNamedFramebufferfv(framebuffer, GL_COLOR, 0, clear);
+      program.set("uSize", float(d));
+      gpu::usePointRule(rule);
+      glDrawArrays(GL_POINTS, 0, GLsizei(points.size()));
+      glGetTextureImage(texture, 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(rgba.size()), rgba.data());
+      std::size_t wrong = 0, covered = 0;
+      for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x) {
+          const glm::vec2 p = points[std::size_t((y / kCell) * (kSize / kCell) + x / kCell)];
+          const bool expected = std::abs(x + 0.5f - p.x) < 0.5f * float(d) && std::abs(y + 0.5f - p.y) < 0.5f * float(d);
+          const bool drawn = rgba[(std::size_t(y) * kSize + x) * 4] > 127;
+          wrong += expected != drawn, covered += drawn;
+        }
+      EXPECT_EQ(wrong, 0u);
+      EXPECT_EQ(covered, points.size() * std::size_t(d * d));
+    }
+  gpu::usePointRule(gpu::PointRule::Legacy);
+  glDisable(GL_PROGRAM_POINT_SIZE);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glDeleteBuffers(1, &buffer);
+  glDeleteVertexArrays(1, &vao);
+  glDeleteFramebuffers(1, &framebuffer);
+  glDeleteTextures(1, &texture);
 }
 
 // ctest runs every test in its own process: the GL loader's pointers belong to one context kind.
