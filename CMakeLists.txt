@@ -64,7 +64,7 @@ add_library(isopoint_core
   core/grid.cpp core/atomic_file.cpp core/shapes.cpp core/phantom.cpp core/fields.cpp core/camera.cpp core/patient_space.cpp core/colour_maps.cpp core/value_colouring.cpp core/compositing.cpp core/overlays.cpp
   core/noise.cpp core/huge_pages.cpp core/occupancy.cpp core/pss.cpp core/cell_fits.cpp core/ray_extract.cpp core/metrics.cpp core/shading.cpp core/raycast.cpp
   core/point_cloud.cpp core/solvers.cpp core/scene.cpp core/kd_tree.cpp core/slim_fit.cpp core/slim_blend.cpp core/slim_lod.cpp
-  core/slim_sampler.cpp core/slim_render.cpp core/normal_estimation.cpp core/point_pss.cpp
+  core/slim_sampler.cpp core/slim_render.cpp core/slim_crests.cpp core/normal_estimation.cpp core/point_pss.cpp
   core/chebyshev_distance.cpp core/patches.cpp core/teapot.cpp core/patch_sampling.cpp core/spline_select.cpp)
 target_include_directories(isopoint_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(isopoint_core PUBLIC glm::glm TBB::tbb Threads::Threads)

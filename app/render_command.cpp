@@ -1,6 +1,7 @@
 #include "app/render_command.h"
 
 #include "core/huge_pages.h"
+#include "core/slim_crests.h"
 #include "core/slim_lod.h"
 
 #include <algorithm>
@@ -435,6 +436,24 @@ SplineStats splineStats(const gpu::SplineMethod& method, const PreparedScene& p,
   return st;
 }
 
+// --ridges: the crest pixels of the SLIM's blended curvature painted over the shaded frame, ridges
+// blue and ravines red as paper 002's Fig. 12.
+void drawSlimCrests(RenderRun& run, const RenderSettings& s, const Camera& camera) {
+  if (!s.slimCrests || !run.slimModel) return;
+  const SlimModel& model = *run.slimModel;
+  const SlimIndex index(model, slimLodCut(model, slimCoverDeviations(model), camera, s.slimLod));  // the surfels the frame drew
+  const Bounds b = model.bounds();
+  const SlimCrests c = slimCrestLines(run.hits, camera, slimPixelPrincipal(model, index, camera, run.hits), s.crestThreshold,
+                                      0.5 * glm::length(b.hi - b.lo));
+  for (std::size_t i = 0; i < c.pixels.size(); ++i) {
+    if (c.pixels[i] == Crest::None) continue;
+    const bool ridge = c.pixels[i] == Crest::Ridge;
+    std::uint8_t* px = &run.rgba[4 * i];
+    px[0] = ridge ? 30 : 220, px[1] = ridge ? 80 : 40, px[2] = ridge ? 230 : 30;
+  }
+  run.crests = RenderRun::Crests{c.threshold, c.ridges, c.ravines};
+}
+
 // Each hit's base colour from the sampled volume, and the frame shaded again with them.
 void applyValueColour(RenderRun& run, const PreparedScene& p, const RenderSettings& s, const Camera& camera, const ColourSource& src) {
   const ColourMap mode = s.shading.colourMap;
@@ -462,6 +481,7 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
   }
   if (isSlimCurvatureMap(s.shading.colourMap) && entry.name != "slim")
     throw UsageError("--colour mean, gaussian and kmax show SLIM's blended curvature: use --method slim");
+  if (s.slimCrests && entry.name != "slim") throw UsageError("--ridges draws SLIM's crest lines: use --method slim");
   Camera camera = prepared->camera(s.camera, s.width, s.height);
   run.camera = camera;
   run.cameraSpec = prepared->resolvedSpec(s.camera, s.width, s.height);
@@ -535,6 +555,7 @@ RenderRun renderSurface(Scene scene, const RenderSettings& s, gpu::Context* shar
   }
   if (prepared->truth) run.error = measureError(run.hits, camera, prepared->truthBox(), prepared->lengthUnit, *prepared->truth);
   applyValueColour(run, *prepared, s, camera, colours);
+  drawSlimCrests(run, s, camera);
   return run;
 }
 

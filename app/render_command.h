@@ -100,6 +100,8 @@ struct RenderSettings {
   double pointRadius = 1.5;   ///< --point-radius: splat radius in mean point spacings
   SlimFitParams slim;         ///< --degree, --t-err: the SLIM fit of --method slim
   int slimSlabs = 0;          ///< --slabs: the SLIM build's slabs (0: from the memory budget)
+  bool slimCrests = false;    ///< --ridges: crest lines of the SLIM's blended curvature (core/slim_crests.h)
+  double crestThreshold = 0;  ///< --ridge-threshold (1/mm; 0: slimCrestThreshold)
   double slimLod = kSlimLodPixels;  ///< --lod: a SLIM cover stands for its subtree below this projected radius (px)
   double pointH = 2.0;        ///< --point-h: the point PSS's smoothing length in mean point spacings
   int pointIterations = 2;    ///< --point-iterations: the point PSS's projections per ray
@@ -204,6 +206,12 @@ struct RenderRun {
   ColourMapName colourMapUsed = ColourMapName::Viridis;  ///< the map of --colour value or of a curvature map (coolwarm)
   std::shared_ptr<const SlimModel> slimModel;  ///< --method slim: the model drawn (for its curvature maps)
   std::optional<SplineStats> spline;        ///< --method spline
+  /// --ridges: the threshold used and the crest pixels drawn (the report's "crests" block).
+  struct Crests {
+    double threshold = 0;
+    std::size_t ridges = 0, ravines = 0;
+  };
+  std::optional<Crests> crests;
   std::size_t patches = 0;                  ///< patch sets
   /// A counter by name, 0 when the method has none of that name.
   [[nodiscard]] std::uint64_t counter(const std::string& name) const;

@@ -136,6 +136,13 @@ std::string renderReportJson(const RenderSettings& s, const RenderRun& run) {
     j.value("mean_H", run.curvatureMeans->x).value("mean_K", run.curvatureMeans->y);
     j.endObject();
   }
+  if (run.crests) {
+    j.beginObject("crests");
+    j.value("threshold", run.crests->threshold)
+        .value("ridge_pixels", std::uint64_t(run.crests->ridges))
+        .value("ravine_pixels", std::uint64_t(run.crests->ravines));
+    j.endObject();
+  }
   if (!run.surfaces.empty()) {
     j.beginArray("surfaces");
     for (const SurfaceRun& sr : run.surfaces) {

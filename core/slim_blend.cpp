@@ -266,7 +266,15 @@ bool slimRayHit(const SlimModel& model, const SlimIndex& index, const Ray& ray, 
     info->weightSum = weightSum;
     info->meanCurvature = 0.5 * (s11 + s22);
     info->gaussianCurvature = s11 * s22 - s12 * s12;
-    info->maxCurvature = info->meanCurvature + std::sqrt(0.25 * (s11 - s22) * (s11 - s22) + s12 * s12);
+    const double spread = std::sqrt(0.25 * (s11 - s22) * (s11 - s22) + s12 * s12);
+    info->maxCurvature = info->meanCurvature + spread;
+    info->minCurvature = info->meanCurvature - spread;
+    // The eigenvector of [[s11, s12], [s12, s22]] for kmax, from whichever row is better conditioned.
+    const double k = info->maxCurvature;
+    glm::dvec2 e = std::abs(s11 - k) > std::abs(s22 - k) ? glm::dvec2(s12, k - s11) : glm::dvec2(k - s22, s12);
+    if (!(glm::length(e) > 1e-12 * (std::abs(k) + 1e-300))) e = glm::dvec2(1.0, 0.0);  // umbilic: every direction
+    e = glm::normalize(e);
+    info->maxDirection = e.x * e1 + e.y * e2;
   }
   return true;
 }

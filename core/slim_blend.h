@@ -56,6 +56,8 @@ struct SlimHitInfo {
   double meanCurvature = 0.0;    ///< H, blended (see the sign convention above)
   double gaussianCurvature = 0.0;  ///< K, blended
   double maxCurvature = 0.0;     ///< kmax = H + sqrt(H^2 - K), the larger principal curvature
+  double minCurvature = 0.0;     ///< kmin = H - sqrt(H^2 - K)
+  glm::dvec3 maxDirection{0.0};  ///< unit tangent along which the surface bends by kmax (any at an umbilic)
 };
 
 /// Intersections of the ray with surfel s's surface f = 0 for t in [t0, t1], in increasing t

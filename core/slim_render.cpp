@@ -39,9 +39,9 @@ HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Cam
   return img;
 }
 
-std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& index, const Camera& camera, const HitImage& hits,
-                                       SlimCurvature which) {
-  std::vector<double> out(hits.position.size(), std::nan(""));
+std::vector<SlimPrincipal> slimPixelPrincipal(const SlimModel& model, const SlimIndex& index, const Camera& camera,
+                                              const HitImage& hits) {
+  std::vector<SlimPrincipal> out(hits.position.size());
   tbb::parallel_for(tbb::blocked_range<int>(0, hits.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y < rows.end(); ++y)
       for (int x = 0; x < hits.width; ++x) {
@@ -50,9 +50,20 @@ std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& 
         glm::dvec3 hit, n;
         SlimHitInfo info;
         if (!slimRayHit(model, index, camera.ray(x, y), hit, n, &info)) continue;
-        out[i] = which == SlimCurvature::Mean ? info.meanCurvature : which == SlimCurvature::Gaussian ? info.gaussianCurvature : info.maxCurvature;
+        out[i] = {info.maxCurvature, info.minCurvature, info.maxDirection};
       }
   });
+  return out;
+}
+
+std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& index, const Camera& camera, const HitImage& hits,
+                                       SlimCurvature which) {
+  const std::vector<SlimPrincipal> k = slimPixelPrincipal(model, index, camera, hits);
+  std::vector<double> out(k.size());
+  for (std::size_t i = 0; i < k.size(); ++i)
+    out[i] = which == SlimCurvature::Mean       ? 0.5 * (k[i].kMax + k[i].kMin)
+             : which == SlimCurvature::Gaussian ? k[i].kMax * k[i].kMin
+                                                : k[i].kMax;
   return out;
 }
 

@@ -3,7 +3,9 @@
 // the reference gpu/slim_method is tested against.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/ray_extract.h"
@@ -26,6 +28,16 @@ enum class SlimCurvature { Mean, Gaussian, Max };
 /// hit or the pixel has none. In parallel over rows.
 [[nodiscard]] std::vector<double> slimPixelCurvature(const SlimModel& model, const SlimIndex& index, const Camera& camera,
                                                      const HitImage& hits, SlimCurvature which);
+
+/// A pixel's blended principal curvatures (convex positive) and the direction of the larger.
+struct SlimPrincipal {
+  double kMax = std::nan(""), kMin = std::nan("");  ///< NaN where the pixel has no blended hit
+  glm::dvec3 maxDirection{0.0};                     ///< unit, tangent to the surface
+};
+
+/// slimPixelCurvature's pass, keeping both principal curvatures and the direction of kmax.
+[[nodiscard]] std::vector<SlimPrincipal> slimPixelPrincipal(const SlimModel& model, const SlimIndex& index, const Camera& camera,
+                                                            const HitImage& hits);
 
 /// The hit image of a SLIM model: positions, and unit normals turned to face the viewer.
 [[nodiscard]] HitImage renderSlimCpu(const SlimModel& model, const SlimIndex& index, const Camera& camera,

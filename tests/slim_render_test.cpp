@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 
@@ -11,6 +12,7 @@
 #include "core/slim_lod.h"
 #include "fixtures.h"
 #include "test_support.h"
+#include "volumes/points.h"
 #include "volumes/slim_file.h"
 
 using namespace isopoint;
@@ -420,4 +422,60 @@ TEST(SlimMethod, TheToothsSlimLiesOnThePssImageWhereBothHit) {
     EXPECT_LT(slimRms, 0.1);
     EXPECT_LT(slimRms, rayRms);
   }
+}
+
+// --ridges (paper 002 Fig. 12: ridges of kmax maxima, ravines of kmin minima, in the image plane):
+// on a cube's points the ridges follow the cube's edges and there are hardly any ravines (it is
+// convex); a sphere and a torus, whose principal curvatures are even, have no crests at all.
+TEST(SlimMethod, RidgesFollowACubesEdgesAndEvenBodiesHaveNone) {
+  const std::string cube = "synthetic-points:cube,count=20000";
+  RenderSettings s = slimSettings(cube);
+  s.width = s.height = 256;
+  s.slimCrests = true;
+  const RenderRun run = runRender(s);
+  ASSERT_TRUE(run.crests);
+  // The cube from its own points: they lie on its faces.
+  const Bounds box = makeSyntheticPoints(cube).bounds();
+  const glm::dvec3 c = box.centre(), half = 0.5 * (box.hi - box.lo);
+  auto edgeDistance = [&](const glm::dvec3& p) {  // to the nearest of the 12 edges
+    glm::dvec3 gap = half - glm::abs(p - c);     // per axis, how far inside the faces' planes
+    std::array<double, 3> g{std::max(gap.x, 0.0), std::max(gap.y, 0.0), std::max(gap.z, 0.0)};
+    std::sort(g.begin(), g.end());
+    return std::hypot(g[0], g[1]);               // the two nearest faces meet at that edge
+  };
+  // Ridge pixels per distance from the edges, and the truth's edge pixels that have one near.
+  std::vector<glm::ivec2> ridges;
+  std::size_t nearEdge = 0, truthEdge = 0, truthFound = 0;
+  const double edgeBand = 0.05 * half.x;
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      const std::size_t i = std::size_t(y) * s.width + x;
+      const bool ridge = run.rgba[4 * i + 2] == 230 && run.rgba[4 * i] == 30;
+      if (ridge) ridges.push_back({x, y}), nearEdge += edgeDistance(glm::dvec3(run.hits.position[i])) < edgeBand;
+    }
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      const std::size_t i = std::size_t(y) * s.width + x;
+      if (!run.hits.hit(x, y) || edgeDistance(glm::dvec3(run.hits.position[i])) > 0.01 * half.x) continue;
+      ++truthEdge;
+      truthFound += std::any_of(ridges.begin(), ridges.end(), [&](glm::ivec2 r) { return std::abs(r.x - x) <= 2 && std::abs(r.y - y) <= 2; });
+    }
+  std::printf("cube: %zu ridge and %zu ravine pixels (threshold %.4g /mm); %zu ridges within %.2f mm of an edge; %zu of %zu edge pixels "
+              "have a ridge within 2 pixels\n", run.crests->ridges, run.crests->ravines, run.crests->threshold, nearEdge, edgeBand,
+              truthFound, truthEdge);
+  EXPECT_EQ(ridges.size(), run.crests->ridges);
+  EXPECT_GT(double(nearEdge), 0.8 * double(ridges.size()));
+  EXPECT_GT(double(truthFound), 0.8 * double(truthEdge));
+  EXPECT_LT(double(run.crests->ravines), 0.1 * double(run.crests->ridges));
+  for (const char* even : {"synthetic-points:sphere,count=20000", "synthetic-points:torus,count=20000"}) {
+    SCOPED_TRACE(even);
+    RenderSettings e = slimSettings(even);
+    e.slimCrests = true;
+    const RenderRun r = runRender(e);
+    ASSERT_TRUE(r.crests);
+    EXPECT_EQ(r.crests->ridges + r.crests->ravines, 0u);
+    EXPECT_GT(r.hitPixels, 5000u);
+  }
+  s.method = "pss";
+  EXPECT_THROW((void)runRender(s), UsageError);
 }
