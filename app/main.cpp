@@ -98,8 +98,8 @@ void addRenderOptions(CLI::App& cmd, RenderSettings& s, LoadText& load, std::str
   cmd.add_option("--degree", s.slim.degree, "slim: degree of the surfels' polynomials, 1 | 2 | 3 (default 2)")->check(CLI::Range(1, 3));
   cmd.add_option("--t-err", s.slim.tErr, "slim: T_err of the MDL radius choice in mm (default 0: 3 mean point spacings)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
-  cmd.add_flag("--ridges", s.slimCrests, "slim: draw crest lines over the image: ridges (kmax maxima) blue, ravines (kmin minima) red");
-  cmd.add_option("--ridge-threshold", s.crestThreshold, "slim, --ridges: the |curvature| a crest reaches in 1/mm (default 0: four times the median over the hits, at least 2 / the bounding radius)")
+  if (!viewer) cmd.add_flag("--ridges", s.slimCrests, "slim: draw crest lines over the image: ridges (kmax maxima) blue, ravines (kmin minima) red");
+  if (!viewer) cmd.add_option("--ridge-threshold", s.crestThreshold, "slim, --ridges: the |curvature| a crest reaches in 1/mm (default 0: four times the median over the hits, at least 2 / the bounding radius)")
       ->check(CLI::NonNegativeNumber)->check(kFinite);
   cmd.add_option("--point-h", s.pointH, "points, --method pss: smoothing length h in mean point spacings (default 2)")
       ->check(CLI::Range(0.25, 20.0))->check(kFinite);
