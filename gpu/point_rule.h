@@ -4,7 +4,8 @@
 // points): an integer width, the square centred on the vertex's pixel (odd) or on the pixel
 // corner nearest it (even): for an integer size the same pixels as the sprite but for ties at a
 // pixel's edge. llvmpipe rasterises legacy points as rectangles, without the four edge planes of
-// a sprite: the teapot's 90 000 points of size 3 drew in 20-30 % less time (README, spline).
+// a sprite: the teapot's 90 000 points of size 3 drew in 20-30 % less time (README, spline), the
+// SLIM's stage points (sized in whole pixels for it) 15-20 % at 256^2.
 #pragma once
 
 namespace isopoint::gpu {

@@ -28,7 +28,7 @@ Program stageProgram(int stage, bool points) {
                  {{"SLIM_STAGE", std::to_string(stage)},
                   {"SLIM_POINTS", points ? "1" : "0"},
                   {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}},
-                 {"uAlpha", "uPyramidLevels", "uPyramidBase", "uCull", "uInstanceOffset"});
+                 {"uAlpha", "uPyramidLevels", "uPyramidBase", "uCull", "uInstanceOffset", "uLegacyPoints"});
 }
 
 }  // namespace
@@ -180,8 +180,12 @@ void SlimMethod::drawRun(int stage, const Run& run, bool cull) {
     p.set("uCull", cull ? 1 : 0);
     p.set("uPyramidLevels", pyramid_.levels());
     p.set("uPyramidBase", glm::ivec2(pyramid_.baseWidth(), pyramid_.baseHeight()));
+    // Legacy points where the context has them (slim.vert sizes them in whole pixels): llvmpipe
+    // rasterises them as rectangles (the tooth at 256^2: 15-20 % faster, the same image).
+    const bool legacy = k == 0 && legacyPointsAvailable();
+    p.set("uLegacyPoints", legacy ? 1 : 0);
     p.validate();
-    if (k == 0) usePointRule(PointRule::Sprite), glDrawArrays(GL_POINTS, 0, counts[k]);  // fractional sizes
+    if (k == 0) usePointRule(legacy ? PointRule::Legacy : PointRule::Sprite), glDrawArrays(GL_POINTS, 0, counts[k]);
     else glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, counts[k]);
   }
 }

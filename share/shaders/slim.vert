@@ -11,7 +11,8 @@
 // small quad's two triangles each touch most of its blocks; a point touches them once and runs
 // the vertex shader once. Points are drawn only for surfels whose alpha-ball lies inside the
 // window and projects small (gpu/ball_sprite.h): a point whose centre left the view would be
-// clipped whole.
+// clipped whole. Where the context has legacy points (uLegacyPoints) they cover the same pixels
+// in a whole-pixel square, which llvmpipe rasterises as a rectangle (gpu/point_rule.h).
 layout(std430, binding = 7) readonly buffer SlimOrder { int uOrder[]; };
 // The surfel itself as flat varyings: read once per vertex, where each fragment reading it from
 // the storage buffer cost 16 % of the tooth's frame on llvmpipe.
@@ -22,6 +23,7 @@ uniform ivec2 uPyramidBase;  // level 0's texels per side (level L: max(1, base 
 const int kPyramidBlock = PYRAMID_BLOCK;  // gpu/depth_pyramid.h kBlock, defined by the program
 uniform int uCull;            // 1: leave out quads wholly behind the pyramid's hits
 uniform int uInstanceOffset;  // this draw's first instance in uOrder
+uniform int uLegacyPoints;    // 1: points drawn by the legacy rule (gpu/point_rule.h), 0: sprites
 
 // The window pixel of a world point (x, y from the left and bottom).
 vec2 pixelOf(vec3 world, out bool behindEye) {
@@ -128,8 +130,19 @@ void main() {
     pixelLo = max(pixelLo, rectLo), pixelHi = min(pixelHi, rectHi);
     pixelHi = max(pixelHi, pixelLo);
   }
-  gl_PointSize = max(pixelHi.x - pixelLo.x, pixelHi.y - pixelLo.y) + 1.0;
-  gl_Position = vec4((pixelLo + pixelHi) / uViewportSize - 1.0, frontZ, 1.0);
+  if (uLegacyPoints != 0) {
+    // The legacy rule (gpu/point_rule.h) covers a D x D block of whole pixels about the vertex's
+    // pixel (odd D) or pixel corner (even D): D the pixels whose centres lie within half a pixel
+    // of the bounds along the longer side, the block started at the first of them.
+    vec2 first = floor(pixelLo), last = ceil(pixelHi) - 1.0;
+    float side = max(max(last.x - first.x, last.y - first.y) + 1.0, 1.0);
+    vec2 at = first + (mod(side, 2.0) == 1.0 ? vec2(0.5 * (side - 1.0) + 0.5) : vec2(0.5 * side + 0.25));
+    gl_PointSize = side;
+    gl_Position = vec4(2.0 * at / uViewportSize - 1.0, frontZ, 1.0);
+  } else {
+    gl_PointSize = max(pixelHi.x - pixelLo.x, pixelHi.y - pixelLo.y) + 1.0;
+    gl_Position = vec4((pixelLo + pixelHi) / uViewportSize - 1.0, frontZ, 1.0);
+  }
   if (uCull == 0) return;
 #else
   vec2 uv = mix(lo, hi, 0.5 * corner + 0.5);
