@@ -479,3 +479,38 @@ TEST(SlimMethod, RidgesFollowACubesEdgesAndEvenBodiesHaveNone) {
   s.method = "pss";
   EXPECT_THROW((void)runRender(s), UsageError);
 }
+
+// slim.vert's point footprints (sprites, or the legacy rule's whole-pixel squares where the
+// context has it: gpu/point_rule.h) must hold every pixel whose ray meets the surfel's surface in
+// its alpha-ball. Isolated flat surfels leave no neighbour to hide a short footprint: GL and the
+// CPU reference (which has no footprint) must hit the same pixels but for float ties at the rims.
+TEST(SlimMethod, PointFootprintsHoldEveryPixelOfIsolatedSurfels) {
+  SlimModel model;
+  model.degree = 2;
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 5; ++i) {
+      Surfel s;
+      s.centre = glm::dvec3(4.0 * i + 0.37 * j, 4.0 * j + 0.23 * i, 0.0);  // sub-pixel offsets vary
+      s.radius = 1.0 + 0.05 * (i + j);
+      s.level = 1;
+      model.surfels.push_back(s);
+    }
+  std::vector<HitImage> images;
+  std::vector<std::uint64_t> points;
+  for (const char* backend : {"gpu", "cpu"}) {
+    RenderSettings s = slimSettings("");
+    s.backend = backend;
+    const RenderRun run = renderScene(Scene::slim(model), s);
+    images.push_back(run.hits);
+    points.push_back(run.counter("drawn_points"));
+  }
+  EXPECT_GE(points[0], 20u);  // the GL frame drew most surfels as points (not those at the window's edge)
+  std::size_t cpuHits = 0, differ = 0;
+  for (std::size_t i = 0; i < images[0].position.size(); ++i) {
+    const bool g = images[0].position[i].w > 0.5f, c = images[1].position[i].w > 0.5f;
+    cpuHits += c, differ += g != c;
+  }
+  std::printf("isolated surfels: %zu CPU hit pixels, %zu differ on the GL side\n", cpuHits, differ);
+  EXPECT_GT(cpuHits, 25u * 20u);
+  EXPECT_LT(double(differ), 0.01 * double(cpuHits));
+}
