@@ -1,6 +1,7 @@
 // The point set surface of a point cloud on the GL backend (paper 001 section 5.2, the grid
 // version: core/point_pss.h): the grid, the points and their initial quadrics uploaded once as
-// storage buffers, then one full-screen pass a frame runs kernel/point_pss.glsl per ray.
+// storage buffers. Per frame the points' tangent-plane discs are rasterised first (the nearest
+// ball per pixel, point_plane.vert), then one full-screen pass runs kernel/point_pss.glsl per ray.
 #pragma once
 
 #include "core/point_pss.h"
@@ -27,9 +28,17 @@ class PointPssMethod final : public SceneMethod {
   [[nodiscard]] bool reflects() const override { return reflect_; }
 
  private:
-  Program program_;
+  /// Rasterises the planes into planeSlots_ within the current scissor (a tile reads only its own
+  /// pixels' slots).
+  void drawPlanes(const FrameTargets& targets);
+
+  Program program_, planes_;
   VertexArray vao_;
+  Texture planeSlots_, planeDepth_;
+  Framebuffer planeTarget_;
+  int planeWidth_ = 0, planeHeight_ = 0;
   Buffer points_, cellStart_, ballStart_, balls_, fits_, reach_;
+  GLsizei pointCount_ = 0;
   Counters counters_;
   bool shadows_, reflect_;
   ShadingOptions shading_;

@@ -1,7 +1,15 @@
 // The PSS of a point cloud (paper 001 section 5.2; core/point_pss.h): one full-screen pass, each
-// fragment its ray through kernel/point_pss.glsl over the grid in storage buffers.
-uniform vec3 uShadowLight;  // towards a directional light, zero: no shadow rays
-uniform int uReflect;       // 1: trace each hit's mirror ray into the reflection targets
+// fragment its ray through kernel/point_pss.glsl over the grid in storage buffers. The primary
+// ray's nearest ball is uPlaneSlot's texel (the rasterised tangent planes of point_plane.vert, -1
+// none); shadow and mirror rays walk the grid for theirs.
+// Compiled per variant (gpu/point_pss_method.cpp), because llvmpipe runs a shader's straight-line
+// code under lane masks whether any lane needs it or not: a pixel that discards at once still pays
+// for every branch the source holds (measured on the bunny at 512^2: 100-125 ms a frame went to
+// the primary walk, shadow and mirror code a plain frame never ran; an empty pass takes 1 ms).
+//   SHADOWS  1: every hit traces a shadow ray towards uShadowLight
+//   REFLECT  1: every hit traces its mirror ray into the reflection targets
+uniform vec3 uShadowLight;  // towards a directional light (SHADOWS)
+layout(binding = 0) uniform isampler2D uPlaneSlot;
 layout(location = 0) out vec4 outPosition;
 layout(location = 1) out vec4 outNormal;
 layout(location = 2) out vec4 outReflectedPosition;  // gpu/frame_targets.h bindExtractionWithReflection
@@ -11,18 +19,30 @@ void main() {
   vec3 o, d;
   pixelRay(gl_FragCoord.xy, o, d);
   vec3 hit, n;
-  int outcome = pointSurfaceHit(o, d, hit, n);
+  int slot = texelFetch(uPlaneSlot, ivec2(gl_FragCoord.xy), 0).x;
+  if (slot < 0) discard;
+  int outcome = pointSurfaceHitOnBall(o, d, slot, hit, n);
   if (outcome == POINT_MISSED || outcome == POINT_BUDGET) discard;
   outPosition = vec4(hit, 1.0);
-  bool dark = uShadowLight != vec3(0.0) && pointInShadow(hit, n, uShadowLight);
+#if SHADOWS
+  bool dark = pointInShadow(hit, n, uShadowLight);
+#else
+  bool dark = false;
+#endif
   outNormal = vec4(n, dark ? -1.0 : 0.0);  // core/shading.h kShadowFlag
   outReflectedPosition = vec4(0.0);
   outReflectedNormal = vec4(0.0);
+#if REFLECT
   vec3 q, nq;
-  if (uReflect != 0 && pointMirrorHit(hit, n, d, q, nq)) {
-    bool qDark = uShadowLight != vec3(0.0) && pointInShadow(q, nq, uShadowLight);
+  if (pointMirrorHit(hit, n, d, q, nq)) {
+#if SHADOWS
+    bool qDark = pointInShadow(q, nq, uShadowLight);
+#else
+    bool qDark = false;
+#endif
     outReflectedPosition = vec4(q, 1.0);
     outReflectedNormal = vec4(nq, qDark ? -1.0 : 0.0);
   }
+#endif
   gl_FragDepth = depthOf(hit);
 }

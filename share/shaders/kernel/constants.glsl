@@ -107,6 +107,7 @@ KCONST int CELL_FAILED = 2;
 KCONST real POINT_NEIGHBOUR_RADIUS = 2.0;  // of h: the range query around a fit's point (the paper's 2h)
 KCONST int POINT_MIN_NEIGHBOURS = 6;       // fewer in range: no fit there
 KCONST int POINT_STORED = 128;             // neighbours a fit keeps from its first walk for the second
+KCONST real POINT_REUSE = 0.5;             // of h: a ray's later fits within it of its first read the first's neighbours
 KCONST real POINT_EPSILON = 1e-3;          // of h: a projection moving the point less has converged
 KCONST real POINT_GRAZING = 1e-4;          // |<d, n>| below it: a ray along a tangent plane meets it at its closest approach
 KCONST real POINT_BALL_SLACK = 2.0;        // of b: how far from the first ball's centre the iterations may go

@@ -93,6 +93,68 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
   return FIT_OK;
 }
 
+vec4 pointNear[POINT_STORED];
+
+// A ray's fits after its first (step 3): the first gathers the points within
+// (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of its point g into `near` (relative to g, in the grid's
+// order); a later fit at x within POINT_REUSE h of g finds its whole range query among them, the
+// same points in the same order as a walk of the grid would give. `pointNear` is a private global
+// (a member in C++), not a parameter: GLSL passes arrays by copy. Returns FIT_OK, FIT_TOO_FEW,
+// or STATUS_BUDGET. Where more than POINT_STORED points lie that near g the caller walks the grid
+// instead (pointLocalFit).
+int pointCachedFit(vec3 x, vec3 g, vec3 guess, int count, OUT(LocalPolynomial) poly, INOUT(int) budget) {
+  real radius = POINT_NEIGHBOUR_RADIUS * uPointH;
+  real r2 = radius * radius;
+  real invH2 = 1.0 / (uPointH * uPointH);
+  vec3 shift = x - g;
+  PlaneFit plane;
+  planeFitInit(plane);
+  for (int i = 0; i < count; ++i) {
+    if (--budget <= 0) return STATUS_BUDGET;
+    vec3 d = vec3(pointNear[i]) - shift;
+    real d2 = dot(d, d);
+    if (d2 > r2) continue;
+    planeFitAdd(plane, d, exp(-d2 * invH2));
+  }
+  if (plane.count < POINT_MIN_NEIGHBOURS || planeFitFinalize(plane) != FIT_OK) return FIT_TOO_FEW;
+  vec3 n = smallestEigenvector(planeFitCovarianceAbout(plane, plane.S1 / plane.W), guess);
+  QuadricFit quadric;
+  quadricFitInit(quadric, x, n, uPointH);
+  for (int i = 0; i < count; ++i) {
+    if (--budget <= 0) return STATUS_BUDGET;
+    vec3 d = vec3(pointNear[i]) - shift;
+    real d2 = dot(d, d);
+    if (d2 > r2) continue;
+    quadricFitAdd(quadric, d, exp(-d2 * invH2));
+  }
+  quadricFitFinalize(quadric);  // a singular system keeps its regularised solution
+  poly = quadric.poly;
+  return FIT_OK;
+}
+
+// pointCachedFit's gathering: the points within (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of g, or
+// -1 when more than POINT_STORED (or the budget ran out: budget <= 0).
+int pointGatherNear(vec3 g, INOUT(int) budget) {
+  real radius = (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) * uPointH;
+  real r2 = radius * radius;
+  ivec3 lo = pointCellOf(g - vec3(radius));
+  ivec3 hi = pointCellOf(g + vec3(radius));
+  int count = 0;
+  for (int z = lo.z; z <= hi.z; ++z)
+    for (int y = lo.y; y <= hi.y; ++y) {
+      int end = gridCellStart(pointCellIndex(ivec3(hi.x, y, z)) + 1);
+      for (int s = gridCellStart(pointCellIndex(ivec3(lo.x, y, z))); s < end; ++s) {
+        if (--budget <= 0) return -1;
+        vec3 d = gridPoint(s) - g;
+        if (dot(d, d) > r2) continue;
+        if (count == POINT_STORED) return -1;
+        pointNear[count] = vec4(d, 0.0);
+        ++count;
+      }
+    }
+  return count;
+}
+
 // Slab test of the ray o + t d against the grid's box: false when it misses, else [t0, t1].
 bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
   vec3 lo = uPgOrigin, hi = uPgOrigin + vec3(uPgDims) * uPgCell;
@@ -203,35 +265,45 @@ bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(i
   }
 }
 
-// Step 2, the first intersection: the ray against the nearest ball's quadric from its plane hit.
-// onQuadric is false where that root is missing or lies beyond POINT_BALL_SLACK balls (past a
-// silhouette the plane reaches further than the surface): the plane hit then only seeds the
-// projection, and is not drawn in its place.
-bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, OUT(bool) onQuadric, INOUT(int) budget) {
-  onQuadric = false;
-  if (!pointNearestPlane(o, d, tHit, slotHit, budget)) return false;
+// The ray's tangent-plane hit on a ball's plane: pointNearestPlane's t for that ball.
+real pointPlaneHit(vec3 o, vec3 d, int slot) {
   LocalPolynomial p;
-  if (!pointPolynomialAt(slotHit, p)) return true;  // never: a ball is chosen only with its quadric
-  vec3 centre = gridPoint(slotHit);
+  pointPolynomialAt(slot, p);
+  real dn = dot(d, p.n);
+  return abs(dn) > POINT_GRAZING ? dot(p.q - o, p.n) / dn : dot(gridPoint(slot) - o, d);
+}
+
+// Step 2, the first intersection: the ray against the chosen ball's quadric from its plane hit at
+// tHit. onQuadric is false where that root is missing or lies beyond POINT_BALL_SLACK balls (past
+// a silhouette the plane reaches further than the surface): the plane hit then only seeds the
+// projection, and is not drawn in its place.
+void pointQuadricFromPlane(vec3 o, vec3 d, int slot, INOUT(real) tHit, OUT(bool) onQuadric) {
+  onQuadric = false;
+  LocalPolynomial p;
+  if (!pointPolynomialAt(slot, p)) return;  // never: a ball is chosen only with its quadric
+  vec3 centre = gridPoint(slot);
   real s;
   if (intersectRayPolynomial(p, o + tHit * d, d, s)) {
     vec3 x = o + (tHit + s) * d;
     onQuadric = tHit + s > 0.0 && dot(x - centre, x - centre) <= POINT_BALL_SLACK * POINT_BALL_SLACK * uPointBall * uPointBall;
     if (onQuadric) tHit += s;
   }
+}
+
+// Step 2 from the walk: the nearest ball, then its quadric; false when the ray meets no ball.
+bool pointFirstIntersection(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, OUT(bool) onQuadric, INOUT(int) budget) {
+  onQuadric = false;
+  if (!pointNearestPlane(o, d, tHit, slotHit, budget)) return false;
+  pointQuadricFromPlane(o, d, slotHit, tHit, onQuadric);
   return true;
 }
 
-// Steps 2 and 3 for one ray (d unit): POINT_HIT, POINT_UNSETTLED or POINT_INITIAL with the hit
-// and its unit normal facing the ray, or why there is none (POINT_MISSED, POINT_BUDGET).
-int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
-  int budget = POINT_LOOP_BUDGET;
+// Step 3 for one ray (d unit) from its first intersection at t on slot's ball: POINT_HIT,
+// POINT_UNSETTLED or POINT_INITIAL with the hit and its unit normal facing the ray, or why there
+// is none (POINT_MISSED, POINT_BUDGET).
+int pointProjectRay(vec3 o, vec3 d, real t, int slot, bool onQuadric, INOUT(int) budget, OUT(vec3) hit, OUT(vec3) normal) {
   hit = vec3(0.0);
   normal = vec3(0.0);
-  real t;
-  int slot;
-  bool onQuadric;
-  if (!pointFirstIntersection(o, d, t, slot, onQuadric, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
   LocalPolynomial first;
   if (!pointPolynomialAt(slot, first)) return POINT_MISSED;  // never: a ball is chosen only with its quadric
   vec3 centre = gridPoint(slot);
@@ -242,8 +314,13 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   real tolerance = POINT_EPSILON * uPointH;
   vec3 r0 = r;
   bool drawInitial = false;
+  int nearCount = pointGatherNear(r, budget);
+  if (budget <= 0) return POINT_BUDGET;
   for (int it = 0; it < uPointIterations; ++it) {
-    int fit = pointLocalFit(r, guess, p, budget);
+    vec3 moved = r - r0;
+    int fit = nearCount >= 0 && dot(moved, moved) <= POINT_REUSE * POINT_REUSE * uPointH * uPointH
+                  ? pointCachedFit(r, r0, guess, nearCount, p, budget)
+                  : pointLocalFit(r, guess, p, budget);
     if (fit == STATUS_BUDGET) return POINT_BUDGET;
     if (fit != FIT_OK) {
       drawInitial = true;
@@ -279,6 +356,28 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   normal = polynomialNormalAt(p, dot(o2, p.u), dot(o2, p.w));
   if (dot(normal, d) > 0.0) normal = -normal;
   return POINT_UNSETTLED;
+}
+
+// Steps 2 and 3 for one ray (d unit), the nearest ball found by the walk.
+int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
+  int budget = POINT_LOOP_BUDGET;
+  hit = vec3(0.0);
+  normal = vec3(0.0);
+  real t;
+  int slot;
+  bool onQuadric;
+  if (!pointFirstIntersection(o, d, t, slot, onQuadric, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
+  return pointProjectRay(o, d, t, slot, onQuadric, budget, hit, normal);
+}
+
+// Steps 2 and 3 for one ray (d unit) whose nearest ball is given (the rasterised planes of
+// point_plane.vert, which find what pointNearestPlane does).
+int pointSurfaceHitOnBall(vec3 o, vec3 d, int slot, OUT(vec3) hit, OUT(vec3) normal) {
+  int budget = POINT_LOOP_BUDGET;
+  real t = pointPlaneHit(o, d, slot);
+  bool onQuadric;
+  pointQuadricFromPlane(o, d, slot, t, onQuadric);
+  return pointProjectRay(o, d, t, slot, onQuadric, budget, hit, normal);
 }
 
 // Where a secondary ray from a hit (unit normal n) along the unit direction e (<e, n> > 0) starts:
