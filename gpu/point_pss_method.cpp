@@ -77,6 +77,14 @@ void PointPssMethod::drawPlanes(const FrameTargets& targets) {
   checkGlError("point PSS planes");
 }
 
+std::vector<std::int32_t> PointPssMethod::nearestBallSlots() const {
+  std::vector<std::int32_t> slots(std::size_t(planeWidth_) * std::size_t(planeHeight_), -1);
+  if (slots.empty()) return slots;
+  glGetTextureImage(planeSlots_.id(), 0, GL_RED_INTEGER, GL_INT, GLsizei(slots.size() * sizeof(std::int32_t)), slots.data());
+  checkGlError("point PSS plane read-back");
+  return slots;
+}
+
 void PointPssMethod::draw(const FrameTargets& targets) {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, points_.id());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, fits_.id());

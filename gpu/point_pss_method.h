@@ -26,6 +26,9 @@ class PointPssMethod final : public SceneMethod {
   void draw(const FrameTargets& targets) override;
   [[nodiscard]] Counters countFragments(const FrameTargets&) override { return counters_; }
   [[nodiscard]] bool reflects() const override { return reflect_; }
+  /// After a draw: per pixel (GL's bottom-up rows) the sorted slot of the ball whose tangent-plane
+  /// disc the rasterisation found nearest, -1 where none.
+  [[nodiscard]] std::vector<std::int32_t> nearestBallSlots() const;
 
  private:
   /// Rasterises the planes into planeSlots_ within the current scissor (a tile reads only its own

@@ -16,6 +16,8 @@
 #include "core/shading.h"
 #include "core/shapes.h"
 #include "gpu/context.h"
+#include "gpu/point_pss_method.h"
+#include "gpu/renderer.h"
 #include "tests/fixtures.h"
 #include "tests/test_support.h"
 #include "volumes/points.h"
@@ -186,6 +188,82 @@ TEST(PointPss, TheWalkSkipsOnlyCellsNoBallReachesAndFindsTheNearestPlaneOfAll) {
   }
   EXPECT_GT(hits, 400);
   EXPECT_EQ(agreed, hits);
+}
+
+// The GL pass takes each primary ray's nearest ball from rasterised tangent-plane discs
+// (point_plane.vert); the CPU walks the grid (pointNearestPlane, tested against brute force
+// above). Per pixel both must name the same ball, or balls whose planes the ray meets within the
+// depth buffer's precision of each other. The one rule the rasteriser cannot follow: the walk
+// meets a plane the ray grazes (|<d, n>| <= POINT_GRAZING) at the ray's closest approach to the
+// ball's centre, where a disc seen edge-on covers no pixel (measured: 24 pixels of 10 659, at
+// the silhouette). A disc's rim is decided in float (measured: one pixel, 3e-5 b inside the rim).
+TEST(PointPss, RasterisedPlanesFindTheWalksNearestBall) {
+  (void)context();
+  const PointCloud cloud = makeSyntheticPoints(kNoisySphere);
+  RenderSettings s = pssSettings(160, "gpu");
+  RenderRun prep;
+  const auto prepared = prepareScene(Scene::points(cloud), s, prep);
+  const PointPssModel model = buildPointPss(cloud, pointPssParams(cloud, s.pointH, s.pointIterations));
+  std::vector<std::size_t> slotOf(model.grid.original.size());
+  for (std::size_t k = 0; k < slotOf.size(); ++k) slotOf[model.grid.original[k]] = k;
+  auto planeT = [&](const Ray& ray, std::size_t slot, double& dn) {
+    const glm::dvec3 n(model.fits[3 * slot + 1]), q(model.fits[3 * slot]);
+    dn = glm::dot(ray.dir, n);
+    return glm::dot(q - ray.origin, n) / dn;
+  };
+  for (double distance : {3.0, 1.6}) {  // the whole ball, then close enough for many grazing discs
+    s.camera.distance = distance;
+    const Camera camera = prepared->camera(s.camera, s.width, s.height);
+    gpu::PointPssMethod method(model, {});
+    gpu::Renderer renderer(s.width, s.height);
+    (void)renderer.render(method, camera);
+    const std::vector<std::int32_t> slots = method.nearestBallSlots();
+    ASSERT_EQ(slots.size(), std::size_t(s.width) * s.height);
+    std::size_t balls = 0, same = 0, tied = 0, grazing = 0, edge = 0, rasterOnly = 0;
+    for (int y = 0; y < s.height; ++y)
+      for (int x = 0; x < s.width; ++x) {
+        const Ray ray = camera.ray(x, y);
+        double t = 0, dnWalk = 1, dnSlot = 1;
+        std::size_t point = 0;
+        const bool walk = pointNearestPlaneHit(model, ray, t, point);
+        const std::int32_t slot = slots[std::size_t(s.height - 1 - y) * s.width + x];
+        if (!walk && slot < 0) continue;
+        ++balls;
+        if (!walk) {
+          ++rasterOnly;
+          continue;
+        }
+        (void)planeT(ray, slotOf[point], dnWalk);
+        if (std::abs(dnWalk) <= kernel::POINT_GRAZING) {
+          grazing += slot < 0 || std::size_t(slot) != slotOf[point];
+          same += slot >= 0 && std::size_t(slot) == slotOf[point];
+          continue;
+        }
+        ASSERT_GE(slot, 0) << x << "," << y << ": the walk's ball is no grazing one";
+        if (std::size_t(slot) == slotOf[point]) {
+          ++same;
+          continue;
+        }
+        // Another ball: its plane must meet the ray inside it, within the depth's precision of t.
+        const double tSlot = planeT(ray, std::size_t(slot), dnSlot);
+        const glm::dvec3 centre(model.grid.points[std::size_t(slot)]);
+        EXPECT_LE(glm::distance(ray.origin + tSlot * ray.dir, centre), model.params.ballRadius * (1 + 1e-4)) << x << "," << y;
+        const double rim = glm::distance(ray.origin + t * ray.dir, glm::dvec3(model.grid.points[slotOf[point]])) / model.params.ballRadius;
+        if (rim > 0.999) {  // the walk's disc at its rim, decided in float there
+          ++edge;
+          continue;
+        }
+        EXPECT_LE(std::abs(tSlot - t), 1e-5 * t) << x << "," << y;
+        ++tied;
+      }
+    ASSERT_GT(balls, 5000u);
+    EXPECT_GE(double(same), 0.995 * double(balls)) << "distance " << distance;
+    EXPECT_EQ(rasterOnly, 0u) << "distance " << distance;
+    EXPECT_LE(double(grazing + edge), 0.005 * double(balls)) << "distance " << distance;
+    EXPECT_LE(edge, 2u) << "distance " << distance;
+    std::printf("distance %.1f: %zu pixels with a ball, %zu the same, %zu tied, %zu grazing, %zu at a rim\n", distance, balls, same, tied,
+                grazing, edge);
+  }
 }
 
 TEST(PointPss, GpuAndCpuAgreeOnTheNoisySphere) {
