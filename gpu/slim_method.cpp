@@ -22,11 +22,20 @@ struct SurfelRecord {
   glm::vec4 centreRadius, u, v, n, a0, a1, a2;
 };
 
-Program stageProgram(int stage, bool points) {
+// Whether any surfel has a cubic term: the shaders are compiled without the cubic's code otherwise.
+bool hasCubicTerms(const SlimModel& model) {
+  for (const Surfel& s : model.surfels)
+    for (std::size_t k = 6; k < s.coefficients.size(); ++k)
+      if (s.coefficients[k] != 0.0) return true;
+  return false;
+}
+
+Program stageProgram(int stage, bool points, bool cubic) {
   return Program({{GL_VERTEX_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.vert"}},
                   {GL_FRAGMENT_SHADER, {"camera.glsl", "slim_surfel.glsl", "slim.frag"}}},
                  {{"SLIM_STAGE", std::to_string(stage)},
                   {"SLIM_POINTS", points ? "1" : "0"},
+                  {"SLIM_CUBIC", cubic ? "1" : "0"},
                   {"PYRAMID_BLOCK", std::to_string(DepthPyramid::kBlock)}},
                  {"uAlpha", "uPyramidLevels", "uPyramidBase", "uCull", "uInstanceOffset", "uLegacyPoints"});
 }
@@ -34,10 +43,10 @@ Program stageProgram(int stage, bool points) {
 }  // namespace
 
 SlimMethod::SlimMethod(const SlimModel& model, Counters counters, double lodPixels)
-    : stage1_(stageProgram(1, false)),
-      stage2_(stageProgram(2, false)),
-      stage1Points_(stageProgram(1, true)),
-      stage2Points_(stageProgram(2, true)),
+    : stage1_(stageProgram(1, false, hasCubicTerms(model))),
+      stage2_(stageProgram(2, false, hasCubicTerms(model))),
+      stage1Points_(stageProgram(1, true, hasCubicTerms(model))),
+      stage2Points_(stageProgram(2, true, hasCubicTerms(model))),
       vao_(VertexArray::create()),
       surfels_(Buffer::create()),
       order_(Buffer::create()),

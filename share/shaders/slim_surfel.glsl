@@ -1,6 +1,9 @@
 // SLIM surfels on the GPU (paper 002; the GLSL twin of core/slim_blend.cpp): one per instance in
 // an SSBO, the ray's intersections with a surfel's surface f = w - poly(u, v) = 0 as a cubic in
 // the ray parameter, and the blend weight. Float; the CPU reference runs the same steps in double.
+// SLIM_CUBIC (defined by the program) is 0 for a model without cubic terms: the cubic's root
+// finder is then left out, not branched around (llvmpipe runs a branch's code under lane masks
+// whether any lane takes it or not).
 struct SlimSurfel {
   vec4 centreRadius;  // xyz centre, w radius r
   vec4 u, v, n;       // the frame (xyz)
@@ -29,9 +32,11 @@ vec4 slimCubic(SlimSurfel s, vec3 o, vec3 d, float tc) {
   vec4 W = vec4(dot(p, s.n.xyz), dot(d, s.n.xyz), 0.0, 0.0);
   vec4 UU = polyMul(U, U), UV = polyMul(U, V), VV = polyMul(V, V);
   vec4 poly = vec4(slimCoefficient(s, 0), 0.0, 0.0, 0.0) + slimCoefficient(s, 1) * U + slimCoefficient(s, 2) * V +
-              slimCoefficient(s, 3) * UU + slimCoefficient(s, 4) * UV + slimCoefficient(s, 5) * VV +
-              slimCoefficient(s, 6) * polyMul(UU, U) + slimCoefficient(s, 7) * polyMul(UU, V) +
-              slimCoefficient(s, 8) * polyMul(VV, U) + slimCoefficient(s, 9) * polyMul(VV, V);
+              slimCoefficient(s, 3) * UU + slimCoefficient(s, 4) * UV + slimCoefficient(s, 5) * VV;
+#if SLIM_CUBIC
+  poly += slimCoefficient(s, 6) * polyMul(UU, U) + slimCoefficient(s, 7) * polyMul(UU, V) +
+          slimCoefficient(s, 8) * polyMul(VV, U) + slimCoefficient(s, 9) * polyMul(VV, V);
+#endif
   return W - poly;
 }
 
@@ -80,6 +85,9 @@ int quadraticRoots(vec4 k, float s0, float s1, out float roots[3]) {
 // Roots of the cubic in [s0, s1] in increasing order (up to 3; tangent double roots are not
 // reported): the interval split where f' = 0, a root on each piece whose ends differ in sign.
 int cubicRoots(vec4 k, float s0, float s1, out float roots[3]) {
+#if !SLIM_CUBIC
+  return quadraticRoots(k, s0, s1, roots);
+#else
   if (k.w == 0.0) return quadraticRoots(k, s0, s1, roots);
   float cuts[4];
   int count = 0;
@@ -110,6 +118,7 @@ int cubicRoots(vec4 k, float s0, float s1, out float roots[3]) {
     if ((fa < 0.0) != (fb < 0.0)) roots[found++] = bisectRoot(k, a, b);
   }
   return found;
+#endif
 }
 
 // The ray's interval inside a ball, as offsets from the closest approach tc; false when it misses.
@@ -134,9 +143,11 @@ float slimWeight(float dist, float R) {
 vec3 slimUnitGradient(SlimSurfel s, vec3 q) {
   vec3 p = q - s.centreRadius.xyz;
   float x = dot(p, s.u.xyz), y = dot(p, s.v.xyz);
-  float px = slimCoefficient(s, 1) + 2.0 * slimCoefficient(s, 3) * x + slimCoefficient(s, 4) * y +
-             3.0 * slimCoefficient(s, 6) * x * x + 2.0 * slimCoefficient(s, 7) * x * y + slimCoefficient(s, 8) * y * y;
-  float py = slimCoefficient(s, 2) + slimCoefficient(s, 4) * x + 2.0 * slimCoefficient(s, 5) * y +
-             slimCoefficient(s, 7) * x * x + 2.0 * slimCoefficient(s, 8) * x * y + 3.0 * slimCoefficient(s, 9) * y * y;
+  float px = slimCoefficient(s, 1) + 2.0 * slimCoefficient(s, 3) * x + slimCoefficient(s, 4) * y;
+  float py = slimCoefficient(s, 2) + slimCoefficient(s, 4) * x + 2.0 * slimCoefficient(s, 5) * y;
+#if SLIM_CUBIC
+  px += 3.0 * slimCoefficient(s, 6) * x * x + 2.0 * slimCoefficient(s, 7) * x * y + slimCoefficient(s, 8) * y * y;
+  py += slimCoefficient(s, 7) * x * x + 2.0 * slimCoefficient(s, 8) * x * y + 3.0 * slimCoefficient(s, 9) * y * y;
+#endif
   return normalize(s.n.xyz - px * s.u.xyz - py * s.v.xyz);
 }
