@@ -1,6 +1,8 @@
 // The deferred shading pass: hit targets -> colour (share/shaders/shade.frag).
 #pragma once
 
+#include <map>
+
 #include "core/camera.h"
 #include "core/shading.h"
 #include "gpu/frame_targets.h"
@@ -17,8 +19,11 @@ class ShadingPass {
   void setOptions(const ShadingOptions& options) { options_ = options; }
 
  private:
+  /// The shade.frag variant for a colour map and whether mirror hits mix in, compiled on first use.
+  Program& variant(int colourMap, bool reflect);
+
   ShadingOptions options_;
-  Program program_;
+  std::map<int, Program> variants_;
   VertexArray vao_;
 };
 

@@ -1,15 +1,18 @@
 // Deferred shading of the hit targets: Phong with a head light or a directional light, optionally
 // tinted by screen-space mean curvature. GLSL twin of core/shading.h (same names and constants).
+// Compiled per variant (gpu/shading.cpp): SHADE_COLOUR_MAP 0 none, 1 curvature, 2 method (the
+// fallback's hits in kFallbackColour); SHADE_REFLECT 1 mixes in the mirror rays' hits. llvmpipe runs
+// a branch's code under lane masks whether a lane takes it or not: 3-4 ms of a 10 ms pass at 512^2
+// went to the map and mirror code of a frame that had neither.
 layout(binding = 0) uniform sampler2D uPosition;
 layout(binding = 1) uniform sampler2D uNormal;
-layout(binding = 2) uniform sampler2D uReflectedPosition;  // the mirror rays' hits, read when uReflectivity > 0
+layout(binding = 2) uniform sampler2D uReflectedPosition;  // the mirror rays' hits (SHADE_REFLECT)
 layout(binding = 3) uniform sampler2D uReflectedNormal;
-uniform float uReflectivity;    // core/shading.h ShadingOptions::reflectivity; 0: no mirror rays traced
+uniform float uReflectivity;    // core/shading.h ShadingOptions::reflectivity (SHADE_REFLECT)
 uniform vec3 uBaseColour;
 uniform vec3 uBackground;
 uniform vec3 uLightDir;         // towards the light; zero: the head light
-uniform int uColourMap;         // 0 none, 1 curvature, 2 method (the fallback's hits in kFallbackColour)
-uniform float uCurvatureScale;  // |H| * scale = 1 saturates the map (mm)
+uniform float uCurvatureScale;  // |H| * scale = 1 saturates the map (mm; SHADE_COLOUR_MAP 1)
 layout(location = 0) out vec4 outColour;
 
 vec3 phongHeadLight(vec3 p, vec3 n, vec3 eye, vec3 forward, bool ortho, vec3 base) {
@@ -73,17 +76,22 @@ void main() {
   vec4 normal = texelFetch(uNormal, px, 0);
   vec3 n = normal.xyz;
   vec3 base = uBaseColour;
-  if (uColourMap == 1) base = curvatureTint(base, screenCurvature(px) * uCurvatureScale);
-  if (uColourMap == 2) base = methodTint(base, normal.w);
+#if SHADE_COLOUR_MAP == 1
+  base = curvatureTint(base, screenCurvature(px) * uCurvatureScale);
+#elif SHADE_COLOUR_MAP == 2
+  base = methodTint(base, normal.w);
+#endif
   vec3 c = normal.w < -0.5 ? 0.12 * base  // in shadow (core/shading.h kShadowFlag, kAmbient)
           : uLightDir == vec3(0.0) ? phongHeadLight(p.xyz, n, uEye, uForward, uOrtho != 0, base)
                                    : phongDirectional(p.xyz, n, uLightDir, uEye, uForward, uOrtho != 0, base);
-  if (uReflectivity > 0.0) {
+#if SHADE_REFLECT
+  {
     vec4 q = texelFetch(uReflectedPosition, px, 0);
     vec4 nq = texelFetch(uReflectedNormal, px, 0);
     vec3 mirror = q.w > 0.5 ? mirrorColour(p.xyz, q.xyz, nq.xyz, nq.w, uLightDir, uEye, uForward, uOrtho != 0, uBaseColour)
                             : uBackground;
     c = mix(c, mirror, uReflectivity);
   }
+#endif
   outColour = vec4(c, 1.0);
 }
