@@ -377,6 +377,47 @@ PointCloud ballOverPlane() {
   return cloud;
 }
 
+// The ball's outline against the plane behind it: a ray that passes just outside the ball meets
+// the ball's outermost balls first (their planes reach past the surface) and must go on to the
+// plane (pointProjectLayers); the paper's pass kills it, which leaves a crack around the ball.
+TEST(PointPss, RaysPastAnOutlineMeetTheSurfaceBehind) {
+  (void)context();
+  const PointCloud cloud = ballOverPlane();
+  RenderSettings s = pssSettings(200, "cpu");
+  s.camera.elevationDeg = 30.0;
+  RenderRun prep;
+  const auto prepared = prepareScene(Scene::points(cloud), s, prep);
+  const Camera camera = prepared->camera(s.camera, s.width, s.height);
+  const double b = pointPssParams(cloud, s.pointH, s.pointIterations).ballRadius;
+  RenderRun cpu = renderScene(Scene::points(cloud), s);
+  s.backend = "gpu";
+  RenderRun gpu = renderScene(Scene::points(cloud), s, &context());
+  std::size_t rim = 0, cpuMissed = 0, gpuMissed = 0, cpuWrong = 0;
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      const Ray ray = camera.ray(x, y);
+      // Judged: rays passing the true sphere within 3 b outside it (0.02 mm clear of its noise-free
+      // surface) that meet the plane inside its square (away from its edge) behind it.
+      const double tc = glm::dot(kBallCentre - ray.origin, ray.dir);
+      const double miss = glm::length(ray.origin + tc * ray.dir - kBallCentre);
+      if (!(miss > kBallRadius + 0.02 && miss < kBallRadius + 3.0 * b) || ray.dir.z >= 0.0) continue;
+      const glm::dvec3 onPlane = ray.origin + (-ray.origin.z / ray.dir.z) * ray.dir;
+      if (std::min(onPlane.x, onPlane.y) < 2.0 || std::max(onPlane.x, onPlane.y) > kPlaneSide - 2.0) continue;
+      ++rim;
+      const std::size_t i = std::size_t(y) * s.width + x;
+      cpuMissed += !(cpu.hits.position[i].w > 0.5f);
+      gpuMissed += !(gpu.hits.position[i].w > 0.5f);
+      cpuWrong += cpu.hits.position[i].w > 0.5f && std::abs(cpu.hits.position[i].z) > 0.1f;  // not on the plane
+    }
+  ASSERT_GT(rim, 300u);
+  // Measured 0 and 0 of 990 (without the layers behind a failed ball: 26 on the GL pass).
+  EXPECT_LE(double(cpuMissed), 0.005 * double(rim));
+  EXPECT_LE(double(gpuMissed), 0.005 * double(rim));
+  EXPECT_LE(double(cpuWrong), 0.005 * double(rim)) << "hits off the plane";
+  std::printf("outline: %zu rays past the ball onto the plane, %zu (CPU) and %zu (GL) missed, %zu off the plane\n", rim, cpuMissed, gpuMissed,
+              cpuWrong);
+}
+
 // The ball over the plane, lit from above at an angle: the plane's hits in shadow are those whose
 // ray towards the light meets the true sphere (analytic), on both backends.
 TEST(PointPss, ShadowsFallWhereTheLightRayMeetsTheSphere) {
@@ -597,7 +638,10 @@ TEST(PointPss, ToothSamplesLieOnThePointPssOfThemselves) {
   ASSERT_GT(cloud.size(), 10000u);
   RenderSettings r;
   const PointPssModel model = buildPointPss(cloud, pointPssParams(cloud, r.pointH, r.pointIterations));
-  std::size_t tried = 0, found = 0;
+  // A ray whose own sheet's ball fails there (a thin wall, a sharp rim) goes on to the layer
+  // behind (pointProjectLayers) and meets the surface there, voxels beyond its sample: counted
+  // apart, not in the RMS of the sheet the sample lies on.
+  std::size_t tried = 0, found = 0, beyond = 0;
   double sum2 = 0;
   for (std::size_t i = 0; i < cloud.size(); i += 11) {
     const glm::dvec3 p(cloud.positions[i]), n(cloud.normals[i]);
@@ -606,14 +650,21 @@ TEST(PointPss, ToothSamplesLieOnThePointPssOfThemselves) {
     const int outcome = pointRayOutcome(model, Ray{p + 2.0 * n, -n}, hit, normal);
     if (outcome == kernel::POINT_MISSED || outcome == kernel::POINT_BUDGET) continue;
     ++found;
+    if (glm::distance(hit, p) > 1.0) {
+      ++beyond;
+      continue;
+    }
     sum2 += glm::dot(hit - p, hit - p);
   }
   EXPECT_GT(double(found), 0.98 * double(tried));
-  const double rms = std::sqrt(sum2 / double(found));
+  // Measured 33 of 5 848 (0.6 %), 30 of them 1-2.4 voxels behind, 3 at 6-9.
+  EXPECT_LT(double(beyond), 0.01 * double(tried)) << "rays that met the surface more than a voxel from their sample";
+  const double rms = std::sqrt(sum2 / double(found - beyond));
   // The point PSS smooths over 2h = 4 sample spacings (about 3.6 voxels), the volume PSS over 1 voxel:
-  // measured 0.13 voxel RMS apart at the default h.
+  // measured 0.069 voxel RMS apart at the default h over the rays that met the sample's own sheet.
   EXPECT_LT(rms, 0.2) << "voxels RMS between the volume PSS samples and the point PSS";
-  std::printf("tooth: %zu samples, point PSS within %.4f voxel RMS of them (%zu of %zu rays)\n", cloud.size(), rms, found, tried);
+  std::printf("tooth: %zu samples, point PSS within %.4f voxel RMS of them (%zu of %zu rays, %zu beyond a voxel)\n", cloud.size(), rms,
+              found, tried, beyond);
 }
 
 }  // namespace

@@ -179,11 +179,15 @@ bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
 // - 1 (none lists a ball: ballCellReach) in one step and enters the cell beyond the face it
 // leaves by; the cells it lists are those the plain walk would meet. Planes, not the paper's quadrics: the same work in every lane (a division, where
 // the quadric's root costs a square root and branches; 62 of them a ray on the bunny).
-bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
+// Only hits beyond tMin count (0: in front of the eye; past a ball the ray has left: the layer
+// behind it).
+bool pointNearestPlaneBeyond(vec3 o, vec3 d, real tMin, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
   tHit = 1e30;
   slotHit = -1;
   real t0, t1;
   if (!pointGridRange(o, d, t0, t1)) return false;
+  t0 = max(t0, tMin);
+  if (t0 > t1) return false;
   real b2 = uPointBall * uPointBall;
   ivec3 cell = pointCellOf(o + t0 * d);
   ivec3 stepDir = ivec3(d.x >= 0.0 ? 1 : -1, d.y >= 0.0 ? 1 : -1, d.z >= 0.0 ? 1 : -1);
@@ -250,7 +254,7 @@ bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(i
       real dn = dot(d, p.n);
       real t = abs(dn) > POINT_GRAZING ? dot(p.q - o, p.n) / dn : tc;
       vec3 x = o + t * d;
-      if (t > 0.0 && t < tHit && dot(x - centre, x - centre) <= b2) {
+      if (t > tMin && t < tHit && dot(x - centre, x - centre) <= b2) {
         tHit = t;
         slotHit = slot;
       }
@@ -263,6 +267,10 @@ bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(i
     if (cell[axis] < 0 || cell[axis] >= uPgDims[axis]) return slotHit >= 0;
     tNext[axis] += tDelta[axis];
   }
+}
+
+bool pointNearestPlane(vec3 o, vec3 d, OUT(real) tHit, OUT(int) slotHit, INOUT(int) budget) {
+  return pointNearestPlaneBeyond(o, d, 0.0, tHit, slotHit, budget);
 }
 
 // The ray's tangent-plane hit on a ball's plane: pointNearestPlane's t for that ball.
@@ -358,6 +366,36 @@ int pointProjectRay(vec3 o, vec3 d, real t, int slot, bool onQuadric, INOUT(int)
   return POINT_UNSETTLED;
 }
 
+// Step 3 from the first intersection on slot's ball, and where that ball's surface lies past a
+// silhouette (POINT_MISSED: an ear's rim before the body), again from the next ball the ray meets
+// beyond the one it leaves, up to POINT_LAYERS balls: the paper kills such a fragment, which
+// leaves a crack along every silhouette inside the image.
+int pointProjectLayers(vec3 o, vec3 d, real t, int slot, bool onQuadric, INOUT(int) budget, OUT(vec3) hit, OUT(vec3) normal) {
+  // One loop with the projection inlined once: on llvmpipe every copy of a branch's code costs
+  // every pixel, taken or not. Behind a failed ball only a ball whose own quadric the ray meets is
+  // projected from; the rest (the near sheet's rim, which the ray grazes ball after ball) are
+  // walked past, up to POINT_RIM_SKIPS of them.
+  int outcome = POINT_MISSED;
+  int skips = 0;
+  for (int layer = 0; layer < POINT_LAYERS; ++layer) {
+    if (layer > 0) {
+      for (;;) {
+        vec3 centre = gridPoint(slot);
+        real tc = dot(centre - o, d);
+        vec3 rc = o + tc * d;
+        real tExit = tc + sqrt(max(uPointBall * uPointBall - dot(rc - centre, rc - centre), 0.0));
+        if (!pointNearestPlaneBeyond(o, d, max(tExit, t), t, slot, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
+        pointQuadricFromPlane(o, d, slot, t, onQuadric);
+        if (onQuadric) break;
+        if (++skips > POINT_RIM_SKIPS) return POINT_MISSED;
+      }
+    }
+    outcome = pointProjectRay(o, d, t, slot, onQuadric, budget, hit, normal);
+    if (outcome != POINT_MISSED) break;
+  }
+  return outcome;
+}
+
 // Steps 2 and 3 for one ray (d unit), the nearest ball found by the walk.
 int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   int budget = POINT_LOOP_BUDGET;
@@ -367,7 +405,7 @@ int pointSurfaceHit(vec3 o, vec3 d, OUT(vec3) hit, OUT(vec3) normal) {
   int slot;
   bool onQuadric;
   if (!pointFirstIntersection(o, d, t, slot, onQuadric, budget)) return budget <= 0 ? POINT_BUDGET : POINT_MISSED;
-  return pointProjectRay(o, d, t, slot, onQuadric, budget, hit, normal);
+  return pointProjectLayers(o, d, t, slot, onQuadric, budget, hit, normal);
 }
 
 // Steps 2 and 3 for one ray (d unit) whose nearest ball is given (the rasterised planes of
@@ -377,7 +415,7 @@ int pointSurfaceHitOnBall(vec3 o, vec3 d, int slot, OUT(vec3) hit, OUT(vec3) nor
   real t = pointPlaneHit(o, d, slot);
   bool onQuadric;
   pointQuadricFromPlane(o, d, slot, t, onQuadric);
-  return pointProjectRay(o, d, t, slot, onQuadric, budget, hit, normal);
+  return pointProjectLayers(o, d, t, slot, onQuadric, budget, hit, normal);
 }
 
 // Where a secondary ray from a hit (unit normal n) along the unit direction e (<e, n> > 0) starts:
