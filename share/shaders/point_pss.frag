@@ -4,8 +4,9 @@
 // none); shadow and mirror rays walk the grid for theirs.
 // Compiled per variant (gpu/point_pss_method.cpp), because llvmpipe runs a shader's straight-line
 // code under lane masks whether any lane needs it or not: a pixel that discards at once still pays
-// for every branch the source holds (measured on the bunny at 512^2: 100-125 ms a frame went to
-// the primary walk, shadow and mirror code a plain frame never ran; an empty pass takes 1 ms).
+// for every branch the source holds (measured on the bunny at 512^2: with every pixel discarding
+// on the first line, the pass with the shadow and mirror code in it took 100-125 ms; an empty
+// pass takes 1 ms).
 //   SHADOWS  1: every hit traces a shadow ray towards uShadowLight
 //   REFLECT  1: every hit traces its mirror ray into the reflection targets
 uniform vec3 uShadowLight;  // towards a directional light (SHADOWS)

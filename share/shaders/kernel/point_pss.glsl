@@ -14,7 +14,9 @@
 //      gives the projection r + D n; within epsilon r is the hit, else the ray's intersection
 //      with that quadric is the next r, unless it leaves POINT_BALL_SLACK times the first ball:
 //      the paper kills such a fragment, which leaves pinholes where a ray grazes a ball's rim;
-//      here the first intersection is drawn instead (POINT_INITIAL, counted).
+//      here the first intersection is drawn instead (POINT_INITIAL, counted). Where the first
+//      ball's quadric misses the ray too (past an outline inside the image), the ray goes on to
+//      the balls behind it (pointProjectLayers).
 // The covariance is taken about the neighbours' weighted mean, not about r as the paper's t = 0
 // does: about r it gains W (m - r)(m - r)^T, which tilts n wherever r is off the surface.
 // It needs a grid provider declared before it:
@@ -96,7 +98,7 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
 vec4 pointNear[POINT_STORED];
 
 // A ray's fits after its first (step 3): the first gathers the points within
-// (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of its point g into `near` (relative to g, in the grid's
+// (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of its point g into pointNear (relative to g, in the grid's
 // order); a later fit at x within POINT_REUSE h of g finds its whole range query among them, the
 // same points in the same order as a walk of the grid would give. `pointNear` is a private global
 // (a member in C++), not a parameter: GLSL passes arrays by copy. Returns FIT_OK, FIT_TOO_FEW,
