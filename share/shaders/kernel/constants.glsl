@@ -109,7 +109,6 @@ KCONST int POINT_MIN_NEIGHBOURS = 6;       // fewer in range: no fit there
 KCONST int POINT_STORED = 128;             // neighbours a fit keeps from its first walk for the second
 KCONST int POINT_LAYERS = 3;               // balls a ray projects from, front to back, before it counts as missed
 KCONST int POINT_RIM_SKIPS = 12;           // balls behind a failed one passed over for missing their own quadric
-KCONST real POINT_REUSE = 0.5;             // of h: a ray's later fits within it of its first read the first's neighbours
 KCONST real POINT_EPSILON = 1e-3;          // of h: a projection moving the point less has converged
 KCONST real POINT_GRAZING = 1e-4;          // |<d, n>| below it: a ray along a tangent plane meets it at its closest approach
 KCONST real POINT_BALL_SLACK = 2.0;        // of b: how far from the first ball's centre the iterations may go

@@ -95,68 +95,6 @@ int pointLocalFit(vec3 x, vec3 guess, OUT(LocalPolynomial) poly, INOUT(int) budg
   return FIT_OK;
 }
 
-vec4 pointNear[POINT_STORED];
-
-// A ray's fits after its first (step 3): the first gathers the points within
-// (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of its point g into pointNear (relative to g, in the grid's
-// order); a later fit at x within POINT_REUSE h of g finds its whole range query among them, the
-// same points in the same order as a walk of the grid would give. `pointNear` is a private global
-// (a member in C++), not a parameter: GLSL passes arrays by copy. Returns FIT_OK, FIT_TOO_FEW,
-// or STATUS_BUDGET. Where more than POINT_STORED points lie that near g the caller walks the grid
-// instead (pointLocalFit).
-int pointCachedFit(vec3 x, vec3 g, vec3 guess, int count, OUT(LocalPolynomial) poly, INOUT(int) budget) {
-  real radius = POINT_NEIGHBOUR_RADIUS * uPointH;
-  real r2 = radius * radius;
-  real invH2 = 1.0 / (uPointH * uPointH);
-  vec3 shift = x - g;
-  PlaneFit plane;
-  planeFitInit(plane);
-  for (int i = 0; i < count; ++i) {
-    if (--budget <= 0) return STATUS_BUDGET;
-    vec3 d = vec3(pointNear[i]) - shift;
-    real d2 = dot(d, d);
-    if (d2 > r2) continue;
-    planeFitAdd(plane, d, exp(-d2 * invH2));
-  }
-  if (plane.count < POINT_MIN_NEIGHBOURS || planeFitFinalize(plane) != FIT_OK) return FIT_TOO_FEW;
-  vec3 n = smallestEigenvector(planeFitCovarianceAbout(plane, plane.S1 / plane.W), guess);
-  QuadricFit quadric;
-  quadricFitInit(quadric, x, n, uPointH);
-  for (int i = 0; i < count; ++i) {
-    if (--budget <= 0) return STATUS_BUDGET;
-    vec3 d = vec3(pointNear[i]) - shift;
-    real d2 = dot(d, d);
-    if (d2 > r2) continue;
-    quadricFitAdd(quadric, d, exp(-d2 * invH2));
-  }
-  quadricFitFinalize(quadric);  // a singular system keeps its regularised solution
-  poly = quadric.poly;
-  return FIT_OK;
-}
-
-// pointCachedFit's gathering: the points within (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) h of g, or
-// -1 when more than POINT_STORED (or the budget ran out: budget <= 0).
-int pointGatherNear(vec3 g, INOUT(int) budget) {
-  real radius = (POINT_NEIGHBOUR_RADIUS + POINT_REUSE) * uPointH;
-  real r2 = radius * radius;
-  ivec3 lo = pointCellOf(g - vec3(radius));
-  ivec3 hi = pointCellOf(g + vec3(radius));
-  int count = 0;
-  for (int z = lo.z; z <= hi.z; ++z)
-    for (int y = lo.y; y <= hi.y; ++y) {
-      int end = gridCellStart(pointCellIndex(ivec3(hi.x, y, z)) + 1);
-      for (int s = gridCellStart(pointCellIndex(ivec3(lo.x, y, z))); s < end; ++s) {
-        if (--budget <= 0) return -1;
-        vec3 d = gridPoint(s) - g;
-        if (dot(d, d) > r2) continue;
-        if (count == POINT_STORED) return -1;
-        pointNear[count] = vec4(d, 0.0);
-        ++count;
-      }
-    }
-  return count;
-}
-
 // Slab test of the ray o + t d against the grid's box: false when it misses, else [t0, t1].
 bool pointGridRange(vec3 o, vec3 d, OUT(real) t0, OUT(real) t1) {
   vec3 lo = uPgOrigin, hi = uPgOrigin + vec3(uPgDims) * uPgCell;
@@ -324,13 +262,8 @@ int pointProjectRay(vec3 o, vec3 d, real t, int slot, bool onQuadric, INOUT(int)
   real tolerance = POINT_EPSILON * uPointH;
   vec3 r0 = r;
   bool drawInitial = false;
-  int nearCount = pointGatherNear(r, budget);
-  if (budget <= 0) return POINT_BUDGET;
   for (int it = 0; it < uPointIterations; ++it) {
-    vec3 moved = r - r0;
-    int fit = nearCount >= 0 && dot(moved, moved) <= POINT_REUSE * POINT_REUSE * uPointH * uPointH
-                  ? pointCachedFit(r, r0, guess, nearCount, p, budget)
-                  : pointLocalFit(r, guess, p, budget);
+    int fit = pointLocalFit(r, guess, p, budget);
     if (fit == STATUS_BUDGET) return POINT_BUDGET;
     if (fit != FIT_OK) {
       drawInitial = true;
